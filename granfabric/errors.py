@@ -1,0 +1,110 @@
+"""Exceptions raised by granfabric.
+
+Every error derives from :class:`GranfabricError`; most are also builtin
+exceptions (``ValueError``) so that generic handlers keep working.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "GranfabricError",
+    "ContactDataError",
+    "MissingFieldError",
+    "InsufficientDataError",
+    "FormatError",
+]
+
+
+class GranfabricError(Exception):
+    """Base class of every exception raised by granfabric."""
+
+
+class ContactDataError(ValueError, GranfabricError):
+    """Contact (or particle) arrays that are inconsistent or invalid.
+
+    Attributes
+    ----------
+    field : str or None
+        Name of the offending argument (``"normal"``, ``"volume"``, ...).
+    index : int or None
+        Index of the first offending contact, when one contact is at fault.
+    """
+
+    def __init__(self, message: str, *, field: str | None = None, index: int | None = None):
+        super().__init__(message)
+        self.field = field
+        self.index = index
+
+
+class MissingFieldError(ValueError, GranfabricError):
+    """A quantity needs a field that the data does not carry.
+
+    For example a tangential-force anisotropy asked of a contact set read from
+    a file that stores only normal-force magnitudes.
+
+    Attributes
+    ----------
+    field : str
+        The missing field.
+    needed_by : str or None
+        The quantity that needed it.
+    """
+
+    def __init__(self, field: str, needed_by: str | None = None, hint: str | None = None):
+        msg = f"missing field {field!r}"
+        if needed_by:
+            msg += f": {needed_by} needs it"
+        if hint:
+            msg += f" ({hint})"
+        super().__init__(msg)
+        self.field = field
+        self.needed_by = needed_by
+
+
+class InsufficientDataError(ValueError, GranfabricError):
+    """The data cannot support the requested quantity.
+
+    Raised instead of returning NaN or zero, e.g. anisotropies of an empty
+    contact set, or q/p when the mean stress is zero.
+    """
+
+
+class FormatError(ValueError, GranfabricError):
+    """A file is not what its reader expects.
+
+    Attributes
+    ----------
+    path : str or None
+        The file.
+    line : int or None
+        1-based line number, when known.
+    column : str or None
+        Column name, when known.
+    expected : str or None
+        What the reader expected to find.
+    """
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        path: str | None = None,
+        line: int | None = None,
+        column: str | None = None,
+        expected: str | None = None,
+    ):
+        where = []
+        if path is not None:
+            where.append(str(path))
+        if line is not None:
+            where.append(f"line {line}")
+        if column is not None:
+            where.append(f"column {column!r}")
+        full = (", ".join(where) + ": " if where else "") + message
+        if expected is not None:
+            full += f" (expected {expected})"
+        super().__init__(full)
+        self.path = path
+        self.line = line
+        self.column = column
+        self.expected = expected
