@@ -1,0 +1,109 @@
+"""One call for the whole stress-force-fabric analysis of a contact set."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+from .contacts import ContactSet
+from .errors import InsufficientDataError
+from .fabric import Anisotropies, anisotropies
+from .laws import predicted_q_over_p
+from .stress import StressInvariants, StressSplit, invariants, stress_split
+
+__all__ = ["analyze", "Analysis"]
+
+
+@dataclasses.dataclass(frozen=True)
+class Analysis:
+    """Measured q/p beside the q/p predicted from the anisotropies.
+
+    Attributes
+    ----------
+    split : StressSplit
+        Love-Weber stress and its parts.
+    invariants : StressInvariants
+        Of the total (symmetric) stress.
+    anisotropies : Anisotropies
+        Along the major principal stress direction.
+    q_over_p : float
+        Measured.
+    q_over_p_predicted : float
+        First-order law: 2D ``(a + a_n + a_t)/2`` with the components along
+        the principal stress direction (seed eqs. qa/qcp); 3D
+        ``2/5 (a + a_n + a_t)`` (eq. qcp3D).
+    q_over_p_exact : float
+        The exact harmonic forms (2D vector form; 3D coaxial form).
+    """
+
+    split: StressSplit
+    invariants: StressInvariants
+    anisotropies: Anisotropies
+    q_over_p: float
+    q_over_p_predicted: float
+    q_over_p_exact: float
+
+    def to_dict(self) -> dict:
+        """Flat dict with stable keys (the CLI's JSON output)."""
+        an, inv = self.anisotropies, self.invariants
+        out = {
+            "dim": an.dim,
+            "n_contacts": an.n_contacts,
+            "p": inv.p,
+            "q": inv.q,
+            "q_over_p": self.q_over_p,
+            "q_over_p_predicted": self.q_over_p_predicted,
+            "q_over_p_exact": self.q_over_p_exact,
+            "a": an.a,
+            "a_n": an.a_n,
+            "a_t": an.a_t,
+            "a_l": an.a_l,
+            "theta_sigma": inv.theta_sigma,
+            "theta_b": an.theta_b,
+            "theta_n": an.theta_n,
+            "theta_t": an.theta_t,
+            "theta_l": an.theta_l,
+            "q_t_over_q": self.split.q_t_over_q,
+            "sin_phi": inv.sin_phi,
+            "phi_deg": math.degrees(inv.phi),
+            "mu": inv.mu,
+            "anisotropy_method": an.method,
+        }
+        if an.dim == 3:
+            out["deviator_triaxial"] = inv.deviator_triaxial
+        return out
+
+
+def analyze(contacts: ContactSet, *, method: str = "exact", volume: float | None = None) -> Analysis:
+    """Stress, its split, invariants, anisotropies and the laws, in one call.
+
+    Parameters
+    ----------
+    contacts : ContactSet
+        Needs full force vectors and a control volume.
+    method : {"exact", "linear"}
+        Inversion of the anisotropy moments (see :func:`granfabric.fabric.anisotropies`).
+    volume : float, optional
+        Overrides ``contacts.volume``.
+
+    Raises
+    ------
+    InsufficientDataError
+        Empty set, non-positive mean stress, zero deviator.
+    MissingFieldError
+        No force vectors or no volume.
+    """
+    if len(contacts) == 0:
+        raise InsufficientDataError("analysis undefined: the contact set is empty")
+    split = stress_split(contacts, volume=volume)
+    inv = invariants(split.symmetric)
+    m = inv.principal_directions[:, 0]
+    an = anisotropies(contacts, method=method, direction=m)
+    return Analysis(
+        split=split,
+        invariants=inv,
+        anisotropies=an,
+        q_over_p=inv.q_over_p,
+        q_over_p_predicted=predicted_q_over_p(an, law="first-order"),
+        q_over_p_exact=predicted_q_over_p(an, law="exact"),
+    )

@@ -1,0 +1,365 @@
+"""Love-Weber stress, its normal/tangential split, invariants and friction angles.
+
+Sign convention: compression positive.  With the force ``f`` exerted by
+particle 1 on particle 2 and the branch vector ``l`` from 1 to 2, repulsive
+contacts give a positive mean stress.
+
+References
+----------
+Seed paper (F. Radjai, "Particle-scale origins of shear strength in granular
+media"), eq. (sig) and section 2.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from .contacts import ContactSet
+from .errors import InsufficientDataError
+
+__all__ = [
+    "love_weber_stress",
+    "stress_split",
+    "StressSplit",
+    "invariants",
+    "StressInvariants",
+    "principal",
+    "friction_angle",
+    "mohr_coulomb_fit",
+    "MohrCoulombFit",
+]
+
+
+def _volume(contacts: ContactSet, volume: float | None, what: str) -> float:
+    if volume is None:
+        return contacts.require_volume(what)
+    v = float(volume)
+    if not np.isfinite(v) or v <= 0:
+        raise ValueError(f"volume must be finite and positive, got {volume!r}")
+    return v
+
+
+def love_weber_stress(contacts: ContactSet, *, volume: float | None = None) -> np.ndarray:
+    r"""Love-Weber stress tensor of a contact set.
+
+    .. math:: \sigma_{\alpha\beta} = \frac{1}{V} \sum_c \ell^c_\alpha f^c_\beta
+
+    (seed eq. sig, :math:`\sigma = n_b \langle \ell \otimes f \rangle` with
+    :math:`n_b = N_c / V`).  The first index is the branch-vector index.
+    The tensor is not symmetrised: its antisymmetric part measures the
+    imbalance of torques (see :func:`stress_split`).
+
+    Parameters
+    ----------
+    contacts : ContactSet
+    volume : float, optional
+        Control volume; defaults to ``contacts.volume``.
+
+    Returns
+    -------
+    ndarray, shape (d, d)
+        Units: force / length^(d-1).  Zero for an empty contact set.
+    """
+    f = contacts.require_force("the Love-Weber stress")
+    v = _volume(contacts, volume, "the Love-Weber stress")
+    return (contacts.branch.T @ f) / v
+
+
+@dataclasses.dataclass(frozen=True)
+class StressSplit:
+    """Parts of the Love-Weber stress (see :func:`stress_split`).
+
+    Attributes
+    ----------
+    total : ndarray (d, d)
+        ``sigma = (1/V) sum l (x) f``.
+    normal, tangential : ndarray (d, d)
+        ``sigma^n = (1/V) sum f_n l (x) n`` and ``sigma^t = (1/V) sum l (x) f_t``;
+        ``total = normal + tangential``.
+    symmetric, antisymmetric : ndarray (d, d)
+        Parts of ``total``; the antisymmetric part vanishes for a packing in
+        rotational equilibrium (a balance check).
+    q_n, q_t : float
+        Deviators of the normal and tangential parts projected on the
+        principal frame of the total (symmetric) stress, so that
+        ``q = q_n + q_t`` exactly (2D: ``(s_11 - s_22)/2``; 3D:
+        ``(s_11 - s_33)/3`` with 1, 3 the major and minor directions).
+    q : float
+        Deviator of the total stress (same definition).
+    """
+
+    total: np.ndarray
+    normal: np.ndarray
+    tangential: np.ndarray
+    symmetric: np.ndarray
+    antisymmetric: np.ndarray
+    q: float
+    q_n: float
+    q_t: float
+
+    @property
+    def q_t_over_q(self) -> float:
+        """Tangential share of the deviator, ``q_t / q`` (seed section 2)."""
+        if self.q == 0:
+            raise InsufficientDataError("q_t/q undefined: the deviatoric stress q is zero")
+        return self.q_t / self.q
+
+    @property
+    def balance(self) -> float:
+        """``|antisym| / |sym|`` (Frobenius norms): 0 in rotational equilibrium."""
+        s = np.linalg.norm(self.symmetric)
+        if s == 0:
+            raise InsufficientDataError("balance undefined: the stress is zero")
+        return float(np.linalg.norm(self.antisymmetric) / s)
+
+
+def _deviator_along(sigma: np.ndarray, vecs: np.ndarray) -> float:
+    """(m1.s.m1 - m_last.s.m_last)/2 in 2D, /3 in 3D, with vecs columns m1..md."""
+    d = sigma.shape[0]
+    m1, md = vecs[:, 0], vecs[:, -1]
+    return float((m1 @ sigma @ m1 - md @ sigma @ md) / (2 if d == 2 else 3))
+
+
+def stress_split(contacts: ContactSet, *, volume: float | None = None) -> StressSplit:
+    r"""Normal/tangential and symmetric/antisymmetric parts of the stress.
+
+    .. math::
+        \sigma^n = \frac{1}{V}\sum_c f_n^c\, \ell^c \otimes n^c, \qquad
+        \sigma^t = \frac{1}{V}\sum_c \ell^c \otimes f_t^c, \qquad
+        \sigma = \sigma^n + \sigma^t
+
+    (seed section 2: ``f`` replaced by ``(f.n) n`` and ``(f.t) t``).  The
+    deviators ``q_n``, ``q_t`` are measured in the principal frame of the
+    symmetric total stress, which makes them additive.
+
+    Returns
+    -------
+    StressSplit
+    """
+    f = contacts.require_force("the stress split")
+    v = _volume(contacts, volume, "the stress split")
+    total = (contacts.branch.T @ f) / v
+    normal = (contacts.branch.T @ (contacts.normal * contacts.f_n[:, None])) / v
+    tangential = total - normal
+    sym = 0.5 * (total + total.T)
+    _, vecs = _eigh_desc(sym)
+    return StressSplit(
+        total=total,
+        normal=normal,
+        tangential=tangential,
+        symmetric=sym,
+        antisymmetric=0.5 * (total - total.T),
+        q=_deviator_along(sym, vecs),
+        q_n=_deviator_along(0.5 * (normal + normal.T), vecs),
+        q_t=_deviator_along(0.5 * (tangential + tangential.T), vecs),
+    )
+
+
+def _eigh_desc(sym: np.ndarray):
+    w, v = np.linalg.eigh(sym)
+    return w[::-1], v[:, ::-1]
+
+
+def principal(sigma: np.ndarray):
+    """Principal values (descending) and directions of the symmetric part.
+
+    Returns
+    -------
+    values : ndarray (d,)
+        ``sigma_1 >= ... >= sigma_d`` (compression positive, so sigma_1 is
+        the major compressive stress).
+    vectors : ndarray (d, d)
+        Column ``k`` is the unit direction of ``values[k]``.
+    """
+    s = np.asarray(sigma, dtype=float)
+    if s.ndim != 2 or s.shape[0] != s.shape[1] or s.shape[0] not in (2, 3):
+        raise ValueError(f"sigma must be a 2x2 or 3x3 tensor, got shape {s.shape}")
+    return _eigh_desc(0.5 * (s + s.T))
+
+
+@dataclasses.dataclass(frozen=True)
+class StressInvariants:
+    """Invariants of a stress tensor with the seed's definitions.
+
+    Attributes
+    ----------
+    dim : int
+    principal_values : ndarray (d,)
+        Descending, compression positive.
+    principal_directions : ndarray (d, d)
+        Columns, matching ``principal_values``.
+    p : float
+        Mean stress, ``tr(sigma)/d``.
+    q : float
+        Seed deviator: 2D ``(s1 - s2)/2``; 3D ``(s1 - s3)/3``.
+    deviator_triaxial : float or None
+        3D only: the soil-mechanics deviator ``s1 - s3`` (= 3 q).
+    q_von_mises : float or None
+        3D only: ``sqrt(3/2 s:s)`` with ``s`` the deviatoric tensor.
+    theta_sigma : float or None
+        2D only: angle of the major principal direction in ``[0, pi)``.
+    """
+
+    dim: int
+    principal_values: np.ndarray
+    principal_directions: np.ndarray
+    p: float
+    q: float
+    deviator_triaxial: float | None
+    q_von_mises: float | None
+    theta_sigma: float | None
+
+    @property
+    def q_over_p(self) -> float:
+        """Normalised deviator ``q/p``; raises if ``p <= 0``."""
+        if not self.p > 0:
+            raise InsufficientDataError(f"q/p undefined: mean stress p = {self.p!r} is not positive")
+        return self.q / self.p
+
+    @property
+    def sin_phi(self) -> float:
+        """``sin(phi)``: 2D ``q/p``; 3D ``3q/(2p + q)`` (seed section 1)."""
+        qp = self.q_over_p
+        return qp if self.dim == 2 else 3 * qp / (2 + qp)
+
+    @property
+    def phi(self) -> float:
+        """Internal friction angle in radians (seed section 1)."""
+        return float(np.arcsin(self.sin_phi))
+
+    @property
+    def mu(self) -> float:
+        """Friction coefficient ``tan(phi)``."""
+        return float(np.tan(self.phi))
+
+
+def invariants(sigma: np.ndarray) -> StressInvariants:
+    r"""Stress invariants with the seed's definitions.
+
+    2D: :math:`p = (\sigma_1+\sigma_2)/2`, :math:`q = (\sigma_1-\sigma_2)/2`.
+    3D: :math:`p = (\sigma_1+\sigma_2+\sigma_3)/3`, :math:`q = (\sigma_1-\sigma_3)/3`
+    (the seed's axisymmetric definition; the usual triaxial deviator
+    :math:`\sigma_1-\sigma_3` is ``deviator_triaxial``).  Computed on the
+    symmetric part of ``sigma``.
+
+    Parameters
+    ----------
+    sigma : ndarray (d, d)
+
+    Returns
+    -------
+    StressInvariants
+    """
+    vals, vecs = principal(sigma)
+    d = vals.shape[0]
+    p = float(vals.mean())
+    if d == 2:
+        q = float((vals[0] - vals[1]) / 2)
+        m = vecs[:, 0]
+        theta = float(np.mod(np.arctan2(m[1], m[0]), np.pi))
+        return StressInvariants(2, vals, vecs, p, q, None, None, theta)
+    s = 0.5 * (sigma + np.transpose(sigma)) - p * np.eye(3)
+    return StressInvariants(
+        3, vals, vecs, p, float((vals[0] - vals[2]) / 3), float(vals[0] - vals[2]),
+        float(np.sqrt(1.5 * np.sum(s * s))), None,
+    )
+
+
+def friction_angle(q_over_p: float, *, dim: int) -> float:
+    """Friction angle (radians) from ``q/p``: 2D ``asin(q/p)``; 3D ``asin(3(q/p)/(2 + q/p))``."""
+    qp = float(q_over_p)
+    s = qp if dim == 2 else 3 * qp / (2 + qp)
+    if not -1 <= s <= 1:
+        raise InsufficientDataError(f"no friction angle: sin(phi) = {s:g} is outside [-1, 1]")
+    return float(np.arcsin(s))
+
+
+@dataclasses.dataclass(frozen=True)
+class MohrCoulombFit:
+    """Result of :func:`mohr_coulomb_fit`.
+
+    Attributes
+    ----------
+    c : float
+        Cohesion (stress units).
+    phi : float
+        Friction angle, radians.
+    c_stderr, phi_stderr : float
+        Standard errors from the regression (delta method); ``inf`` with two states.
+    residual : float
+        RMS residual of ``t`` in stress units.
+    n_states : int
+    """
+
+    c: float
+    phi: float
+    c_stderr: float
+    phi_stderr: float
+    residual: float
+    n_states: int
+
+    @property
+    def mu(self) -> float:
+        """``tan(phi)``."""
+        return float(np.tan(self.phi))
+
+
+def mohr_coulomb_fit(states) -> MohrCoulombFit:
+    r"""Fit cohesion ``c`` and friction angle ``phi`` to several stress states.
+
+    The Mohr-Coulomb criterion :math:`\tau_c = c + \sigma\tan\varphi` (seed
+    eq. tau) is, in principal stresses (compression positive),
+
+    .. math:: t = c\cos\varphi + s \sin\varphi, \qquad
+              t = (\sigma_1-\sigma_d)/2,\; s = (\sigma_1+\sigma_d)/2 ,
+
+    fitted by least squares of ``t`` on ``s``.
+
+    Parameters
+    ----------
+    states : sequence of (d, d) stress tensors, or array (K, 2) of (sigma_1, sigma_d)
+
+    Returns
+    -------
+    MohrCoulombFit
+        Standard errors need at least three states; with two they are
+        reported as ``inf``.
+    """
+    arr = np.asarray(states, dtype=float)
+    if arr.ndim == 3:
+        s1 = np.empty(len(arr))
+        s3 = np.empty(len(arr))
+        for k, sig in enumerate(arr):  # a handful of 2x2/3x3 tensors
+            vals, _ = principal(sig)
+            s1[k], s3[k] = vals[0], vals[-1]
+    elif arr.ndim == 2 and arr.shape[1] == 2:
+        s1, s3 = np.maximum(arr[:, 0], arr[:, 1]), np.minimum(arr[:, 0], arr[:, 1])
+    else:
+        raise ValueError(f"states: expected (K, d, d) tensors or (K, 2) principal pairs, got shape {arr.shape}")
+    k = len(s1)
+    if k < 2:
+        raise InsufficientDataError(f"Mohr-Coulomb fit needs at least 2 states, got {k}")
+    t, s = (s1 - s3) / 2, (s1 + s3) / 2
+    if np.ptp(s) == 0:
+        raise InsufficientDataError("Mohr-Coulomb fit needs states at different mean stresses")
+    A = np.column_stack([np.ones(k), s])
+    coef, *_ = np.linalg.lstsq(A, t, rcond=None)
+    intercept, slope = coef
+    if not -1 < slope < 1:
+        raise InsufficientDataError(f"Mohr-Coulomb fit: slope sin(phi) = {slope:g} is outside (-1, 1)")
+    resid = t - A @ coef
+    phi = float(np.arcsin(slope))
+    c = float(intercept / np.cos(phi))
+    if k > 2:
+        s2 = resid @ resid / (k - 2)
+        cov = s2 * np.linalg.inv(A.T @ A)
+        # delta method: c = b / sqrt(1 - m^2), phi = asin(m)
+        root = np.sqrt(1 - slope**2)
+        grad_c = np.array([1 / root, intercept * slope / root**3])
+        se_c = float(np.sqrt(grad_c @ cov @ grad_c))
+        se_phi = float(np.sqrt(cov[1, 1]) / root)
+    else:
+        se_c = se_phi = float("inf")
+    return MohrCoulombFit(c, phi, se_c, se_phi, float(np.sqrt(np.mean(resid**2))), k)
