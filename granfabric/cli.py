@@ -1,0 +1,110 @@
+"""The ``granfabric`` command.
+
+One subcommand per task, each a pair of ``add_arguments(parser)`` and
+``run(args)``.  Bad input gives exit code 2 and a one-line message on
+stderr (``--traceback`` shows the Python traceback instead).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from .errors import GranfabricError
+
+__all__ = ["main"]
+
+EPILOG_ANALYZE = """example:
+  granfabric analyze reference_data/synthetic/contacts_2d.csv
+  granfabric analyze contacts.csv --dim 3 --volume 8.0 --json
+"""
+
+
+class _Analyze:
+    help = "stress, anisotropies and the stress-force-fabric law of one contact table"
+
+    @staticmethod
+    def add_arguments(p: argparse.ArgumentParser) -> None:
+        p.add_argument("file", help="contact file (neutral granfabric CSV, or a simulator format)")
+        p.add_argument("--format", help="file format (default: detected)")
+        p.add_argument("--dim", type=int, choices=(2, 3), help="dimension (checked against the file)")
+        p.add_argument("--volume", type=float, help="control volume (area in 2D), if the file lacks it")
+        p.add_argument(
+            "--method", choices=("exact", "linear"), default="exact",
+            help="inversion of the anisotropy moments (default: exact)",
+        )
+        p.add_argument("--json", action="store_true", help="print JSON with stable keys")
+
+    @staticmethod
+    def run(args) -> int:
+        from .analysis import analyze
+        from .io import read
+
+        opts = {k: v for k, v in (("dim", args.dim), ("volume", args.volume)) if v is not None}
+        frame = read(args.file, args.format, **opts)
+        contacts = frame.contacts
+        if contacts.volume is None and frame.volume is not None:
+            contacts = contacts.with_volume(frame.volume)
+        res = analyze(contacts, method=args.method).to_dict()
+        if args.json:
+            print(json.dumps(res, indent=2, sort_keys=False))
+        else:
+            print(_table(res))
+        return 0
+
+
+def _fmt(v) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    return str(v)
+
+
+def _table(d: dict) -> str:
+    labels = {
+        "theta_sigma": "theta_sigma (rad)", "theta_b": "theta_b (rad)", "theta_n": "theta_n (rad)",
+        "theta_t": "theta_t (rad)", "theta_l": "theta_l (rad)", "phi_deg": "phi (deg)",
+    }
+    rows = [(labels.get(k, k), _fmt(v)) for k, v in d.items()]
+    w = max(len(k) for k, _ in rows)
+    return "\n".join(f"{k:<{w}}  {v}" for k, v in rows)
+
+
+COMMANDS = {"analyze": (_Analyze, EPILOG_ANALYZE)}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="granfabric",
+        description="Particle-scale origins of shear strength: stress, fabric and force anisotropies of contact data.",
+    )
+    parser.add_argument("--traceback", action="store_true", help="show the full traceback on errors")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name, (cmd, epilog) in COMMANDS.items():
+        p = sub.add_parser(name, help=cmd.help, description=cmd.help, epilog=epilog,
+                           formatter_class=argparse.RawDescriptionHelpFormatter)
+        cmd.add_arguments(p)
+        p.set_defaults(_run=cmd.run)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help()
+        return 2
+    try:
+        return args._run(args)
+    except (GranfabricError, OSError) as exc:
+        if args.traceback:
+            raise
+        msg = str(exc).replace("\n", " ")
+        print(f"granfabric: error: {msg}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
