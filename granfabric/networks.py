@@ -802,3 +802,623 @@ def weak_strong(
         mean_normal_force=fmean,
         mean_over=mean_over,
     )
+
+
+# --------------------------------------------------------------------------
+# force distributions
+# --------------------------------------------------------------------------
+@dataclasses.dataclass(frozen=True)
+class ForcePDF:
+    r"""Histogram density, fits and moments of a force distribution (see :func:`force_pdf`).
+
+    Attributes
+    ----------
+    component : str
+        ``"normal"`` (``f_n``) or ``"tangential"`` (``|f_t|``).
+    scale : str
+        ``"linear"`` or ``"log"`` binning.
+    edges, centres : ndarray
+        Bin edges (B+1,) and centres (B,) (geometric centres for log bins).
+    counts : ndarray of int
+    density : ndarray
+        ``counts / (N width)`` with N *all* contacts, so the density
+        integrates to the fraction of contacts inside the bins (1 for linear
+        bins; ``1 - n_excluded/N`` for log bins).
+    n_contacts, n_excluded : int
+        Contacts given, contacts outside log bins (``x <= 0``, e.g. zero-force
+        contacts), reported, never silently dropped.
+    norm : float
+        Normalising force (``<f_n>`` or ``<|f_t|>``, or 1 when ``normalise=False``).
+    moments : dict
+        ``mean, std, m2`` (``<x^2>``), ``m2_over_mean2`` (``<x^2>/<x>^2``),
+        ``skewness, excess_kurtosis, median, max, fraction_below_mean``
+        (seed: more than 58 % of the normal forces are below the mean).
+    weak_uniform_density : float
+        Maximum-likelihood uniform density on ``(0, 1)`` of the weak part
+        (``x < 1``): ``n(x < 1)/N``.
+    weak_exponent : float or None
+        Maximum-likelihood power law :math:`P \propto x^{\alpha}` on
+        ``(0, 1)``: :math:`\hat\alpha = -1 - n/\sum\ln x_i` (``0``: uniform).
+        None with fewer than 2 weak forces.
+    strong_decay : float or None
+        Maximum-likelihood exponential tail :math:`P \propto e^{-\beta x}` on
+        ``x >= 1``: :math:`\hat\beta = 1/\langle x - 1\rangle`.  None with
+        fewer than 2 strong forces or all at ``x = 1``.
+    """
+
+    component: str
+    scale: str
+    edges: np.ndarray
+    centres: np.ndarray
+    counts: np.ndarray
+    density: np.ndarray
+    n_contacts: int
+    n_excluded: int
+    norm: float
+    moments: dict
+    weak_uniform_density: float
+    weak_exponent: float | None
+    strong_decay: float | None
+
+    def to_dataframe(self):
+        """Bins as a pandas DataFrame: ``left, right, centre, count, density``; fits in ``attrs``."""
+        import pandas as pd
+
+        df = pd.DataFrame(
+            {"left": self.edges[:-1], "right": self.edges[1:], "centre": self.centres,
+             "count": self.counts, "density": self.density}
+        )
+        df.attrs.update(self.fits(), component=self.component, scale=self.scale, norm=self.norm,
+                        n_contacts=self.n_contacts, n_excluded=self.n_excluded)
+        return df
+
+    def fits(self) -> dict:
+        """Moments and fits as a flat dict (JSON-ready)."""
+        out = {f"{k}": v for k, v in self.moments.items()}
+        out.update(weak_uniform_density=self.weak_uniform_density, weak_exponent=self.weak_exponent,
+                   strong_decay=self.strong_decay)
+        return out
+
+    def to_dict(self) -> dict:
+        """JSON-ready dict with the bins and the fits."""
+        out = {"component": self.component, "scale": self.scale, "norm": self.norm,
+               "n_contacts": self.n_contacts, "n_excluded": self.n_excluded,
+               "edges": self.edges.tolist(), "centres": self.centres.tolist(),
+               "counts": self.counts.tolist(), "density": self.density.tolist()}
+        out.update(self.fits())
+        return out
+
+
+def force_pdf(
+    contacts,
+    *,
+    component: str = "normal",
+    scale: str = "linear",
+    bins: int = 50,
+    normalise: bool = True,
+    range: tuple | None = None,
+    mean_over: str = "all",
+) -> ForcePDF:
+    r"""Probability density of normal (or tangential) forces, with fits and moments.
+
+    ``x = f_n/<f_n>`` (``component="normal"``) or ``x = |f_t|/<|f_t|>``
+    (``"tangential"``; 2D: the signed ``f_t`` taken in absolute value).
+
+    Binning: ``scale="linear"``: ``bins`` equal bins over ``range`` (default
+    ``[min(x, 0), max(x)]``); ``scale="log"``: ``bins`` geometric bins over
+    ``range`` (default ``[min(x > 0), max(x)]``), the natural choice for the
+    weak (power-law) part; contacts with ``x <= 0`` cannot be placed on a log
+    axis and are counted in ``n_excluded``.  ``density = counts/(N width)``.
+
+    Fits (maximum likelihood on the raw values, independent of binning;
+    seed section 6: a nearly uniform or power-law weak part below the mean,
+    an exponential decay above it):
+
+    .. math:: \hat\alpha = -1 - \frac{n_w}{\sum_{0<x_i<1}\ln x_i}, \qquad
+              \hat\beta = \frac{1}{\langle x-1\rangle_{x\ge1}}
+
+    Parameters
+    ----------
+    contacts : ContactSet or Frame
+    component : {"normal", "tangential"}
+    scale : {"linear", "log"}
+    bins : int
+    normalise : bool
+        Divide by the mean (``mean_over`` for the normal force); the fits
+        assume normalised values.
+    range : (float, float), optional
+    mean_over : {"all", "force-bearing"}
+
+    Raises
+    ------
+    InsufficientDataError
+        Empty set, non-positive mean, or no value to bin.
+    MissingFieldError
+        ``component="tangential"`` without tangential forces.
+    """
+    c = _contacts_of(contacts, "force_pdf")
+    if component not in ("normal", "tangential"):
+        raise ValueError(f"component must be 'normal' or 'tangential', got {component!r}")
+    if scale not in ("linear", "log"):
+        raise ValueError(f"scale must be 'linear' or 'log', got {scale!r}")
+    if int(bins) < 1:
+        raise ValueError(f"bins must be a positive integer, got {bins!r}")
+    bins = int(bins)
+    if len(c) == 0:
+        raise InsufficientDataError("force PDF undefined: the contact set is empty")
+    if component == "normal":
+        x = c.f_n
+        norm = mean_normal_force(c, mean_over=mean_over) if normalise else 1.0
+    else:
+        x = np.abs(c.f_t)
+        norm = float(x.mean()) if normalise else 1.0
+        if not norm > 0:
+            raise InsufficientDataError("tangential force PDF undefined: every tangential force is zero")
+    x = x / norm
+    N = x.size
+    if scale == "linear":
+        lo, hi = (min(float(x.min()), 0.0), float(x.max())) if range is None else map(float, range)
+        if not hi > lo:
+            raise InsufficientDataError(f"force PDF undefined: empty range [{lo:g}, {hi:g}] (all forces equal zero?)")
+        edges = np.linspace(lo, hi, bins + 1)
+        centres = 0.5 * (edges[1:] + edges[:-1])
+        inside = (x >= lo) & (x <= hi)
+    else:
+        pos = x > 0
+        if not pos.any():
+            raise InsufficientDataError("log-binned force PDF undefined: no positive force")
+        lo, hi = (float(x[pos].min()), float(x[pos].max())) if range is None else map(float, range)
+        if not (lo > 0 and hi > lo):
+            if range is None and hi == lo:
+                hi = lo * (1 + 1e-9)
+            else:
+                raise ValueError(f"log bins need 0 < low < high, got range ({lo:g}, {hi:g})")
+        edges = np.geomspace(lo, hi, bins + 1)
+        centres = np.sqrt(edges[1:] * edges[:-1])
+        inside = pos & (x >= lo) & (x <= hi)
+    xi_ = x[inside]
+    idx = np.clip(np.searchsorted(edges, xi_, side="right") - 1, 0, bins - 1)
+    counts = np.bincount(idx, minlength=bins).astype(np.int64)
+    density = counts / (N * np.diff(edges))
+    mean = float(x.mean())
+    std = float(x.std())
+    m2 = float(np.mean(x * x))
+    if std > 0:
+        z = (x - mean) / std
+        skew, kurt = float(np.mean(z**3)), float(np.mean(z**4) - 3)
+    else:
+        skew = kurt = 0.0
+    moments = {
+        "mean": mean, "std": std, "m2": m2,
+        "m2_over_mean2": m2 / mean**2 if mean != 0 else None,
+        "skewness": skew, "excess_kurtosis": kurt, "median": float(np.median(x)), "max": float(x.max()),
+        "fraction_below_mean": float(np.mean(x < mean)),
+    }
+    weak = x[(x > 0) & (x < 1)]
+    slog = float(np.log(weak).sum()) if weak.size else 0.0
+    alpha = -1.0 - weak.size / slog if weak.size >= 2 and slog < 0 else None
+    strong = x[x >= 1]
+    excess = float((strong - 1).mean()) if strong.size else 0.0
+    beta = 1.0 / excess if strong.size >= 2 and excess > 0 else None
+    return ForcePDF(
+        component, scale, edges, centres, counts, density, N, int(N - inside.sum()), float(norm), moments,
+        float(np.sum((x >= 0) & (x < 1)) / N), alpha, beta,
+    )
+
+
+# --------------------------------------------------------------------------
+# friction mobilisation
+# --------------------------------------------------------------------------
+@dataclasses.dataclass(frozen=True)
+class Sliding:
+    r"""Sliding contacts and friction mobilisation (see :func:`sliding`).
+
+    Attributes
+    ----------
+    mu_s, tol : float
+        Friction coefficient and relative tolerance used.
+    mask : ndarray of bool (N,)
+        Sliding contacts: ``f_n > 0`` and ``|f_t| >= (1 - tol) mu_s f_n``.
+    n_sliding, n_force_bearing, n_zero_force : int
+        ``n_zero_force`` counts contacts with ``f_n <= 0``: they carry no
+        normal force, cannot be said to slide and have no mobilisation.
+    fraction : float
+        ``n_sliding / N`` (all contacts).
+    fraction_of_force_bearing : float
+        ``n_sliding / n_force_bearing``.
+    weak_share : float or None
+        Share of the sliding contacts that are weak (``f_n < xi <f_n>``); the
+        seed: nearly all sliding contacts are in the weak network.  None
+        when no contact slides.
+    weak_sliding_fraction, strong_sliding_fraction : float
+        Sliding fraction inside each network (0 for an empty network).
+    mobilisation : ndarray (n_force_bearing,)
+        :math:`|f_t|/(\mu_s f_n)` of the force-bearing contacts (may exceed 1
+        slightly in solver output).
+    mobilisation_edges, mobilisation_density : ndarray
+        Histogram of the mobilisation on ``[0, max(1, max)]``, density over
+        the force-bearing contacts.
+    mean_mobilisation : float or None
+    """
+
+    mu_s: float
+    tol: float
+    xi: float
+    mask: np.ndarray
+    n_sliding: int
+    n_force_bearing: int
+    n_zero_force: int
+    fraction: float
+    fraction_of_force_bearing: float
+    weak_share: float | None
+    weak_sliding_fraction: float
+    strong_sliding_fraction: float
+    mobilisation: np.ndarray
+    mobilisation_edges: np.ndarray
+    mobilisation_density: np.ndarray
+    mean_mobilisation: float | None
+
+    def to_dict(self) -> dict:
+        return {
+            "mu_s": self.mu_s, "sliding_tol": self.tol, "n_sliding": self.n_sliding,
+            "n_force_bearing": self.n_force_bearing, "n_zero_force": self.n_zero_force,
+            "sliding_fraction": self.fraction, "sliding_fraction_of_force_bearing": self.fraction_of_force_bearing,
+            "sliding_weak_share": self.weak_share, "weak_sliding_fraction": self.weak_sliding_fraction,
+            "strong_sliding_fraction": self.strong_sliding_fraction, "mean_mobilisation": self.mean_mobilisation,
+        }
+
+
+def _mu_s(obj, mu_s):
+    if mu_s is None:
+        meta = obj.metadata if isinstance(obj, Frame) else {}
+        if "mu_s" not in meta:
+            raise MissingFieldError(
+                "mu_s", "the sliding criterion |f_t| >= mu_s f_n",
+                "pass mu_s= or give a Frame whose metadata holds 'mu_s'",
+            )
+        mu_s = meta["mu_s"]
+    mu = float(mu_s)
+    if not (np.isfinite(mu) and mu >= 0):
+        raise ValueError(f"mu_s must be finite and non-negative, got {mu_s!r}")
+    if mu == 0:
+        raise InsufficientDataError(
+            "sliding undefined for frictionless contacts (mu_s = 0): every force-bearing contact is at the Coulomb limit"
+        )
+    return mu
+
+
+def sliding(
+    contacts,
+    *,
+    mu_s: float | None = None,
+    tol: float = 1e-6,
+    xi: float = 1.0,
+    bins: int = 20,
+    mean_over: str = "all",
+) -> Sliding:
+    r"""Sliding contacts, their place in the weak network, and friction mobilisation.
+
+    A contact slides when it is at the Coulomb limit within ``tol``:
+
+    .. math:: f_n > 0 \quad\text{and}\quad |f_t| \ge (1 - \mathrm{tol})\,\mu_s f_n
+
+    and its mobilisation is :math:`|f_t|/(\mu_s f_n)` (seed section 6:
+    sliding contacts are concentrated in the weak network; the tangential
+    share of the deviator, :math:`q_t(\xi)/q`, is in :func:`xi_curve`).
+
+    Parameters
+    ----------
+    contacts : ContactSet or Frame
+        Needs full force vectors.
+    mu_s : float, optional
+        Interparticle friction coefficient; default ``frame.metadata['mu_s']``.
+    tol : float
+        Relative tolerance on the Coulomb limit.
+    xi : float
+        Weak/strong threshold in units of ``<f_n>``.
+    bins : int
+        Bins of the mobilisation histogram.
+
+    Raises
+    ------
+    MissingFieldError
+        No ``mu_s`` anywhere, or no tangential forces.
+    InsufficientDataError
+        Empty set, ``mu_s = 0``, or no force-bearing contact.
+    """
+    c = _contacts_of(contacts, "sliding")
+    mu = _mu_s(contacts, mu_s)
+    if not (np.isfinite(tol) and 0 <= tol < 1):
+        raise ValueError(f"tol must be in [0, 1), got {tol!r}")
+    if len(c) == 0:
+        raise InsufficientDataError("sliding fraction undefined: the contact set is empty")
+    ft = np.abs(c.f_t)
+    fn = c.f_n
+    bearing = fn > 0
+    nb = int(bearing.sum())
+    if nb == 0:
+        raise InsufficientDataError("sliding undefined: no contact carries a positive normal force")
+    mask = bearing & (ft >= (1 - tol) * mu * fn)
+    mask.setflags(write=False)
+    weak = fn < float(xi) * mean_normal_force(c, mean_over=mean_over)
+    ns = int(mask.sum())
+    mob = ft[bearing] / (mu * fn[bearing])
+    mob.setflags(write=False)
+    top = max(1.0, float(mob.max()))
+    edges = np.linspace(0.0, top, int(bins) + 1)
+    idx = np.clip(np.searchsorted(edges, mob, side="right") - 1, 0, int(bins) - 1)
+    dens = np.bincount(idx, minlength=int(bins)) / (nb * np.diff(edges))
+    nw, nst = int(weak.sum()), int((~weak).sum())
+    return Sliding(
+        mu, float(tol), float(xi), mask, ns, nb, len(c) - nb, ns / len(c), ns / nb,
+        (int((mask & weak).sum()) / ns) if ns else None,
+        int((mask & weak).sum()) / nw if nw else 0.0,
+        int((mask & ~weak).sum()) / nst if nst else 0.0,
+        mob, edges, dens, float(mob.mean()),
+    )
+
+
+# --------------------------------------------------------------------------
+# coordination and rattlers
+# --------------------------------------------------------------------------
+@dataclasses.dataclass(frozen=True)
+class Coordination:
+    r"""Coordination numbers, rattlers and connectivity (see :func:`coordination`).
+
+    Attributes
+    ----------
+    n_particles : int
+        Particles counted: all of ``particles`` when given, else those seen
+        in the contact ids.
+    particles_known : bool
+        False without particle data: particles touching nothing are then
+        invisible (``unseen`` says so) and ``z`` is over the seen ones only.
+    unseen : str or None
+        What could not be seen (None with particle data).
+    n_isolated : int
+        Particles (from ``particles``) with no contact at all; rattlers.
+    n_contacts, n_force_bearing, n_zero_force : int
+        Contacts, contacts with ``|f_n| > force_tol``, and the rest
+        (zero-force contacts: counted in ``z_geometric``, not in the
+        force network).
+    z_geometric : float
+        ``2 N_c / N_p`` with every contact and every particle.
+    z : float
+        ``2 N_c^f / N_p`` with the force-bearing contacts and every particle.
+    z_nonrattler : float
+        ``2 N_c^* / N_p^*`` on the backbone left after iterative rattler
+        removal (``z*``; 0 when nothing is left, see ``n_backbone``).
+    min_contacts : int
+        Rattler threshold used: particles with fewer force-bearing contacts
+        than this are removed, repeatedly, until none is left.
+    iterations : int
+        Removal rounds.
+    rattler_ids, backbone_ids : ndarray of int
+    n_rattlers, n_backbone, n_backbone_contacts : int
+    rattler_fraction : float
+        ``x_0 = n_rattlers / n_particles``.
+    degree_ids, degree : ndarray of int
+        Force-bearing contacts per particle (``degree_ids`` sorted).
+    k, pk : ndarray
+        Connectivity distribution ``P(k)`` over all counted particles.
+    k_backbone, pk_backbone : ndarray
+        ``P(k)`` over the backbone (degrees inside the backbone).
+    n_clusters : int
+        Connected components of the backbone.
+    """
+
+    n_particles: int
+    particles_known: bool
+    unseen: str | None
+    n_isolated: int
+    n_contacts: int
+    n_force_bearing: int
+    n_zero_force: int
+    z_geometric: float
+    z: float
+    z_nonrattler: float
+    min_contacts: int
+    force_tol: float
+    iterations: int
+    rattler_ids: np.ndarray
+    backbone_ids: np.ndarray
+    n_rattlers: int
+    n_backbone: int
+    n_backbone_contacts: int
+    rattler_fraction: float
+    degree_ids: np.ndarray
+    degree: np.ndarray
+    k: np.ndarray
+    pk: np.ndarray
+    k_backbone: np.ndarray
+    pk_backbone: np.ndarray
+    n_clusters: int
+
+    def to_dict(self) -> dict:
+        return {
+            "n_particles": self.n_particles, "particles_known": self.particles_known, "unseen": self.unseen,
+            "n_isolated": self.n_isolated, "n_zero_force": self.n_zero_force, "z_geometric": self.z_geometric,
+            "z": self.z, "z_nonrattler": self.z_nonrattler, "rattler_fraction": self.rattler_fraction,
+            "n_rattlers": self.n_rattlers, "rattler_min_contacts": self.min_contacts,
+            "rattler_iterations": self.iterations, "n_clusters": self.n_clusters,
+            "pk": {int(k): float(p) for k, p in zip(self.k, self.pk)},
+        }
+
+
+def _pk(deg: np.ndarray):
+    if deg.size == 0:
+        return np.zeros(0, np.int64), np.zeros(0)
+    cnt = np.bincount(deg)
+    k = np.flatnonzero(cnt)
+    return k, cnt[k] / deg.size
+
+
+def remove_rattlers(i1: np.ndarray, i2: np.ndarray, n_nodes: int, min_contacts: int):
+    """Iterative rattler removal on a multigraph (the k-core of the contact graph).
+
+    Parameters
+    ----------
+    i1, i2 : ndarray of int, shape (M,)
+        Node indices (``0 <= i < n_nodes``) of the force-bearing contacts.
+    n_nodes : int
+    min_contacts : int
+        Nodes with fewer incident contacts are removed; repeated until every
+        remaining node has at least ``min_contacts`` contacts among the
+        remaining ones.
+
+    Returns
+    -------
+    alive : ndarray of bool (n_nodes,)
+    degree : ndarray of int (n_nodes,)
+        Degree inside the remaining graph (meaningless for removed nodes).
+    iterations : int
+
+    Notes
+    -----
+    Sparse adjacency (``scipy.sparse`` CSR); each round removes the current
+    under-connected nodes and decrements their neighbours' degrees from the
+    removed rows only, so the total work is ``O(M + n_nodes)`` plus one
+    vector operation per round.  The result (the ``min_contacts``-core) is
+    unique: independent of node order, and idempotent.
+    """
+    import scipy.sparse as sp
+
+    i1 = np.asarray(i1, np.int64)
+    i2 = np.asarray(i2, np.int64)
+    ones = np.ones(i1.size, np.int64)
+    A = sp.coo_matrix(
+        (np.concatenate([ones, ones]), (np.concatenate([i1, i2]), np.concatenate([i2, i1]))), shape=(n_nodes, n_nodes)
+    ).tocsr()
+    A.sum_duplicates()
+    deg = np.bincount(i1, minlength=n_nodes) + np.bincount(i2, minlength=n_nodes)
+    alive = np.ones(n_nodes, bool)
+    remove = np.flatnonzero(deg < min_contacts)
+    it = 0
+    while remove.size:
+        it += 1
+        alive[remove] = False
+        rows = A[remove]
+        nb = rows.indices
+        np.subtract.at(deg, nb, rows.data)
+        cand = np.unique(nb)
+        remove = cand[alive[cand] & (deg[cand] < min_contacts)]
+    return alive, deg, it
+
+
+def coordination(
+    contacts,
+    particles: Particles | None = None,
+    *,
+    min_contacts: int | None = None,
+    frictionless: bool = False,
+    force_tol: float = 0.0,
+) -> Coordination:
+    r"""Coordination number ``z = 2 N_c/N_p`` with iterative rattler removal.
+
+    Rattlers: particles with fewer than ``min_contacts`` force-bearing
+    contacts (``|f_n| > force_tol``) are removed, with their contacts, and
+    the rule is applied again until no such particle is left (default 2, the
+    rule of contact-dynamics studies of frictional disk packings; ``d + 1``
+    with ``frictionless=True``).  Then
+
+    .. math:: z = \frac{2 N_c^f}{N_p}, \qquad z^* = \frac{2 N_c^*}{N_p^*},
+              \qquad x_0 = 1 - \frac{N_p^*}{N_p}
+
+    (seed section 5 uses ``z`` of the force-bearing backbone).  Contacts
+    with ``|f_n| <= force_tol`` are counted apart (``n_zero_force``) and
+    enter ``z_geometric`` only.  A contact is one contact whatever the pair:
+    two contacts between the same two particles count twice.
+
+    Parameters
+    ----------
+    contacts : ContactSet or Frame
+        A Frame supplies ``particles`` when it has them.
+    particles : Particles, optional
+        Makes particles without any contact visible (they are rattlers).
+        Without it, only particles seen in the contact ids are counted and
+        the result says so (``unseen``).
+    min_contacts : int, optional
+    frictionless : bool
+        Default threshold ``d + 1`` instead of 2.
+    force_tol : float
+        Contacts with ``|f_n| <= force_tol`` carry no force.
+
+    Raises
+    ------
+    InsufficientDataError
+        No particle at all (empty contact set and no particle data).
+    ContactDataError
+        A contact joins a particle to itself, or names an id missing from
+        ``particles``.
+    """
+    c = _contacts_of(contacts, "coordination")
+    if particles is None and isinstance(contacts, Frame):
+        particles = contacts.particles
+    d = c.dim
+    kmin = int(min_contacts) if min_contacts is not None else (d + 1 if frictionless else 2)
+    if kmin < 0:
+        raise ValueError(f"min_contacts must be non-negative, got {min_contacts!r}")
+    if not (np.isfinite(force_tol) and force_tol >= 0):
+        raise ValueError(f"force_tol must be finite and non-negative, got {force_tol!r}")
+    id1, id2 = c.id1, c.id2
+    self_loop = id1 == id2
+    if self_loop.any():
+        i = int(np.flatnonzero(self_loop)[0])
+        raise ContactDataError(f"contact {i} joins particle {id1[i]} to itself", field="id2", index=i)
+    if particles is not None:
+        ids = np.sort(particles.ids)
+        known = True
+        unseen = None
+        for name, arr in (("id1", id1), ("id2", id2)):
+            pos = np.searchsorted(ids, arr)
+            ok = (pos < ids.size) & (ids[np.minimum(pos, max(ids.size - 1, 0))] == arr) if ids.size else np.zeros(arr.size, bool)
+            if not ok.all():
+                i = int(np.flatnonzero(~ok)[0])
+                raise ContactDataError(
+                    f"contact {i}: {name} = {arr[i]} is not among the {ids.size} particles given", field=name, index=i
+                )
+    else:
+        ids = np.unique(np.concatenate([id1, id2]))
+        known = False
+        unseen = "no particle data: particles without any contact are invisible, z is over particles seen in contacts"
+    P = int(ids.size)
+    if P == 0:
+        raise InsufficientDataError("coordination undefined: no particles (empty contact set and no particle data)")
+    i1 = np.searchsorted(ids, id1)
+    i2 = np.searchsorted(ids, id2)
+    bearing = np.abs(c.f_n) > force_tol
+    nf = int(bearing.sum())
+    alive, deg, it = remove_rattlers(i1[bearing], i2[bearing], P, kmin)
+    full_deg = np.bincount(i1[bearing], minlength=P) + np.bincount(i2[bearing], minlength=P)
+    b1, b2 = i1[bearing], i2[bearing]
+    bb = alive[b1] & alive[b2]
+    nbb = int(bb.sum())
+    nalive = int(alive.sum())
+    n_clusters = 0
+    if nalive:
+        import scipy.sparse as sp
+        from scipy.sparse.csgraph import connected_components
+
+        newidx = np.cumsum(alive) - 1
+        A = sp.coo_matrix((np.ones(nbb), (newidx[b1[bb]], newidx[b2[bb]])), shape=(nalive, nalive))
+        n_clusters = int(connected_components(A, directed=False)[0])
+    n_isolated = int(np.sum((np.bincount(i1, minlength=P) + np.bincount(i2, minlength=P)) == 0))
+    k, pk = _pk(full_deg)
+    kb, pkb = _pk(deg[alive])
+    ro = lambda a: _readonly_copy(a)  # noqa: E731
+    return Coordination(
+        n_particles=P, particles_known=known, unseen=unseen, n_isolated=n_isolated,
+        n_contacts=len(c), n_force_bearing=nf, n_zero_force=len(c) - nf,
+        z_geometric=2 * len(c) / P, z=2 * nf / P, z_nonrattler=(2 * nbb / nalive) if nalive else 0.0,
+        min_contacts=kmin, force_tol=float(force_tol), iterations=it,
+        rattler_ids=ro(ids[~alive]), backbone_ids=ro(ids[alive]), n_rattlers=P - nalive, n_backbone=nalive,
+        n_backbone_contacts=nbb, rattler_fraction=(P - nalive) / P,
+        degree_ids=ro(ids), degree=ro(full_deg), k=ro(k), pk=ro(pk), k_backbone=ro(kb), pk_backbone=ro(pkb),
+        n_clusters=n_clusters,
+    )
+
+
+def _readonly_copy(a):
+    a = np.array(a)
+    a.setflags(write=False)
+    return a
