@@ -26,6 +26,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from ._kernels import ContactMoments, contact_moments
 from .errors import ContactDataError, MissingFieldError
 
 __all__ = ["ContactSet", "Particles", "Cell", "Walls", "WallContacts", "Frame"]
@@ -85,7 +86,7 @@ def _id_array(value: Any, name: str, n: int, *, copy: bool, owner: str = "contac
         if arr.size and (arr != np.round(arr)).any():
             i = _first_bad(arr != np.round(arr))
             raise ContactDataError(
-                f"{name}: id {arr[i]!r} at {owner} {i} is not an integer", field=name, index=i
+                f"{name}: id {float(arr[i])!r} at {owner} {i} is not an integer", field=name, index=i
             )
     elif arr.dtype.kind not in "iu" and arr.size:
         raise ContactDataError(f"{name}: ids must be integers, got dtype {arr.dtype}", field=name)
@@ -195,7 +196,12 @@ class ContactSet:
         def vec(value, name):
             if n == 0 and np.asarray(value).size == 0:
                 value = np.zeros((0, d))
-            return _float_array(value, name, (n, d), copy=copy)
+            try:
+                return _float_array(value, name, (n, d), copy=copy)
+            except ContactDataError as exc:
+                if exc.index is None and name != "branch":
+                    raise ContactDataError(f"{exc} (N = {n}, d = {d} from branch)", field=name) from None
+                raise
 
         set_("branch", vec(branch, "branch"))
         set_("normal", vec(self.normal, "normal"))
@@ -326,6 +332,20 @@ class ContactSet:
         return _readonly(np.sqrt(_rowdot(ft, ft)))
 
     @cached_property
+    def moments(self) -> ContactMoments:
+        """Sums of the second-order moments over all contacts, in one pass.
+
+        Used by the stress and anisotropy functions; computing it also
+        caches :attr:`f_n` and :attr:`branch_length`.
+        """
+        n = len(self)
+        fn, ell = np.empty(n), np.empty(n)
+        m = contact_moments(self.branch, self.normal, self.force, self.normal_force, fn, ell)
+        self.__dict__.setdefault("f_n", _readonly(fn))
+        self.__dict__.setdefault("branch_length", _readonly(ell))
+        return m
+
+    @cached_property
     def branch_length(self) -> np.ndarray:
         """Branch-vector length ``|l|``, shape (N,)."""
         return _readonly(np.sqrt(_rowdot(self.branch, self.branch)))
@@ -439,8 +459,9 @@ class ContactSet:
         missing = [c for c in need if c not in cols]
         if missing:
             raise ContactDataError(
-                f"missing column(s) {', '.join(missing)}; a neutral contact table has "
-                f"{' '.join(need + ([] if has_f else []))} (force as f{ax} or fn)",
+                f"missing column(s) {', '.join(missing)}; a neutral {dim}D contact table has "
+                f"{' '.join(c for c in need if not c.startswith('f'))} and the force as "
+                f"{' '.join('f' + a for a in ax)} (or fn alone)",
                 field=missing[0],
             )
         pick = lambda p: df[[f"{p}{a}" for a in ax]].to_numpy(dtype=np.float64)  # noqa: E731

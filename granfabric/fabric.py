@@ -88,7 +88,7 @@ def fabric_tensor(contacts: ContactSet, *, order: int = 2) -> np.ndarray:
     _require_contacts(contacts, "fabric tensor")
     n = contacts.normal
     if order == 2:
-        return (n.T @ n) / len(n)
+        return contacts.moments.nn / len(n)
     if order == 4:
         d = contacts.dim
         nn = np.einsum("ci,cj->cij", n, n).reshape(len(n), d * d)
@@ -125,27 +125,22 @@ def force_tensors(contacts: ContactSet) -> ForceTensors:
         Empty set, or a non-positive total normal force.
     """
     _require_contacts(contacts, "force tensors")
-    n, fn, ell = contacts.normal, contacts.f_n, contacts.branch_length
-    sfn = float(fn.sum())
+    mom = contacts.moments
+    sfn, sl, n = mom.sum_fn, mom.sum_ell, mom.n
     if not sfn > 0:
         raise InsufficientDataError(
             f"force anisotropies undefined: the sum of normal forces is {sfn:g} (needs a positive mean normal force)"
         )
-    nfn = (n * fn[:, None]).T @ n
-    if contacts.force is not None:
-        nf = n.T @ contacts.force
-        chi_t = 0.5 * (nf + nf.T) - nfn
-        chi_t = chi_t / sfn
-    else:
-        chi_t = None
-    sl = float(ell.sum())
+    chi_t = None
+    if mom.nf is not None:
+        chi_t = (0.5 * (mom.nf + mom.nf.T) - mom.fn_nn) / sfn
     return ForceTensors(
-        fabric=(n.T @ n) / len(n),
-        normal=nfn / sfn,
+        fabric=mom.nn / n,
+        normal=mom.fn_nn / sfn,
         tangential=chi_t,
-        branch=((n * ell[:, None]).T @ n) / sl,
-        mean_normal_force=sfn / len(n),
-        mean_branch_length=sl / len(n),
+        branch=mom.ell_nn / sl,
+        mean_normal_force=sfn / n,
+        mean_branch_length=sl / n,
     )
 
 
@@ -156,10 +151,8 @@ def reference_direction(contacts: ContactSet) -> np.ndarray:
     matter).  With normal forces only, ``sum f_n l (x) n`` is used.
     """
     _require_contacts(contacts, "the principal stress direction")
-    if contacts.force is not None:
-        s = contacts.branch.T @ contacts.force
-    else:
-        s = contacts.branch.T @ (contacts.normal * contacts.f_n[:, None])
+    mom = contacts.moments
+    s = mom.lf if mom.lf is not None else mom.l_fn_n
     w, v = np.linalg.eigh(0.5 * (s + s.T))
     return v[:, -1]
 
@@ -439,9 +432,12 @@ def fourier_fit(contacts: ContactSet, *, bins: int = 36, order: int = 2) -> Four
     * ``<f_t>(theta)`` (no constant: moment balance) to the bin means,
       ``-<f> a_t sin 2(theta - theta_t)``.
 
-    Bin means are not weighted by P(theta), so ``a_n`` from the fit differs
-    from the tensor route at order ``a a_n``; the fitted forms are exact
-    where the data are exactly harmonic.
+    The design matrix includes the bin-averaging attenuation
+    ``sin(k w)/(k w)`` of the ``2k``-th harmonic (bin width ``w``), exact
+    for the density and first order in ``a`` for the force means.  Bin
+    means are not weighted by P(theta) within a bin, so ``a_n`` from the
+    fit differs from the tensor route at order ``a a_n w^2``.  Empty bins
+    are left out of the force fits (counted in ``valid``).
 
     Parameters
     ----------
@@ -483,7 +479,12 @@ def fourier_fit(contacts: ContactSet, *, bins: int = 36, order: int = 2) -> Four
             cols += [np.cos(2 * k * th), np.sin(2 * k * th)]
         return np.column_stack(cols)
 
-    X = design(centres)
+    # A bin average of cos(2k theta) is cos(2k theta_c) sinc(k w); undo it so
+    # that exactly harmonic data give their parameters back.
+    att = np.ones(ncoef)
+    for k in range(1, order // 2 + 1):
+        att[2 * k - 1 : 2 * k + 1] = np.sin(k * width) / (k * width)
+    X = design(centres) * att
     cP, *_ = np.linalg.lstsq(X, density, rcond=None)
     safe = np.maximum(counts, 1)
     fn_mean = np.where(valid, np.bincount(idx, weights=contacts.f_n, minlength=bins) / safe, 0.0)
@@ -502,7 +503,7 @@ def fourier_fit(contacts: ContactSet, *, bins: int = 36, order: int = 2) -> Four
     ft_mean = None
     if contacts.force is not None:
         ft_mean = np.where(valid, np.bincount(idx, weights=contacts.f_t, minlength=bins) / safe, 0.0)
-        Xt = design(centres, const=False)[valid]
+        Xt = (design(centres) * att)[valid][:, 1:]
         cT, *_ = np.linalg.lstsq(Xt, ft_mean[valid], rcond=None)
         coef["ft"] = np.concatenate([[0.0], cT])
         r2["ft"] = _r2(ft_mean[valid], Xt @ cT)

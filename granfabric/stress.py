@@ -16,6 +16,7 @@ import dataclasses
 
 import numpy as np
 
+from ._kernels import outer_sum
 from .contacts import ContactSet
 from .errors import InsufficientDataError
 
@@ -64,7 +65,9 @@ def love_weber_stress(contacts: ContactSet, *, volume: float | None = None) -> n
     """
     f = contacts.require_force("the Love-Weber stress")
     v = _volume(contacts, volume, "the Love-Weber stress")
-    return (contacts.branch.T @ f) / v
+    if "moments" in contacts.__dict__:  # already summed by another call
+        return contacts.moments.lf / v
+    return outer_sum(contacts.branch, f) / v
 
 
 @dataclasses.dataclass(frozen=True)
@@ -138,10 +141,11 @@ def stress_split(contacts: ContactSet, *, volume: float | None = None) -> Stress
     -------
     StressSplit
     """
-    f = contacts.require_force("the stress split")
+    contacts.require_force("the stress split")
     v = _volume(contacts, volume, "the stress split")
-    total = (contacts.branch.T @ f) / v
-    normal = (contacts.branch.T @ (contacts.normal * contacts.f_n[:, None])) / v
+    mom = contacts.moments
+    total = mom.lf / v
+    normal = mom.l_fn_n / v
     tangential = total - normal
     sym = 0.5 * (total + total.T)
     _, vecs = _eigh_desc(sym)

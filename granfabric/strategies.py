@@ -1,0 +1,55 @@
+"""Hypothesis strategies for granfabric objects (needs the ``test`` extra).
+
+>>> from granfabric.strategies import contact_sets
+>>> # @given(contact_sets(dim=2)) def test_something(cs): ...
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+try:
+    from hypothesis import strategies as st
+    from hypothesis.extra import numpy as hnp
+except ImportError as exc:  # pragma: no cover
+    raise ImportError("granfabric.strategies needs hypothesis: pip install 'granfabric[test]'") from exc
+
+from .contacts import ContactSet
+
+__all__ = ["contact_sets", "rotations"]
+
+
+@st.composite
+def rotations(draw, dim: int):
+    """Proper rotation matrices in 2D (any angle) or 3D (QR of a Gaussian matrix)."""
+    if dim == 2:
+        t = draw(st.floats(0, 2 * np.pi))
+        return np.array([[np.cos(t), -np.sin(t)], [np.sin(t), np.cos(t)]])
+    m = draw(hnp.arrays(np.float64, (3, 3), elements=st.floats(-1, 1)))
+    m = m + 3 * np.eye(3) * (np.abs(np.linalg.det(m)) < 1e-3)
+    q, r = np.linalg.qr(m)
+    q = q * np.where(np.diag(r) < 0, -1.0, 1.0)
+    if np.linalg.det(q) < 0:
+        q[:, 0] = -q[:, 0]
+    return q
+
+
+@st.composite
+def contact_sets(draw, dim: int = 2, n: int | None = None, min_contacts: int = 3, max_contacts: int = 60):
+    """Random valid contact sets: random directions, lengths in [0.5, 2],
+    repulsive normal forces in [0.1, 10] and tangential forces up to 0.5 f_n.
+    """
+    if n is None:
+        n = draw(st.integers(min_contacts, max_contacts))
+    seed = draw(st.integers(0, 2**32 - 1))
+    rng = np.random.default_rng(seed)
+    nrm = rng.standard_normal((n, dim))
+    nrm /= np.linalg.norm(nrm, axis=1)[:, None]
+    length = rng.uniform(0.5, 2.0, n)
+    fn = rng.uniform(0.1, 10.0, n)
+    tang = rng.standard_normal((n, dim))
+    tang -= np.einsum("ij,ij->i", tang, nrm)[:, None] * nrm
+    tang *= (rng.uniform(0, 0.5, n) * fn / np.maximum(np.linalg.norm(tang, axis=1), 1e-12))[:, None]
+    ids = np.arange(n)
+    return ContactSet(ids, ids + n, nrm * length[:, None], nrm, fn[:, None] * nrm + tang,
+                      volume=float(rng.uniform(1, 100)))

@@ -1,0 +1,101 @@
+"""Neutral CSV tables and the `granfabric analyze` command, on the bundled data."""
+
+import json
+import pathlib
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from granfabric import FormatError
+from granfabric.io import read, read_contacts_csv, write_contacts_csv
+from granfabric.testing import harmonic_contacts_2d
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+SYN = ROOT / "reference_data" / "synthetic"
+KEYS = ["p", "q", "q_over_p", "q_over_p_predicted", "a", "a_n", "a_t", "a_l", "theta_sigma", "theta_b",
+        "theta_n", "theta_t", "n_contacts", "q_t_over_q"]
+
+
+def run_cli(*args):
+    return subprocess.run([sys.executable, "-m", "granfabric.cli", *map(str, args)], capture_output=True, text=True)
+
+
+def test_csv_round_trip_is_exact(tmp_path):
+    cs = harmonic_contacts_2d(0.3, 0.2, 0.1, n=50, volume=3.5)
+    path = tmp_path / "c.csv"
+    write_contacts_csv(cs, path, metadata={"units": "SI"})
+    fr = read(path)
+    for f in ("id1", "id2", "branch", "normal", "force"):
+        np.testing.assert_array_equal(getattr(fr.contacts, f), getattr(cs, f))
+    assert fr.contacts.volume == 3.5 and fr.metadata["units"] == "SI"
+
+
+def _write(tmp_path, text):
+    p = tmp_path / "bad.csv"
+    p.write_text(text)
+    return p
+
+
+HEAD = "# granfabric-contacts 1\n# dim: 2\n# volume: 1.0\nid1,id2,lx,ly,nx,ny,fx,fy\n"
+
+
+@pytest.mark.parametrize(
+    "body, match",
+    [
+        ("1,2,1,0,1,0,1,0\n1,3,1,0,1,x,1,0\n", r"bad.csv, line 6, column 'ny': non-numeric value 'x'"),
+        ("1,2,1,0,1,0,1,0\n1,3,1,0,1,,1,0\n", r"bad.csv, line 6, column 'ny': empty or NaN value"),
+        ("1,2,1,0,1,0,1,0\n1,3,1,0,0,0,1,0\n", r"bad.csv, line 6, column 'normal': normal: zero-length normal at contact 1"),
+        ("1,2,1,0,-1,0,1,0\n", r"bad.csv, line 5, column 'normal': normal: points from particle 2 to particle 1"),
+    ],
+)
+def test_bad_rows_name_file_line_and_column(tmp_path, body, match):
+    with pytest.raises(FormatError, match=match):
+        read_contacts_csv(_write(tmp_path, HEAD + body))
+
+
+def test_missing_column_and_contradictions(tmp_path):
+    p = _write(tmp_path, "# granfabric-contacts 1\nid1,id2,lx,ly,nx,fx,fy\n1,2,1,0,1,1,0\n")
+    with pytest.raises(FormatError, match="missing column.*ny"):
+        read_contacts_csv(p)
+    p = _write(tmp_path, HEAD + "1,2,1,0,1,0,1,0\n")
+    with pytest.raises(FormatError, match="dim=3 given but the file says dim: 2"):
+        read_contacts_csv(p, dim=3)
+    with pytest.raises(FormatError, match="volume=2 given but the file says volume: 1"):
+        read_contacts_csv(p, volume=2.0)
+    other = tmp_path / "notes.txt"
+    other.write_text("hello")
+    with pytest.raises(FormatError, match="cannot tell the format.*pass format= one of csv"):
+        read(other)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_cli_json_matches_known_answers(dim):
+    out = run_cli("analyze", SYN / f"contacts_{dim}d.csv", "--json")
+    assert out.returncode == 0, out.stderr
+    got = json.loads(out.stdout)
+    want = json.loads((SYN / f"contacts_{dim}d.expected.json").read_text())
+    for k in KEYS:
+        assert k in got
+    for k in ("p", "q", "q_over_p", "q_over_p_predicted", "q_over_p_exact", "a", "a_n", "a_t", "n_contacts"):
+        assert got[k] == pytest.approx(want[k], rel=1e-11, abs=1e-12), k
+    if dim == 2:
+        for k in ("theta_sigma", "theta_b", "theta_n", "theta_t"):
+            assert got[k] == pytest.approx(want[k], abs=1e-10), k
+
+
+def test_cli_table_and_errors(tmp_path):
+    out = run_cli("analyze", SYN / "contacts_2d.csv")
+    assert out.returncode == 0 and "q_over_p_predicted" in out.stdout
+    bad = _write(tmp_path, HEAD + "1,2,1,0,1,nan,1,0\n")
+    out = run_cli("analyze", bad)
+    assert out.returncode == 2
+    assert out.stderr.count("\n") == 1 and "Traceback" not in out.stderr
+    assert "line 5" in out.stderr
+    out = run_cli("analyze", SYN / "contacts_2d.csv", "--dim", "3")
+    assert out.returncode == 2 and "dim=3 given but the file says dim: 2" in out.stderr
+    out = run_cli("analyze", tmp_path / "missing.csv")
+    assert out.returncode == 2 and "No such file" in out.stderr
+    out = run_cli("analyze", "--help")
+    assert out.returncode == 0 and "example:" in out.stdout
