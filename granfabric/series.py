@@ -1,0 +1,547 @@
+r"""Many frames -> one table; critical-state detection.
+
+:func:`analyze_series` turns an iterable of :class:`~granfabric.contacts.Frame`
+(a list, or a lazy reader over a file with many frames) into a pandas
+DataFrame with one row per frame, holding at most one frame (per worker) in
+memory at a time.  :func:`critical_state` finds the strain window where the
+stress ratio, the coordination number and the solid fraction are stationary
+and returns the critical-state means and standard deviations (seed sections
+1 and 5: ``mu_c = tan phi_c``, ``z_c``, ``a_c``, ``a_nc``, ``a_tc``).
+
+Strain measures (compression positive, like the stress)
+-------------------------------------------------------
+* From a periodic **cell** (``frame.cell.matrix``, rows = edge vectors
+  ``H``): the incremental deformation gradient between consecutive frames
+  ``F = (H_{k-1}^{-1} H_k)^T``, the small-strain increment
+  ``de = -(sym F - I)`` with principal values ``de_1 >= ... >= de_d``, and
+  the cumulative shear strain ``eps_q = sum (de_1 - de_d)`` (2D
+  ``de_1 - de_2``, 3D ``de_1 - de_3``).  Volumetric strain
+  ``eps_v = ln(V_0/V)``.
+* From axis-aligned pairs of plane **walls** (normals ``+e_a`` and
+  ``-e_a``): the extents ``L_a``, log strains ``eps_a = ln(L_a0/L_a)``,
+  ``de_a`` their increments, ``eps_q = sum(max_a de_a - min_a de_a)`` and
+  ``eps_v = sum_a eps_a``.
+"""
+
+from __future__ import annotations
+
+import collections
+import dataclasses
+import math
+from typing import Iterable
+
+import numpy as np
+
+from .contacts import Frame
+from .errors import GranfabricError, InsufficientDataError
+
+__all__ = ["frame_row", "analyze_series", "critical_state", "CriticalState", "SERIES_COLUMNS"]
+
+#: Columns of :func:`analyze_series`, in order.
+SERIES_COLUMNS = (
+    "frame", "step", "time", "strain_q", "strain_v", "solid_fraction", "n_particles", "n_contacts",
+    "p", "q", "q_over_p", "q_over_p_predicted", "q_over_p_exact", "z", "z_nonrattler", "rattler_fraction",
+    "a", "a_n", "a_t", "a_l", "q_t_over_q", "weak_fraction", "weak_p_share", "sliding_fraction",
+)
+
+
+# --------------------------------------------------------------------------
+# one frame
+# --------------------------------------------------------------------------
+def _solid_fraction(frame: Frame, volume):
+    p = frame.particles
+    if p is None or p.radius is None or volume is None:
+        return None
+    r = p.radius
+    solid = np.pi * np.sum(r**2) if frame.dim == 2 else 4.0 / 3.0 * np.pi * np.sum(r**3)
+    return float(solid / volume)
+
+
+def _wall_extents(frame: Frame):
+    """{axis: extent} for axis-aligned pairs of opposite walls."""
+    w = frame.walls
+    if w is None or len(w) < 2:
+        return {}
+    out = {}
+    d = w.point.shape[1]
+    for ax in range(d):
+        e = np.zeros(d)
+        e[ax] = 1.0
+        cos = w.normal @ e
+        lo = np.flatnonzero(np.isclose(cos, 1.0, atol=1e-9))  # normal +e: the lower wall
+        hi = np.flatnonzero(np.isclose(cos, -1.0, atol=1e-9))
+        if lo.size == 1 and hi.size == 1:
+            out[ax] = float((w.point[hi[0]] - w.point[lo[0]]) @ e)
+    return out
+
+
+def _geometry(frame: Frame):
+    if frame.cell is not None:
+        return ("cell", np.array(frame.cell.matrix))
+    ext = _wall_extents(frame)
+    if ext:
+        return ("walls", ext)
+    return None
+
+
+def frame_row(
+    frame: Frame,
+    *,
+    mu_s: float | None = None,
+    xi: float = 1.0,
+    method: str = "exact",
+    min_contacts: int | None = None,
+    errors: str = "raise",
+) -> dict:
+    r"""The per-frame quantities of :func:`analyze_series` (without strains).
+
+    ``p, q, q_over_p`` from the Love-Weber stress (seed eq. sig),
+    ``q_over_p_predicted`` (seed eq. qcp / qcp3D, components along the
+    principal stress direction) and ``q_over_p_exact``, the anisotropies
+    ``a, a_n, a_t, a_l`` along the major principal stress direction, the
+    tangential share ``q_t/q``, ``z`` (force-bearing contacts, all particles)
+    and ``z_nonrattler`` after iterative rattler removal
+    (:func:`granfabric.networks.coordination`), the weak fraction and weak
+    share of p at ``xi`` (:func:`granfabric.networks.weak_strong`), the
+    sliding fraction (when ``mu_s`` is given or in ``frame.metadata``) and the
+    solid fraction (particle radii and a volume known).
+
+    Parameters
+    ----------
+    errors : {"raise", "nan"}
+        What to do when a quantity is undefined for this frame (e.g. no
+        contacts yet, zero deviator): raise, or leave it NaN and record the
+        reason in the row's ``"notes"``.
+    """
+    from .analysis import analyze
+    from .networks import coordination, sliding, weak_strong
+
+    if errors not in ("raise", "nan"):
+        raise ValueError(f"errors must be 'raise' or 'nan', got {errors!r}")
+    c = frame.contacts
+    vol = frame.volume
+    row: dict = {k: None for k in SERIES_COLUMNS}
+    notes = []
+    row.update(step=frame.step, time=frame.time, n_contacts=len(c),
+               n_particles=None if frame.particles is None else len(frame.particles))
+    if vol is None:
+        ext = _wall_extents(frame)
+        if len(ext) == frame.dim:
+            vol = float(np.prod(list(ext.values())))
+    row["solid_fraction"] = _solid_fraction(frame, vol)
+    cv = c if (c.volume is not None or vol is None) else c.with_volume(vol)
+
+    def attempt(fn, what):
+        try:
+            return fn()
+        except GranfabricError as exc:
+            if errors == "raise":
+                where = f"frame step {frame.step}" if frame.step is not None else "frame"
+                raise type(exc)(f"{where}: {what}: {exc}") if isinstance(exc, InsufficientDataError) else exc
+            notes.append(f"{what}: {exc}")
+            return None
+
+    an = attempt(lambda: analyze(cv, method=method), "stress and anisotropies")
+    if an is not None:
+        A = an.anisotropies
+        row.update(p=an.invariants.p, q=an.invariants.q, q_over_p=an.q_over_p,
+                   q_over_p_predicted=an.q_over_p_predicted, q_over_p_exact=an.q_over_p_exact,
+                   a=A.a_signed, a_n=A.a_n_signed, a_t=A.a_t_signed, a_l=A.a_l_signed)
+        if an.split.q != 0:
+            row["q_t_over_q"] = an.split.q_t_over_q
+    co = attempt(lambda: coordination(frame, min_contacts=min_contacts), "coordination")
+    if co is not None:
+        row.update(z=co.z, z_nonrattler=co.z_nonrattler, rattler_fraction=co.rattler_fraction)
+        if row["n_particles"] is None:
+            row["n_particles"] = co.n_particles
+    ws = attempt(lambda: weak_strong(cv, xi=xi, method=method), "weak network")
+    if ws is not None:
+        row.update(weak_fraction=ws.weak_fraction, weak_p_share=ws.weak_p_share)
+    if mu_s is not None or "mu_s" in frame.metadata:
+        f = frame if mu_s is None else c
+        sl = attempt(lambda: sliding(f, mu_s=mu_s, xi=xi), "sliding")
+        if sl is not None:
+            row["sliding_fraction"] = sl.fraction
+    row["_geometry"] = _geometry(frame)
+    row["_volume"] = vol
+    row["notes"] = "; ".join(notes)
+    return row
+
+
+def _pack(frame: Frame):
+    # Frame.metadata is a read-only mappingproxy, which pickle refuses; ship a dict
+    return (frame.contacts, frame.particles, frame.cell, frame.walls, frame.wall_contacts,
+            frame.step, frame.time, dict(frame.metadata))
+
+
+def _row_packed(packed, kwargs):
+    c, p, cell, walls, wc, step, time, meta = packed
+    return frame_row(Frame(c, p, cell, walls, wc, step, time, meta), **kwargs)
+
+
+# --------------------------------------------------------------------------
+# strains (sequential, in the main process)
+# --------------------------------------------------------------------------
+class _Strains:
+    def __init__(self):
+        self.prev = None
+        self.ref = None
+        self.eq = 0.0
+
+    def __call__(self, geom, vol):
+        if geom is None:
+            return None, None
+        kind, g = geom
+        if self.prev is not None and self.prev[0] != kind:
+            return None, None
+        if kind == "cell":
+            if self.prev is None:
+                self.prev, self.ref = geom, (kind, g, abs(np.linalg.det(g)))
+                return 0.0, 0.0
+            F = (np.linalg.solve(self.prev[1], g)).T
+            de = -(0.5 * (F + F.T) - np.eye(F.shape[0]))
+            w = np.linalg.eigvalsh(de)
+            self.eq += float(w[-1] - w[0])
+            self.prev = geom
+            return self.eq, float(np.log(self.ref[2] / abs(np.linalg.det(g))))
+        # walls
+        if self.prev is None:
+            self.prev, self.ref = geom, geom
+            return 0.0, 0.0
+        axes = sorted(set(g) & set(self.prev[1]) & set(self.ref[1]))
+        if not axes:
+            return None, None
+        de = np.array([np.log(self.prev[1][a] / g[a]) for a in axes])
+        if de.size >= 2:
+            self.eq += float(de.max() - de.min())
+        self.prev = geom
+        return (self.eq if de.size >= 2 else None), float(sum(np.log(self.ref[1][a] / g[a]) for a in axes))
+
+
+# --------------------------------------------------------------------------
+# many frames
+# --------------------------------------------------------------------------
+def _ordered_results(submit, items, max_in_flight):
+    """Submit lazily, at most ``max_in_flight`` pending, yield results in order."""
+    pending = collections.deque()
+    for item in items:
+        pending.append(submit(item))
+        if len(pending) >= max_in_flight:
+            yield pending.popleft().result()
+    while pending:
+        yield pending.popleft().result()
+
+
+def analyze_series(
+    frames: Iterable[Frame],
+    *,
+    mu_s: float | None = None,
+    xi: float = 1.0,
+    method: str = "exact",
+    min_contacts: int | None = None,
+    errors: str = "raise",
+    progress: bool = True,
+    processes: int | None = None,
+    client=None,
+    max_in_flight: int | None = None,
+    total: int | None = None,
+):
+    r"""One row per frame: stress, anisotropies, networks, coordination, strains.
+
+    Columns (:data:`SERIES_COLUMNS`): ``frame`` (0-based position),
+    ``step``, ``time``, ``strain_q``, ``strain_v`` (module docstring; None
+    without a cell or walls), ``solid_fraction`` (particle radii and a volume
+    needed), ``n_particles``, ``n_contacts``, ``p``, ``q``, ``q_over_p``,
+    ``q_over_p_predicted`` (seed eq. qcp / qcp3D), ``q_over_p_exact``, ``z``,
+    ``z_nonrattler``, ``rattler_fraction``, ``a``, ``a_n``, ``a_t``, ``a_l``
+    (signed along the major principal stress direction), ``q_t_over_q``,
+    ``weak_fraction``, ``weak_p_share``, ``sliding_fraction``, and ``notes``
+    (reasons for missing values with ``errors="nan"``).  Missing values are
+    NaN in the table.  ``df.attrs['dim']`` holds the dimension.
+
+    Memory: frames are consumed one at a time (with a pool: at most
+    ``max_in_flight`` frames pending, default ``2 x workers``); only the
+    small rows are kept.
+
+    Parameters
+    ----------
+    frames : iterable of Frame
+        A list or a lazy reader (generator).
+    mu_s : float, optional
+        Friction coefficient for the sliding fraction (default: each
+        frame's ``metadata['mu_s']``; no column value when neither).
+    xi : float
+        Weak/strong threshold.
+    method : {"exact", "linear"}
+        Anisotropy inversion.
+    min_contacts : int, optional
+        Rattler threshold (default 2).
+    errors : {"raise", "nan"}
+        See :func:`frame_row`.
+    progress : bool
+        tqdm progress bar (to stderr); ``False`` turns it off.
+    processes : int, optional
+        Worker processes (``concurrent.futures.ProcessPoolExecutor``); None
+        or 1: in this process.
+    client : dask.distributed.Client, optional
+        Run the frames on a dask cluster instead (extra ``granfabric[dask]``).
+    max_in_flight : int, optional
+    total : int, optional
+        Number of frames for the progress bar when ``frames`` has no length.
+
+    Returns
+    -------
+    pandas.DataFrame
+
+    Raises
+    ------
+    InsufficientDataError
+        No frames, or (``errors="raise"``) a frame where a quantity is
+        undefined; the message names the frame.
+    """
+    import pandas as pd
+    from tqdm.auto import tqdm
+
+    kwargs = dict(mu_s=mu_s, xi=xi, method=method, min_contacts=min_contacts, errors=errors)
+    if total is None and hasattr(frames, "__len__"):
+        total = len(frames)
+    if processes is not None and int(processes) < 1:
+        raise ValueError(f"processes must be a positive integer, got {processes!r}")
+    if client is not None and processes not in (None, 1):
+        raise ValueError("give either processes= or client=, not both")
+    pool = None
+    dims = set()
+
+    def tag(frames_):
+        for f in frames_:
+            if not isinstance(f, Frame):
+                raise TypeError(f"analyze_series: expected Frame objects, got {type(f).__name__}")
+            dims.add(f.dim)
+            yield f
+
+    if client is not None:
+        inflight = max_in_flight or 2 * max(1, len(client.scheduler_info().get("workers", {})) or 1)
+        rows = _ordered_results(lambda f: client.submit(_row_packed, _pack(f), kwargs, pure=False), tag(frames), inflight)
+    elif processes is not None and int(processes) > 1:
+        from concurrent.futures import ProcessPoolExecutor
+
+        pool = ProcessPoolExecutor(int(processes))
+        inflight = max_in_flight or 2 * int(processes)
+        rows = _ordered_results(lambda f: pool.submit(_row_packed, _pack(f), kwargs), tag(frames), inflight)
+    else:
+        rows = (frame_row(f, **kwargs) for f in tag(frames))
+    strains = _Strains()
+    out = []
+    try:
+        for k, row in enumerate(tqdm(rows, total=total, disable=not progress, desc="frames", unit="frame")):
+            row["frame"] = k
+            row["strain_q"], row["strain_v"] = strains(row.pop("_geometry"), row.pop("_volume"))
+            out.append(row)
+    finally:
+        if pool is not None:
+            pool.shutdown(cancel_futures=True)
+    if not out:
+        raise InsufficientDataError("analyze_series: no frames")
+    if len(dims) > 1:
+        raise InsufficientDataError(f"analyze_series: frames of different dimensions {sorted(dims)}")
+    df = pd.DataFrame(out, columns=list(SERIES_COLUMNS) + ["notes"])
+    for col in SERIES_COLUMNS:
+        if col not in ("frame", "step", "time", "n_particles", "n_contacts"):
+            df[col] = pd.to_numeric(df[col], errors="coerce").astype(float)
+    df.attrs["dim"] = dims.pop()
+    return df
+
+
+# --------------------------------------------------------------------------
+# critical state
+# --------------------------------------------------------------------------
+@dataclasses.dataclass(frozen=True)
+class CriticalState:
+    r"""Critical-state window and values (see :func:`critical_state`).
+
+    Attributes
+    ----------
+    start, stop : int
+        Row positions of the window ``[start, stop)`` (the stationary tail).
+    start_strain : float or None
+        Value of the strain column at ``start``.
+    n_points : int
+    tested : tuple of str
+        Columns required to be stationary.
+    tol : float
+    means, stds : dict
+        Of every numeric column over the window, plus ``mu`` (``tan phi``
+        per frame, from ``q_over_p``: 2D ``sin phi = q/p``, 3D
+        ``sin phi = 3(q/p)/(2 + q/p)``).
+    mu_c, z_c, a_c, a_nc, a_tc, q_over_p_c : float or None
+        The critical-state means (seed notation).
+    """
+
+    start: int
+    stop: int
+    start_strain: float | None
+    n_points: int
+    tested: tuple
+    tol: float
+    means: dict
+    stds: dict
+
+    def _m(self, k):
+        return self.means.get(k)
+
+    @property
+    def mu_c(self):
+        return self._m("mu")
+
+    @property
+    def z_c(self):
+        return self._m("z")
+
+    @property
+    def a_c(self):
+        return self._m("a")
+
+    @property
+    def a_nc(self):
+        return self._m("a_n")
+
+    @property
+    def a_tc(self):
+        return self._m("a_t")
+
+    @property
+    def q_over_p_c(self):
+        return self._m("q_over_p")
+
+    def to_dataframe(self):
+        """Rows = quantities, columns ``mean`` and ``std``."""
+        import pandas as pd
+
+        return pd.DataFrame({"mean": self.means, "std": self.stds})
+
+    def to_dict(self) -> dict:
+        out = {"start": self.start, "stop": self.stop, "start_strain": self.start_strain,
+               "n_points": self.n_points, "tested": list(self.tested), "tol": self.tol}
+        for k in self.means:
+            out[f"{k}_mean"] = self.means[k]
+            out[f"{k}_std"] = self.stds[k]
+        for k in ("mu_c", "z_c", "a_c", "a_nc", "a_tc", "q_over_p_c"):
+            out[k] = getattr(self, k)
+        return out
+
+
+def _mu_from_qp(qp, dim):
+    s = qp if dim == 2 else 3 * qp / (2 + qp)
+    s = np.clip(s, -1.0, 1.0)
+    with np.errstate(divide="ignore"):
+        return np.tan(np.arcsin(s))
+
+
+def critical_state(
+    df,
+    *,
+    columns=None,
+    strain: str | None = "strain_q",
+    tol: float = 0.02,
+    min_fraction: float = 0.2,
+    min_points: int = 10,
+    dim: int | None = None,
+) -> CriticalState:
+    r"""Find the stationary (critical-state) window of a series and average over it.
+
+    The window is the *longest tail* ``[s, end)`` of the series, at least
+    ``max(min_points, min_fraction x length)`` rows long, on which every
+    tested column ``y`` is stationary within the relative tolerance ``tol``:
+
+    .. math:: |b|\,(x_{end} - x_s) \le \mathrm{tol}\,|\bar y| \quad\text{and}\quad
+              |\bar y_{1st\ half} - \bar y_{2nd\ half}| \le \mathrm{tol}\,|\bar y|
+
+    with ``b`` the least-squares slope of ``y`` against the strain ``x`` (the
+    row position when there is no strain column).  Noise does not fail the
+    test, drift does.  The means and standard deviations over the window
+    give the critical state: ``mu_c = tan phi_c``, ``z_c``, ``a_c``,
+    ``a_nc``, ``a_tc`` (seed sections 1 and 5).
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        From :func:`analyze_series` (or any table with those columns).
+    columns : sequence of str, optional
+        Columns that must be stationary; default those of ``q_over_p``,
+        ``z``, ``solid_fraction`` present with values.
+    strain : str or None
+        Column used as the abscissa (default ``strain_q`` when it has values).
+    tol : float
+        Relative tolerance.
+    min_fraction, min_points
+        Shortest acceptable window.
+    dim : int, optional
+        For ``mu`` (default ``df.attrs['dim']``, else 2).
+
+    Raises
+    ------
+    InsufficientDataError
+        Too few rows, or no stationary tail: the message names the column
+        that drifts and by how much on the shortest window.
+    """
+    import pandas as pd
+
+    if not tol > 0:
+        raise ValueError(f"tol must be positive, got {tol!r}")
+    if columns is None:
+        columns = [c for c in ("q_over_p", "z", "solid_fraction") if c in df and df[c].notna().any()]
+    columns = tuple(columns)
+    if not columns:
+        raise InsufficientDataError("critical state: none of q_over_p, z, solid_fraction has values")
+    for c in columns:
+        if c not in df:
+            raise KeyError(f"critical state: no column {c!r}; available: {', '.join(map(str, df.columns))}")
+    n = len(df)
+    min_len = max(int(min_points), int(math.ceil(min_fraction * n)))
+    if n < min_len or n < 4:
+        raise InsufficientDataError(f"critical state: {n} rows, need at least {max(min_len, 4)}")
+    Y = df[list(columns)].to_numpy(dtype=float)
+    if np.isnan(Y).any():
+        bad = columns[int(np.flatnonzero(np.isnan(Y).any(axis=0))[0])]
+        raise InsufficientDataError(f"critical state: column {bad!r} has missing values; drop those rows or pass columns=")
+    if strain is not None and strain in df and df[strain].notna().all():
+        x = df[strain].to_numpy(dtype=float)
+        xname = strain
+    else:
+        x = np.arange(n, dtype=float)
+        xname = None
+
+    def drift(s):
+        xs, ys = x[s:], Y[s:]
+        m = ys.mean(axis=0)
+        scale = np.maximum(np.abs(m), 1e-300)
+        xc = xs - xs.mean()
+        den = float(xc @ xc)
+        slope = (xc @ (ys - m)) / den if den > 0 else np.zeros(ys.shape[1])
+        span = xs.max() - xs.min()
+        h = len(xs) // 2
+        halves = np.abs(ys[:h].mean(axis=0) - ys[h:].mean(axis=0))
+        return np.maximum(np.abs(slope) * span, halves) / scale
+
+    start = None
+    for s in range(0, n - min_len + 1):
+        if np.all(drift(s) <= tol):
+            start = s
+            break
+    if start is None:
+        d = drift(n - min_len)
+        k = int(np.argmax(d))
+        raise InsufficientDataError(
+            f"no stationary window: over the last {min_len} of {n} rows, {columns[k]!r} drifts by "
+            f"{100 * d[k]:.3g}% of its mean (tolerance {100 * tol:.3g}%); the series has not reached a critical state"
+        )
+    win = df.iloc[start:]
+    num = win.select_dtypes(include=[np.number])
+    means = {c: float(num[c].mean()) for c in num.columns if num[c].notna().any() and c != "frame"}
+    stds = {c: float(num[c].std(ddof=1)) for c in means}
+    if "q_over_p" in win and win["q_over_p"].notna().all():
+        mu = _mu_from_qp(win["q_over_p"].to_numpy(float), dim or df.attrs.get("dim", 2))
+        means["mu"], stds["mu"] = float(mu.mean()), float(mu.std(ddof=1))
+    return CriticalState(
+        start, n, None if xname is None else float(x[start]), n - start, columns, float(tol), means, stds,
+    )
