@@ -1,0 +1,386 @@
+"""Sample preparation and boundary-driven tests in a box of plane walls.
+
+* :func:`random_packing` – polydisperse disks/spheres on a jittered lattice
+  (a loose "gas", no overlaps) in a box of walls.
+* :func:`compact` – isotropic compaction by stress-controlled walls to a
+  static state; ``route="dense"`` switches friction off while compacting,
+  ``route="loose"`` keeps it on (the seed's dense and loose samples).
+* :func:`biaxial` (2D) and :func:`triaxial` (3D) – the top wall moves down
+  at constant velocity, the lateral walls carry a constant stress
+  ``sigma3``; generators yielding a :class:`~granfabric.Frame` every ``every``
+  steps.
+
+Units: any consistent set; lengths are in the units of the radii.  The
+inertial number is ``I = eps_dot <d> sqrt(rho / p)`` with ``<d>`` the mean
+diameter, ``rho`` the particle density and ``p`` the mean wall stress.
+
+Box walls are named ``left``/``right`` (axis x), ``back``/``front`` (axis y,
+3D only) and ``bottom``/``top`` (the last axis, the axial direction).  The
+wall at the lower end of each axis is fixed; the upper one is driven.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Callable, Iterator
+
+import numpy as np
+
+from ..contacts import Frame
+from .frames import frame_from_state
+from .solver import ContactDynamics, NSCDError, Wall, report_nonconvergence
+
+__all__ = [
+    "Box",
+    "random_radii",
+    "random_packing",
+    "compact",
+    "CompactionResult",
+    "biaxial",
+    "triaxial",
+    "wall_stress",
+    "inertial_number",
+]
+
+_NAMES = {2: (("left", "right"), ("bottom", "top")), 3: (("left", "right"), ("back", "front"), ("bottom", "top"))}
+
+
+@dataclasses.dataclass(frozen=True)
+class Box:
+    """Index of the walls bounding an axis-aligned box: ``pairs[a] = (lower, upper)``."""
+
+    dim: int
+    pairs: tuple
+
+    @classmethod
+    def standard(cls, dim: int) -> "Box":
+        return cls(dim, tuple((2 * a, 2 * a + 1) for a in range(dim)))
+
+    def bounds(self, points: np.ndarray):
+        """Lower and upper corners from the wall points, shape (d,) each."""
+        lo = np.array([points[self.pairs[a][0], a] for a in range(self.dim)])
+        hi = np.array([points[self.pairs[a][1], a] for a in range(self.dim)])
+        return lo, hi
+
+    def lengths(self, sim: ContactDynamics) -> np.ndarray:
+        lo, hi = self.bounds(np.array([wl.point for wl in sim.walls]))
+        return hi - lo
+
+    def face_areas(self, sim: ContactDynamics) -> np.ndarray:
+        """Area of the faces normal to each axis (a length in 2D)."""
+        L = self.lengths(sim)
+        return np.array([np.prod(np.delete(L, a)) for a in range(self.dim)])
+
+
+def box_walls(lo, hi, *, mu_wall: float = 0.0) -> list[Wall]:
+    """Walls of the box ``[lo, hi]`` (normals into the box), all fixed."""
+    lo = np.asarray(lo, float)
+    hi = np.asarray(hi, float)
+    d = lo.size
+    out = []
+    for a in range(d):
+        e = np.zeros(d)
+        e[a] = 1.0
+        out.append(Wall(_NAMES[d][a][0], lo.copy(), e, mu=mu_wall))
+        out.append(Wall(_NAMES[d][a][1], hi.copy(), -e, mu=mu_wall))
+    return out
+
+
+def random_radii(n: int, rng: np.random.Generator, *, d_mean: float = 1.0, size_ratio: float = 2.0,
+                 distribution: str = "uniform") -> np.ndarray:
+    """Random radii with ``r_max / r_min = size_ratio``.
+
+    ``distribution="uniform"``: radii uniform in ``[r_min, r_max]``;
+    ``"volume"``: uniform distribution of particle volume (area in 2D) over
+    the size classes, i.e. a radius pdf proportional to ``r^-d`` (here with
+    ``d = 2``, the usual choice of 2D CD studies).  The radii are rescaled so
+    that their mean diameter is ``d_mean``.
+    """
+    if size_ratio < 1:
+        raise NSCDError(f"size_ratio must be >= 1, got {size_ratio!r}")
+    u = rng.random(n)
+    if distribution == "uniform":
+        r = 1.0 + (size_ratio - 1.0) * u
+    elif distribution == "volume":
+        # inverse CDF of pdf ~ r^-2 on [1, s]
+        r = 1.0 / (1.0 - u * (1.0 - 1.0 / size_ratio)) if size_ratio > 1 else np.ones(n)
+    else:
+        raise NSCDError(f"distribution must be 'uniform' or 'volume', got {distribution!r}")
+    return r * (0.5 * d_mean / r.mean())
+
+
+def random_packing(n: int, dim: int, rng: np.random.Generator, *, d_mean: float = 1.0, size_ratio: float = 2.0,
+                   distribution: str = "uniform", aspect: float = 1.0, spacing: float = 1.05):
+    """Positions and radii of ``n`` non-overlapping particles in a box.
+
+    Particles are put on a square/cubic lattice of pitch ``spacing * 2 r_max``
+    in random order with random jitter inside their cell; ``aspect`` is the
+    ratio of the box height (last axis) to its width.
+
+    Returns
+    -------
+    position : ndarray, shape (n, dim)
+    radius : ndarray, shape (n,)
+    lo, hi : ndarray, shape (dim,)
+        Box corners.
+    """
+    r = random_radii(n, rng, d_mean=d_mean, size_ratio=size_ratio, distribution=distribution)
+    pitch = spacing * 2.0 * r.max()
+    m_w = int(np.ceil((n / aspect) ** (1.0 / dim)))
+    m_h = int(np.ceil(n / m_w ** (dim - 1)))
+    counts = [m_w] * (dim - 1) + [m_h]
+    grid = np.stack(np.meshgrid(*[np.arange(c) for c in counts], indexing="ij"), -1).reshape(-1, dim)
+    grid = grid[np.argsort(grid[:, -1], kind="stable")][:n]  # fill from the bottom layer up
+    centres = (grid + 0.5) * pitch
+    slack = 0.5 * pitch - r
+    x = centres + (rng.random((n, dim)) * 2 - 1) * slack[:, None]
+    lo = np.zeros(dim)
+    hi = np.array(counts, float) * pitch
+    return x, r, lo, hi
+
+
+def wall_stress(sim: ContactDynamics, box: Box) -> np.ndarray:
+    """Principal stresses along the box axes from the wall forces.
+
+    ``sigma_a = (|F_lower . e_a| + |F_upper . e_a|) / (2 A_a)`` with ``A_a``
+    the current face area (a length in 2D); compression positive.
+    """
+    f = sim.wall_forces()
+    A = box.face_areas(sim)
+    s = np.empty(box.dim)
+    for a, (lo, hi) in enumerate(box.pairs):
+        s[a] = 0.5 * (abs(f[lo, a]) + abs(f[hi, a])) / A[a]
+    return s
+
+
+def inertial_number(strain_rate: float, d_mean: float, pressure: float, density: float) -> float:
+    """``I = eps_dot <d> sqrt(rho / p)``."""
+    return float(strain_rate * d_mean * np.sqrt(density / pressure))
+
+
+@dataclasses.dataclass
+class CompactionResult:
+    """Outcome of :func:`compact`: the simulation, its box and whether it got static."""
+
+    sim: ContactDynamics
+    box: Box
+    static: bool
+    steps: int
+    solid_fraction: float
+    coordination: float
+    stress: np.ndarray
+    unconverged_steps: int
+
+
+def _solid_fraction(sim, box):
+    vol = np.pi * sim.r**2 if sim.dim == 2 else 4 / 3 * np.pi * sim.r**3
+    return float(vol.sum() / np.prod(box.lengths(sim)))
+
+
+def _coordination(sim):
+    if sim.c1.size == 0:
+        return 0.0
+    pn = np.einsum("ij,ij->i", sim.P, sim.normal)
+    pp = (pn > 0) & (sim.c2 >= 0)
+    return 2.0 * pp.sum() / sim.n_particles
+
+
+def _set_stress_walls(sim, box, stresses, driven_axes):
+    A = box.face_areas(sim)
+    for a in driven_axes:
+        wl = sim.walls[box.pairs[a][1]]
+        wl.force = float(stresses[a] * A[a])
+
+
+def compact(
+    n: int = 400,
+    dim: int = 2,
+    *,
+    pressure: float = 1.0,
+    mu_s: float = 0.5,
+    route: str = "dense",
+    rng: np.random.Generator | None = None,
+    d_mean: float = 1.0,
+    size_ratio: float = 2.0,
+    distribution: str = "uniform",
+    density: float = 1.0,
+    aspect: float = 1.0,
+    dt: float | None = None,
+    wall_mass: float | None = None,
+    tol: float = 1.666e-4,
+    max_iter: int = 1000,
+    max_steps: int = 20000,
+    static_velocity: float = 1e-4,
+    static_stress: float = 1e-2,
+    check_every: int = 50,
+    on_nonconvergence: str = "warn",
+    progress: Callable | None = None,
+) -> CompactionResult:
+    """Isotropic compaction of a random packing by stress-controlled walls.
+
+    The lower walls are fixed; each upper wall carries the force
+    ``pressure * A`` (``A`` the current face area) and has mass
+    ``wall_mass`` (default ``m_total / n^(1/d)``, the mass of about one
+    row of particles).  No gravity.
+
+    ``route="dense"``: particle friction 0 during compaction (then set to
+    ``mu_s``); ``route="loose"``: friction ``mu_s`` throughout.  Wall
+    friction is 0.
+
+    The packing is *static* when, at a check (every ``check_every`` steps),
+    the rms particle velocity is below ``static_velocity * sqrt(p / rho)``
+    and every wall stress is within ``static_stress * p`` of ``p``.
+
+    Returns
+    -------
+    CompactionResult
+    """
+    if route not in ("dense", "loose"):
+        raise NSCDError(f"route must be 'dense' or 'loose', got {route!r}")
+    rng = np.random.default_rng(0) if rng is None else rng
+    x, r, lo, hi = random_packing(n, dim, rng, d_mean=d_mean, size_ratio=size_ratio, distribution=distribution, aspect=aspect)
+    walls = box_walls(lo, hi)
+    sim = ContactDynamics(x, r, dt=1.0 if dt is None else dt, density=density, mu=0.0 if route == "dense" else mu_s,
+                          walls=walls, tol=tol, max_iter=max_iter, rng=rng)
+    if dt is None:
+        sim.dt = 0.02 * d_mean * np.sqrt(density / pressure)
+    box = Box.standard(dim)
+    mw = float(sim.m.sum() / n ** (1.0 / dim)) if wall_mass is None else float(wall_mass)
+    for a in range(dim):
+        wl = sim.walls[box.pairs[a][1]]
+        wl.mode, wl.mass = "force", mw
+    target = np.full(dim, pressure)
+    v_ref = np.sqrt(pressure / density)
+    static = False
+    infos = []
+    steps = 0
+    while steps < max_steps:
+        for _ in range(check_every):
+            _set_stress_walls(sim, box, target, range(dim))
+            infos.append(sim.step())
+        steps += check_every
+        vrms = float(np.sqrt((sim.v**2).sum(1).mean()))
+        s = wall_stress(sim, box)
+        if progress is not None:
+            progress(steps, vrms / v_ref, s)
+        if vrms < static_velocity * v_ref and np.all(np.abs(s - pressure) < static_stress * pressure):
+            static = True
+            break
+    sim.mu = mu_s
+    bad = report_nonconvergence(infos, on_nonconvergence)
+    return CompactionResult(sim, box, static, steps, _solid_fraction(sim, box), _coordination(sim), wall_stress(sim, box), bad)
+
+
+def _shear(prep: CompactionResult, *, sigma3: float | None, inertial: float, max_strain: float, every: int,
+           d_mean: float | None, density: float, on_nonconvergence: str, max_steps: int | None) -> Iterator[Frame]:
+    sim, box = prep.sim, prep.box
+    d = sim.dim
+    ax = d - 1
+    if sigma3 is None:
+        sigma3 = float(prep.stress.mean())
+    if d_mean is None:
+        d_mean = float(2 * sim.r.mean())
+    rate = inertial / (d_mean * np.sqrt(density / sigma3))
+    L0 = box.lengths(sim).copy()
+    V0 = float(np.prod(L0))
+    top = sim.walls[box.pairs[ax][1]]
+    top.mode, top.velocity = "velocity", rate * L0[ax]
+    for wl in sim.walls:
+        if wl is not top and wl.mode == "velocity":
+            wl.velocity = 0.0
+    lateral = [a for a in range(d) if a != ax]
+    stresses = np.full(d, sigma3)
+    step0 = sim.step_count
+    infos = []
+    window = []
+
+    def make_frame():
+        L = box.lengths(sim)
+        s = wall_stress(sim, box)
+        eps1 = float((L0[ax] - L[ax]) / L0[ax])
+        eps_v = float((V0 - np.prod(L)) / V0)
+        p = float(s.mean())
+        if d == 2:
+            q = 0.5 * (s[ax] - s[lateral[0]])
+        else:
+            q = (s[ax] - np.mean(s[lateral])) / 3.0
+        its = [i.iterations for i in window]
+        meta = {
+            "test": "biaxial" if d == 2 else "triaxial",
+            "axial_strain": eps1,
+            "volumetric_strain": eps_v,
+            "strain_rate": rate,
+            "inertial_number": inertial_number(rate, d_mean, p if p > 0 else sigma3, density),
+            "inertial_number_nominal": inertial,
+            "sigma3": sigma3,
+            "wall_stress": s.tolist(),
+            "p_walls": p,
+            "q_walls": float(q),
+            "q_over_p_walls": float(q / p) if p > 0 else float("nan"),
+            "solid_fraction": _solid_fraction(sim, box),
+            "coordination_all": _coordination(sim),
+            "preparation_static": prep.static,
+            "solver_mean_iterations": float(np.mean(its)) if its else 0.0,
+            "solver_max_iterations": int(max(its)) if its else 0,
+            "solver_unconverged_steps": int(sum(not i.converged for i in window)),
+            "solver_steps_in_window": len(window),
+            "density": density,
+            "d_mean": d_mean,
+        }
+        window.clear()
+        return frame_from_state(sim, box=box, metadata=meta)
+
+    strain = 0.0
+    try:
+        while strain < max_strain:
+            if max_steps is not None and sim.step_count - step0 >= max_steps:
+                break
+            A = box.face_areas(sim)
+            for a in lateral:
+                sim.walls[box.pairs[a][1]].force = float(stresses[a] * A[a])
+            info = sim.step()
+            infos.append(info)
+            window.append(info)
+            L = box.lengths(sim)
+            strain = (L0[ax] - L[ax]) / L0[ax]
+            if (sim.step_count - step0) % every == 0:
+                yield make_frame()
+        if window:
+            yield make_frame()
+    finally:
+        report_nonconvergence(infos, on_nonconvergence)
+
+
+def biaxial(prep: CompactionResult, *, sigma3: float | None = None, inertial: float = 1e-3, max_strain: float = 0.3,
+            every: int = 100, d_mean: float | None = None, density: float = 1.0, on_nonconvergence: str = "warn",
+            max_steps: int | None = None) -> Iterator[Frame]:
+    """2D biaxial compression of a compacted sample; yields frames.
+
+    The top wall moves down at ``eps_dot L_y0`` with
+    ``eps_dot = I / (<d> sqrt(rho / sigma3))``; the right wall carries
+    ``sigma3 * L_y`` (the current height), left and bottom are fixed.  A
+    frame (:func:`~granfabric.nscd.frames.frame_from_state`) is yielded every
+    ``every`` steps and at the end; its metadata hold the axial and
+    volumetric strains, wall stresses, ``q/p`` from the walls
+    (``p = (s1+s2)/2``, ``q = (s1-s2)/2``), the inertial number and the
+    solver statistics since the previous frame.  Stops at ``max_strain``
+    (axial) or ``max_steps``.
+    """
+    if prep.sim.dim != 2:
+        raise NSCDError("biaxial needs a 2D sample; use triaxial for spheres")
+    return _shear(prep, sigma3=sigma3, inertial=inertial, max_strain=max_strain, every=every, d_mean=d_mean,
+                  density=density, on_nonconvergence=on_nonconvergence, max_steps=max_steps)
+
+
+def triaxial(prep: CompactionResult, *, sigma3: float | None = None, inertial: float = 1e-3, max_strain: float = 0.3,
+             every: int = 100, d_mean: float | None = None, density: float = 1.0, on_nonconvergence: str = "warn",
+             max_steps: int | None = None) -> Iterator[Frame]:
+    """3D triaxial compression (axial = z); lateral walls at constant ``sigma3``.
+
+    As :func:`biaxial`, with ``p = (s1+s2+s3)/3`` and ``q = (s1 - s3)/3``
+    (the seed's 3D deviator; ``s3`` the mean lateral stress).
+    """
+    if prep.sim.dim != 3:
+        raise NSCDError("triaxial needs a 3D sample; use biaxial for disks")
+    return _shear(prep, sigma3=sigma3, inertial=inertial, max_strain=max_strain, every=every, d_mean=d_mean,
+                  density=density, on_nonconvergence=on_nonconvergence, max_steps=max_steps)

@@ -1,0 +1,135 @@
+"""Physics checks of the bundled NSCD solver (granfabric.nscd).
+
+Each test compares the solver with a closed-form result of rigid-body
+mechanics with Coulomb friction; see the docstrings for the formula.
+"""
+
+import numpy as np
+import pytest
+
+pytest.importorskip("numba")
+
+from granfabric.nscd import ContactDynamics, Wall  # noqa: E402
+
+G = 9.81
+
+
+def _gravity(d):
+    g = np.zeros(d)
+    g[-1] = -G
+    return g
+
+
+@pytest.mark.parametrize("d", [2, 3])
+def test_resting_particle_carries_its_weight(d):
+    """A disk/sphere on a horizontal wall: wall force = m g, no motion."""
+    x = np.zeros((1, d))
+    x[0, -1] = 0.5
+    n = np.zeros(d)
+    n[-1] = 1.0
+    sim = ContactDynamics(x, [0.5], dt=1e-3, density=2.0, walls=[Wall("bottom", np.zeros(d), n, mu=0.3)], gravity=_gravity(d))
+    sim.run(50)
+    f = sim.wall_forces()[0]
+    w = sim.m[0] * G
+    assert f[-1] == pytest.approx(-w, rel=1e-12)
+    assert np.abs(f[:-1]).max() < 1e-12 * w
+    assert np.abs(sim.v).max() < 1e-12
+    assert all(s.converged for s in sim.history)
+
+
+def _incline(d, alpha, mu, *, lock, steps=200, dt=1e-3):
+    """Particle of radius 1 resting on a plane through 0 inclined by alpha.
+
+    Returns (velocity along the uphill direction s, angular speed, sim).
+    """
+    nrm = np.zeros(d)
+    s = np.zeros(d)
+    nrm[0], nrm[-1] = -np.sin(alpha), np.cos(alpha)
+    s[0], s[-1] = np.cos(alpha), np.sin(alpha)
+    x = nrm[None, :] * 1.0
+    sim = ContactDynamics(x, [1.0], dt=dt, walls=[Wall("plane", np.zeros(d), nrm, mu=mu)], gravity=_gravity(d),
+                          lock_rotation=lock, tol=1e-8, max_iter=200)
+    sim.run(steps)
+    t = sim.time
+    return float(sim.v[0] @ s) / t, sim
+
+
+@pytest.mark.parametrize("d", [2, 3])
+@pytest.mark.parametrize("tan_a", [0.2, 0.29, 0.31, 0.6])
+def test_locked_particle_on_incline(d, tan_a):
+    """Rotation locked: sticks for tan(a) < mu, else a = g (sin a - mu cos a)."""
+    mu = 0.3
+    a = np.arctan(tan_a)
+    acc, sim = _incline(d, a, mu, lock=True)
+    expected = 0.0 if tan_a < mu else -G * (np.sin(a) - mu * np.cos(a))
+    assert acc == pytest.approx(expected, abs=1e-9 * G)
+    # the particle stays on the plane
+    assert sim.max_overlap() < 1e-9
+
+
+@pytest.mark.parametrize(
+    "d,factor,ratio",
+    [(2, 2.0 / 3.0, 3.0), (3, 5.0 / 7.0, 3.5)],
+)
+@pytest.mark.parametrize("frac", [0.5, 0.97, 1.05, 2.0])
+def test_rolling_on_incline(d, factor, ratio, frac):
+    """Free disk: rolls at (2/3) g sin a while tan a <= 3 mu; sphere at
+    (5/7) g sin a while tan a <= 7/2 mu; beyond, it slides with
+    a = g (sin a - mu cos a)."""
+    mu = 0.2
+    tan_a = frac * ratio * mu
+    a = np.arctan(tan_a)
+    acc, sim = _incline(d, a, mu, lock=False)
+    if tan_a <= ratio * mu:
+        expected = -factor * G * np.sin(a)
+        # rolling without slip: contact point at rest, v = -omega x (R n)
+        vs = sim.v[0]
+        om = sim.w[0]
+        nrm = sim.walls[0].normal
+        arm = -nrm * 1.0
+        if d == 2:
+            vc = vs + om[0] * np.array([-arm[1], arm[0]])
+        else:
+            vc = vs + np.cross(om, arm)
+        assert np.abs(vc).max() < 1e-9 * np.abs(vs).max()
+    else:
+        expected = -G * (np.sin(a) - mu * np.cos(a))
+    assert acc == pytest.approx(expected, rel=1e-9)
+
+
+def _stack(d, n, tol, steps):
+    x = np.zeros((n, d))
+    x[:, -1] = 0.5 + np.arange(n) * 1.0
+    nrm = np.zeros(d)
+    nrm[-1] = 1.0
+    sim = ContactDynamics(x, np.full(n, 0.5), dt=1e-3, mu=0.5, walls=[Wall("bottom", np.zeros(d), nrm, mu=0.5)],
+                          gravity=_gravity(d), tol=tol, rng=np.random.default_rng(3))
+    fn = np.zeros((steps, n))
+    for s in range(steps):
+        sim.step()
+        f = np.einsum("ij,ij->i", sim.contact_forces, sim.normal)
+        for k in range(n):
+            sel = (sim.c2 < 0) if k == 0 else ((sim.c1 == k - 1) & (sim.c2 == k))
+            assert sel.sum() == 1
+            fn[s, k] = f[sel][0]
+    return sim, fn / (sim.m[0] * G)
+
+
+@pytest.mark.parametrize("d", [2, 3])
+def test_vertical_stack_carries_cumulative_weight(d):
+    """n equal particles stacked on a wall: contact k (from the bottom)
+    carries the weight of the n - k particles above it.
+
+    With a tight tolerance this holds at every step; with LMGC90's default
+    (Quad, 1.666e-4) the instantaneous forces fluctuate by a few per cent
+    (the NLGS "effective elasticity" of chains), but their time average is
+    the weight (momentum balance)."""
+    n = 6
+    expected = n - np.arange(n)
+    sim, fn = _stack(d, n, 1e-8, 100)
+    np.testing.assert_allclose(fn[-1], expected, rtol=1e-5)
+    assert sim.max_overlap() < 1e-8
+    sim, fn = _stack(d, n, 1.666e-4, 400)
+    np.testing.assert_allclose(fn[-200:].mean(0), expected, rtol=1e-2)
+    assert np.abs(fn[-200:] - expected).max() < 0.1 * n
+    assert sim.max_overlap() < 1e-4
