@@ -44,7 +44,11 @@ class Analysis:
     q_over_p_exact: float
 
     def to_dict(self) -> dict:
-        """Flat dict with stable keys (the CLI's JSON output)."""
+        """Flat dict with stable keys (the CLI's JSON output).
+
+        ``phi_deg`` and ``mu`` are None when a principal stress is tensile
+        (``|sin phi| > 1``: no Coulomb angle exists).
+        """
         an, inv = self.anisotropies, self.invariants
         out = {
             "dim": an.dim,
@@ -65,10 +69,13 @@ class Analysis:
             "theta_l": an.theta_l,
             "q_t_over_q": self.split.q_t_over_q,
             "sin_phi": inv.sin_phi,
-            "phi_deg": math.degrees(inv.phi),
-            "mu": inv.mu,
+            "phi_deg": None,
+            "mu": None,
             "anisotropy_method": an.method,
         }
+        if -1 <= inv.sin_phi <= 1:  # else no Coulomb angle (tensile principal stress): None, not NaN
+            out["phi_deg"] = math.degrees(inv.phi)
+            out["mu"] = inv.mu
         if an.dim == 3:
             out["deviator_triaxial"] = inv.deviator_triaxial
         return out

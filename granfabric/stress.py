@@ -230,8 +230,17 @@ class StressInvariants:
 
     @property
     def phi(self) -> float:
-        """Internal friction angle in radians (seed section 1)."""
-        return float(np.arcsin(self.sin_phi))
+        """Internal friction angle in radians (seed section 1).
+
+        Raises :class:`InsufficientDataError` when ``sin(phi)`` falls outside
+        [-1, 1] (a tensile principal stress: no Coulomb angle exists).
+        """
+        s = self.sin_phi
+        if not -1 <= s <= 1:
+            raise InsufficientDataError(
+                f"no friction angle: sin(phi) = {s:g} is outside [-1, 1] (a principal stress is tensile)"
+            )
+        return float(np.arcsin(s))
 
     @property
     def mu(self) -> float:

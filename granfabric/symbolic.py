@@ -231,8 +231,10 @@ def accessible_states_envelope() -> dict:
     """
     E = z / sp.pi * (1 + a * sp.cos(2 * (theta - theta_b)))
     crit = sp.solve(sp.diff(E, theta), theta)
-    values = sorted({sp.simplify(E.subs(theta, th)) for th in crit}, key=lambda e: sp.sign(e.subs({a: sp.Rational(1, 2), z: 1})))
-    e_min, e_max = values[0], values[-1]  # z(1 - a)/pi and z(1 + a)/pi for a > 0
+    # the extremes of E over theta, ordered for 0 < a < 1: z(1 - a)/pi, then z(1 + a)/pi
+    values = sorted({sp.simplify(E.subs(theta, th)) for th in crit},
+                    key=lambda e: float(e.subs({a: sp.Rational(1, 2), z: 1, theta_b: 0})))
+    e_min, e_max = values[0], values[-1]
     lower = sp.solve(sp.Eq(e_min, z_min / sp.pi), a)[0]  # a = 1 - z_min/z
     upper = sp.solve(sp.Eq(e_max, z_max / sp.pi), a)[0]  # a = z_max/z - 1
     pointwise = sp.Min(sp.simplify(lower), sp.simplify(upper))

@@ -56,6 +56,12 @@ def test_invariants_2d_and_3d():
     np.testing.assert_allclose(abs(inv3.principal_directions[:, 0]), [0, 1, 0])
 
 
+def test_no_friction_angle_under_tension():
+    inv = invariants(np.diag([3.0, -1.0]))
+    with pytest.raises(InsufficientDataError, match="a principal stress is tensile"):
+        inv.phi
+
+
 def test_friction_angle_function():
     assert friction_angle(0.5, dim=2) == pytest.approx(math.pi / 6)
     assert friction_angle(0.4, dim=3) == pytest.approx(math.asin(1.2 / 2.4))
