@@ -67,7 +67,7 @@ __all__ = [
     "remove_rattlers",
 ]
 
-_CHUNK = 1 << 20
+_CHUNK = 1 << 16
 _MEAN_OVER = ("all", "force-bearing")
 
 
@@ -160,37 +160,55 @@ class _Sums:
 
 
 def _interval_sums(contacts: ContactSet, bins: np.ndarray, nbins: int, chunk: int = _CHUNK) -> _Sums:
-    """Per-interval sums of the per-contact tensors, contacts binned by ``bins``."""
+    """Per-interval sums of the per-contact tensors, contacts binned by ``bins``.
+
+    Per chunk of contacts, the (ncol, chunk) matrix of per-contact tensor
+    components (long 1D products) is reduced by one product with the sparse
+    one-hot matrix (contacts x bins, CSR, built without sorting), i.e. one
+    streaming pass over the chunk.
+    """
+    import scipy.sparse as sp
+
     d = contacts.dim
     n, l, fn = contacts.normal, contacts.branch, contacts.f_n
     f = contacts.force
     iu = _iu(d)
     nsym = len(iu)
-    # column layout: sfn | lf (d*d) | lfn (d*d) | nn (nsym) | fnnn (nsym) | nf (nsym)
-    ncol = 1 + 2 * d * d + (3 if f is not None else 2) * nsym
-    acc = np.zeros((nbins, ncol))
+    pairs = []  # (a, i, b, j): product of column i of array a and column j of array b
+    for i in range(d):
+        for j in range(d):
+            pairs.append(("l", i, "f", j))
+    for i in range(d):
+        for j in range(d):
+            pairs.append(("l", i, "fnn", j))
+    pairs += [("n", i, "n", j) for i, j in iu]
+    pairs += [("fnn", i, "n", j) for i, j in iu]
+    ncol = 1 + len(pairs) + (nsym if f is not None else 0)
+    acc = np.zeros((ncol, nbins))
     count = np.bincount(bins, minlength=nbins).astype(np.int64)
+    WT = np.empty((ncol, min(chunk, max(len(fn), 1))))
     for s in range(0, len(fn), chunk):
         b = bins[s : s + chunk]
-        nn_, ll, ff = n[s : s + chunk], l[s : s + chunk], fn[s : s + chunk]
-        fv = None if f is None else f[s : s + chunk]
-        cols = [ff]
-        fnn = nn_ * ff[:, None]
-        for i in range(d):
-            for j in range(d):
-                cols.append(ll[:, i] * (fv[:, j] if fv is not None else fnn[:, j]))
-        for i in range(d):
-            for j in range(d):
-                cols.append(ll[:, i] * fnn[:, j])
-        for i, j in iu:
-            cols.append(nn_[:, i] * nn_[:, j])
-        for i, j in iu:
-            cols.append(fnn[:, i] * nn_[:, j])
-        if fv is not None:
-            for i, j in iu:
-                cols.append(0.5 * (nn_[:, i] * fv[:, j] + nn_[:, j] * fv[:, i]))
-        for k, w in enumerate(cols):
-            acc[:, k] += np.bincount(b, weights=w, minlength=nbins)
+        m = b.size
+        W = WT[:, :m]
+        arrs = {"l": l[s : s + chunk], "n": n[s : s + chunk]}
+        ff = fn[s : s + chunk]
+        arrs["fnn"] = arrs["n"] * ff[:, None]
+        arrs["f"] = arrs["fnn"] if f is None else f[s : s + chunk]
+        W[0] = ff
+        for k, (a, i, bb, j) in enumerate(pairs, start=1):
+            np.multiply(arrs[a][:, i], arrs[bb][:, j], out=W[k])
+        if f is not None:
+            o = 1 + len(pairs)
+            nv, fv = arrs["n"], arrs["f"]
+            for k, (i, j) in enumerate(iu):
+                np.multiply(nv[:, i], fv[:, j], out=W[o + k])
+                if i != j:
+                    W[o + k] += nv[:, j] * fv[:, i]
+                    W[o + k] *= 0.5
+        onehot = sp.csr_matrix((np.ones(m), b, np.arange(m + 1)), shape=(m, nbins))
+        acc += np.asarray(W @ onehot)
+    acc = acc.T
     o = 1
     lf = acc[:, o : o + d * d].reshape(nbins, d, d)
     o += d * d
@@ -201,7 +219,24 @@ def _interval_sums(contacts: ContactSet, bins: np.ndarray, nbins: int, chunk: in
     fnnn = _unpack_sym(acc[:, o : o + nsym], d)
     o += nsym
     nf = _unpack_sym(acc[:, o : o + nsym], d) if f is not None else None
-    return _Sums(count, acc[:, 0], lf, lfn, nn, fnnn, nf)
+    return _Sums(count, np.ascontiguousarray(acc[:, 0]), lf, lfn, nn, fnnn, nf)
+
+
+def _bin_index(gs: np.ndarray, r: np.ndarray, uniform: bool) -> np.ndarray:
+    """First index j with gs[j] > r (``searchsorted(gs, r, 'right')``); O(1) per contact on a uniform grid."""
+    if not uniform:
+        return np.searchsorted(gs, r, side="right")
+    K = gs.size
+    dx = (gs[-1] - gs[0]) / (K - 1)
+    j = np.floor((r - gs[0]) / dx).astype(np.int64) + 1
+    np.clip(j, 0, K, out=j)
+    # round-off fix-ups against the actual grid values
+    lo = j - 1
+    down = (lo >= 0) & (gs[np.clip(lo, 0, K - 1)] > r)
+    j[down] -= 1
+    up = (j < K) & (gs[np.clip(j, 0, K - 1)] <= r)
+    j[up] += 1
+    return j
 
 
 def _cumulative(s: _Sums, k: int) -> _Sums:
@@ -568,7 +603,8 @@ def xi_curve(
     order = np.argsort(g, kind="stable")
     gs = g[order]
     K = gs.size
-    bins = np.searchsorted(gs, r, side="right")  # contact in S(gs[j]) iff j >= bins
+    uniform = xi is None and gs.size > 2
+    bins = _bin_index(gs, r, uniform)  # contact in S(gs[j]) iff j >= bins
     inter = _interval_sums(c, bins, K + 1)
     cum = _cumulative(inter, K)
     total = _Sums(*(None if x is None else x.sum(axis=0, keepdims=True) for x in dataclasses.astuple(inter)))

@@ -420,3 +420,16 @@ def test_mean_over_force_bearing():
     assert weak_strong(c, mean_over="force-bearing").n_weak == 2
     assert weak_strong(c).n_weak == 2
     assert xi_curve(c, [1.0], mean_over="force-bearing").mean_over == "force-bearing"
+
+
+@settings(max_examples=30, deadline=None)
+@given(contact_sets(), st.integers(3, 60))
+def test_property_default_uniform_grid_binning_equals_binary_search(data, num):
+    c, _, _ = data
+    auto = xi_curve(c, num=num)
+    given_grid = xi_curve(c, np.array(auto.xi))  # explicit grid: binary search path
+    np.testing.assert_array_equal(auto.n_contacts, given_grid.n_contacts)
+    np.testing.assert_allclose(auto.q_over_p, given_grid.q_over_p, atol=1e-12)
+    # the grid points themselves: f_n exactly at a threshold is not in S (strict inequality)
+    r = c.f_n / c.f_n.mean()
+    np.testing.assert_array_equal(auto.n_contacts, [(r < x).sum() for x in auto.xi])
