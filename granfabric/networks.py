@@ -1333,9 +1333,12 @@ def remove_rattlers(i1: np.ndarray, i2: np.ndarray, n_nodes: int, min_contacts: 
     while remove.size:
         it += 1
         alive[remove] = False
-        rows = A[remove]
-        nb = rows.indices
-        np.subtract.at(deg, nb, rows.data)
+        starts = A.indptr[remove]
+        lens = A.indptr[remove + 1] - starts
+        tot = int(lens.sum())
+        pos = np.repeat(starts - (np.cumsum(lens) - lens), lens) + np.arange(tot)
+        nb = A.indices[pos]
+        np.subtract.at(deg, nb, A.data[pos])
         cand = np.unique(nb)
         remove = cand[alive[cand] & (deg[cand] < min_contacts)]
     return alive, deg, it
@@ -1401,27 +1404,32 @@ def coordination(
     if self_loop.any():
         i = int(np.flatnonzero(self_loop)[0])
         raise ContactDataError(f"contact {i} joins particle {id1[i]} to itself", field="id2", index=i)
+    m = id1.size
     if particles is not None:
-        ids = np.sort(particles.ids)
+        pids = np.asarray(particles.ids)
+        # one sort of all ids gives the compact index of every contact end
+        ids, inv = np.unique(np.concatenate([pids, id1, id2]), return_inverse=True)
         known = True
         unseen = None
-        for name, arr in (("id1", id1), ("id2", id2)):
-            pos = np.searchsorted(ids, arr)
-            ok = (pos < ids.size) & (ids[np.minimum(pos, max(ids.size - 1, 0))] == arr) if ids.size else np.zeros(arr.size, bool)
-            if not ok.all():
-                i = int(np.flatnonzero(~ok)[0])
-                raise ContactDataError(
-                    f"contact {i}: {name} = {arr[i]} is not among the {ids.size} particles given", field=name, index=i
-                )
+        if ids.size != pids.size:
+            ps = np.sort(pids)
+            for name, arr in (("id1", id1), ("id2", id2)):
+                pos = np.searchsorted(ps, arr)
+                ok = (pos < ps.size) & (ps[np.minimum(pos, max(ps.size - 1, 0))] == arr) if ps.size else np.zeros(arr.size, bool)
+                if not ok.all():
+                    i = int(np.flatnonzero(~ok)[0])
+                    raise ContactDataError(
+                        f"contact {i}: {name} = {arr[i]} is not among the {ps.size} particles given", field=name, index=i
+                    )
+        inv = inv[pids.size :]
     else:
-        ids = np.unique(np.concatenate([id1, id2]))
+        ids, inv = np.unique(np.concatenate([id1, id2]), return_inverse=True)
         known = False
         unseen = "no particle data: particles without any contact are invisible, z is over particles seen in contacts"
     P = int(ids.size)
     if P == 0:
         raise InsufficientDataError("coordination undefined: no particles (empty contact set and no particle data)")
-    i1 = np.searchsorted(ids, id1)
-    i2 = np.searchsorted(ids, id2)
+    i1, i2 = inv[:m], inv[m:]
     bearing = np.abs(c.f_n) > force_tol
     nf = int(bearing.sum())
     alive, deg, it = remove_rattlers(i1[bearing], i2[bearing], P, kmin)
