@@ -1,0 +1,9 @@
+"""Recompute the Love-Weber stress of the shear3d_triclinic snapshot; see check_lammps.py."""
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from check_lammps import main  # noqa: E402
+
+if __name__ == "__main__":
+    sys.exit(main("shear3d_triclinic"))

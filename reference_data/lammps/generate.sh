@@ -1,0 +1,19 @@
+#!/bin/sh
+# Regenerates the LAMMPS fixtures of this folder from scratch (Debian package `lammps`, binary lmp).
+# Deterministic: fixed seeds, one MPI rank, one OpenMP thread.  Usage: sh generate.sh [case ...]
+set -eu
+here=$(cd "$(dirname "$0")" && pwd)
+cases=${*:-"shear3d_triclinic biax2d"}
+version=$(lmp -h | sed -n 's/^Large-scale Atomic\/Molecular Massively Parallel Simulator - \(.*\)$/\1/p' | head -n 1)
+export OMP_NUM_THREADS=1
+for case in $cases; do
+    work=$(mktemp -d)
+    cp "$here/in.$case" "$here/snapshot_json.lmp" "$work/"
+    (cd "$work" && lmp -in "in.$case" -log "$case.log" -screen none -var lmpversion "$version")
+    for f in "$work/$case".*.dump "$work/$case.log"; do
+        gzip -n -9 -c "$f" > "$here/$(basename "$f").gz"
+    done
+    cp "$work/$case.expected.json" "$work/$case.frames_pressure.txt" "$here/"
+    rm -rf "$work"
+    python3 "$here/check_lammps.py" "$case" | tail -n 1
+done
