@@ -214,8 +214,7 @@ def test_property_rattler_rule_idempotent_and_order_free(g):
     np.testing.assert_array_equal(deg[alive], d2[alive])
     # idempotent
     alive2, _, it2 = remove_rattlers(i1[keep], i2[keep], n_nodes, k)
-    np.testing.assert_array_equal(alive2 & alive, alive)  # nobody else is removed
-    assert it2 == 0 or not alive.any() or np.array_equal(alive2[alive], alive[alive])
+    np.testing.assert_array_equal(alive2, alive)  # same core: nobody else is removed
     # independent of particle labels and contact order
     rng = np.random.default_rng(seed)
     perm = rng.permutation(n_nodes)
