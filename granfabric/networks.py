@@ -28,9 +28,12 @@ exceeds its normalised force (a binary search in the sorted grid, the same
 cut points as sorting the forces and searching the grid in them), the
 per-contact tensors ``l (x) f``, ``f_n l (x) n``, ``n (x) n``,
 ``f_n n (x) n``, ``sym(n (x) f)`` and ``f_n`` are summed per grid interval
-(``numpy.bincount``) and the interval sums are accumulated along the grid
-(cumulative sums).  Cost ``O(N log K)`` for ``N`` contacts and ``K`` grid
-points, memory ``O(K)`` beyond one chunk of contacts.
+(one product with a sparse contacts x intervals one-hot matrix per chunk of
+contacts) and the interval sums are accumulated along the grid (cumulative
+sums).  Cost ``O(N log K)`` for ``N`` contacts and ``K`` grid points
+(``O(N)`` on the default uniform grid, binned arithmetically), memory
+``O(K)`` beyond one chunk of contacts.  The result is identical to sorting
+the forces once and cutting the cumulative sums at the grid points.
 
 Threshold normalisation
 -----------------------
