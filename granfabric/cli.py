@@ -13,11 +13,18 @@ import sys
 
 from .errors import GranfabricError
 
+class UsageError(ValueError, GranfabricError):
+    """A command-line argument that does not make sense (exit code 2)."""
+
+
 __all__ = ["main"]
 
-EPILOG_ANALYZE = """example:
+EPILOG_ANALYZE = """examples:
   granfabric analyze reference_data/synthetic/contacts_2d.csv
   granfabric analyze contacts.csv --dim 3 --volume 8.0 --json
+  granfabric analyze dump.atoms.gz --contacts dump.contacts.gz
+  granfabric analyze dump.atoms --contacts dump.local --map id1=c_pp[1] --map id2=c_pp[2] \\
+      --map force=c_pl[2],c_pl[3],c_pl[4] --map force_on=id1
 """
 
 
@@ -34,6 +41,12 @@ class _Analyze:
             "--method", choices=("exact", "linear"), default="exact",
             help="inversion of the anisotropy moments (default: exact)",
         )
+        p.add_argument("--contacts", help="contact file paired with an atom file (LAMMPS/LIGGGHTS dump local)")
+        p.add_argument("--step", type=int, help="timestep to read from a multi-frame file (default: the first)")
+        p.add_argument(
+            "--map", action="append", default=[], metavar="KEY=COLUMN[,COLUMN...]",
+            help="what a contact column means (id1, id2, force, force_normal, force_tangential, force_on, ...)",
+        )
         p.add_argument("--json", action="store_true", help="print JSON with stable keys")
 
     @staticmethod
@@ -41,7 +54,14 @@ class _Analyze:
         from .analysis import analyze
         from .io import read
 
-        opts = {k: v for k, v in (("dim", args.dim), ("volume", args.volume)) if v is not None}
+        opts = {k: v for k, v in (("dim", args.dim), ("volume", args.volume), ("contacts", args.contacts),
+                                  ("step", args.step)) if v is not None}
+        for item in args.map:
+            key, sep, value = item.partition("=")
+            if not sep or not key or not value:
+                raise UsageError(f"--map expects KEY=COLUMN[,COLUMN...], got {item!r}")
+            cols = value.split(",")
+            opts[key] = cols[0] if len(cols) == 1 else tuple(cols)
         frame = read(args.file, args.format, **opts)
         contacts = frame.contacts
         if contacts.volume is None and frame.volume is not None:

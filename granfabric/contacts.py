@@ -554,6 +554,10 @@ class Particles:
     def __len__(self) -> int:
         return self.position.shape[0]
 
+    def __repr__(self) -> str:
+        extra = [k for k in ("radius", "velocity", "angular_velocity", "mass") if getattr(self, k) is not None]
+        return f"Particles(P={len(self)}, dim={self.dim}" + (f", with {', '.join(extra)})" if extra else ")")
+
     def index_of(self, ids) -> np.ndarray:
         """Row index of each id in ``ids``; raises on ids not present."""
         ids = np.asarray(ids, dtype=np.int64)
@@ -606,6 +610,9 @@ class Cell:
     @property
     def dim(self) -> int:
         return self.matrix.shape[0]
+
+    def __repr__(self) -> str:
+        return f"Cell(dim={self.dim}, volume={self.volume:g}, periodic={self.periodic})"
 
     @property
     def volume(self) -> float:
@@ -749,6 +756,16 @@ class Frame:
     @property
     def dim(self) -> int:
         return self.contacts.dim
+
+    def __repr__(self) -> str:
+        parts = [repr(self.contacts)]
+        for k in ("particles", "cell", "walls", "wall_contacts"):
+            v = getattr(self, k)
+            if v is not None:
+                parts.append(f"{k}={v!r}" if k in ("particles", "cell") else f"{k}={len(v)}")
+        if self.step is not None:
+            parts.append(f"step={self.step}")
+        return "Frame(" + ", ".join(parts) + ")"
 
     @property
     def volume(self) -> float | None:

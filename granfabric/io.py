@@ -51,7 +51,7 @@ def _read_header(path) -> tuple[dict, int]:
     return meta, n
 
 
-def read_contacts_csv(path, *, dim: int | None = None, volume: float | None = None) -> Frame:
+def read_contacts_csv(path, *, dim: int | None = None, volume: float | None = None, step: int | None = None) -> Frame:
     """Read a neutral contact table.
 
     Parameters
@@ -63,6 +63,8 @@ def read_contacts_csv(path, *, dim: int | None = None, volume: float | None = No
         Control volume; overrides nothing: if the file has ``# volume:`` and
         a different value is given, the call fails (pass the file's value or
         remove the line).
+    step : int, optional
+        Checked against the file's ``# step:`` line when given (one frame per file).
 
     Returns
     -------
@@ -128,6 +130,8 @@ def read_contacts_csv(path, *, dim: int | None = None, volume: float | None = No
     except ContactDataError as exc:
         line = None if exc.index is None else first_data_line + exc.index
         raise FormatError(str(exc), path=path, line=line, column=exc.field) from None
+    if step is not None and str(step) != meta.get("step", str(step)):
+        raise FormatError(f"step={step} given but the file holds step {meta['step']}", path=path)
     meta.setdefault("source", "granfabric-contacts csv")
     meta["path"] = path
     return Frame(cs, metadata=meta)
@@ -154,6 +158,8 @@ def write_contacts_csv(contacts: ContactSet, path, *, metadata: dict | None = No
 #: Modules are imported lazily; adapters register their formats here.
 FORMATS: dict[str, tuple[str, str, str | None, str]] = {
     "csv": ("granfabric.io", "read_contacts_csv", None, "granfabric neutral contact table"),
+    "lammps-dump": ("granfabric.adapters.lammps", "read_frame", "iter_frames",
+                    "LAMMPS text dump: dump custom atoms (+ contacts= dump local)"),
 }
 
 
@@ -211,7 +217,14 @@ def read(path, format: str | None = None, **options) -> Frame:
         mappings).
     """
     fmt = format or detect_format(path)
-    return _reader(fmt, 1)(path, **options)
+    reader = _reader(fmt, 1)
+    try:
+        return reader(path, **options)
+    except TypeError as exc:
+        if "unexpected keyword" in str(exc):
+            raise FormatError(f"the {fmt!r} reader does not take {str(exc).split('argument')[-1].strip()}",
+                              path=os.fspath(path)) from None
+        raise
 
 
 def iter_frames(path, format: str | None = None, **options) -> Iterator[Frame]:
