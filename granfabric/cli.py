@@ -118,6 +118,9 @@ def main(argv=None) -> int:
         return 2
     try:
         return args._run(args)
+    except BrokenPipeError:  # output piped into `head` and the like
+        sys.stderr.close()
+        return 0
     except (GranfabricError, OSError) as exc:
         if args.traceback:
             raise

@@ -98,4 +98,4 @@ def test_cli_table_and_errors(tmp_path):
     out = run_cli("analyze", tmp_path / "missing.csv")
     assert out.returncode == 2 and "No such file" in out.stderr
     out = run_cli("analyze", "--help")
-    assert out.returncode == 0 and "example:" in out.stdout
+    assert out.returncode == 0 and "examples:" in out.stdout
