@@ -92,7 +92,55 @@ def _table(d: dict) -> str:
     return "\n".join(f"{k:<{w}}  {v}" for k, v in rows)
 
 
-COMMANDS = {"analyze": (_Analyze, EPILOG_ANALYZE)}
+EPILOG_DERIVE = """examples:
+  granfabric derive qp --dim 2 --exact      # (a + a_n + a_t)/(a*a_n + 2)
+  granfabric derive qp --dim 3              # 2*(a + a_n + a_t)/5, seed eq. qcp3D
+  granfabric derive qp --dim 2 --angles     # seed eq. qa
+  granfabric derive amax                    # accessible-states envelope, seed eqs. amax/ac
+"""
+
+
+class _Derive:
+    help = "print a relation derived with sympy (plain text and LaTeX)"
+
+    @staticmethod
+    def add_arguments(p: argparse.ArgumentParser) -> None:
+        p.add_argument("relation", choices=("qp", "amax"), help="qp: q/p from the anisotropies; amax: a_max(z)")
+        p.add_argument("--dim", type=int, choices=(2, 3), default=2)
+        p.add_argument("--exact", action="store_true", help="keep the cross terms (default: first order)")
+        p.add_argument("--angles", action="store_true", help="2D: general privileged directions (seed eq. qa)")
+        p.add_argument("--seed-sign", action="store_true",
+                       help="use the seed's printed sign of the <f_t> form (gives -a_t)")
+        p.add_argument("--json", action="store_true", help="print JSON {text, latex}")
+
+    @staticmethod
+    def run(args) -> int:
+        import sympy as sp
+
+        from . import symbolic
+
+        if args.relation == "qp":
+            if args.angles and args.dim == 3:
+                raise UsageError("--angles is 2D only")
+            expr = symbolic.stress_fabric_relation(
+                dim=args.dim, exact=args.exact, angles=args.angles,
+                tangential_sign="seed" if args.seed_sign else "granfabric",
+            )
+            out = {"q/p": expr}
+        else:
+            env = symbolic.accessible_states_envelope()
+            out = {"a_max (seed eq. amax, printed)": env["seed"], "a_max (pointwise bound of E)": env["pointwise"],
+                   "z_c": env["z_c"], "a_c (seed eq. ac)": env["a_c_seed"]}
+        if args.json:
+            print(json.dumps({k: {"text": sp.sstr(v), "latex": sp.latex(v)} for k, v in out.items()}, indent=2))
+        else:
+            for k, v in out.items():
+                print(f"{k} = {sp.sstr(v)}")
+                print(f"  LaTeX: {sp.latex(v)}")
+        return 0
+
+
+COMMANDS = {"analyze": (_Analyze, EPILOG_ANALYZE), "derive": (_Derive, EPILOG_DERIVE)}
 
 
 def build_parser() -> argparse.ArgumentParser:

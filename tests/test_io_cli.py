@@ -99,3 +99,17 @@ def test_cli_table_and_errors(tmp_path):
     assert out.returncode == 2 and "No such file" in out.stderr
     out = run_cli("analyze", "--help")
     assert out.returncode == 0 and "examples:" in out.stdout
+
+
+def test_cli_derive():
+    out = run_cli("derive", "qp", "--dim", "2", "--exact")
+    assert out.returncode == 0
+    assert "q/p = (a + a_n + a_t)/(a*a_n + 2)" in out.stdout and r"\frac{a + a_{n} + a_{t}}{a a_{n} + 2}" in out.stdout
+    out = run_cli("derive", "qp", "--dim", "3", "--json")
+    assert json.loads(out.stdout)["q/p"]["text"] == "2*(a + a_n + a_t)/5"
+    out = run_cli("derive", "qp", "--dim", "2", "--exact", "--seed-sign")
+    assert "(a + a_n - a_t)/(a*a_n + 2)" in out.stdout
+    out = run_cli("derive", "amax")
+    assert "2*(z_max - z_min)/(z_max + z_min)" in out.stdout
+    out = run_cli("derive", "qp", "--dim", "3", "--angles")
+    assert out.returncode == 2 and out.stderr.strip() == "granfabric: error: --angles is 2D only"
