@@ -142,6 +142,242 @@ def apply_all(d, c1, c2, nrm, r1, r2, v, w, vw, im, ii, imw, wall_normal, P):
 
 
 @njit(cache=True)
+def _accumulate(acc, wn_, wt_, pn_old, pn_new, dpt2, rt2, rdvt):
+    """Add one contact's terms to the convergence sums ``acc``:
+    [sum|dV|^2, sum|WR|^2, sum R.WR, sum|dV|^2|R|^2, sum R.dV,
+    max|dV|^2, max|dV|^2|R|^2, N_active]."""
+    dpn = pn_new - pn_old
+    rn = 0.5 * (pn_new + pn_old)
+    dv2 = wn_ * wn_ * dpn * dpn + wt_ * wt_ * dpt2
+    r2_ = rn * rn + rt2
+    acc[0] += dv2
+    acc[1] += wn_ * wn_ * rn * rn + wt_ * wt_ * rt2
+    acc[2] += wn_ * rn * rn + wt_ * rt2
+    acc[3] += dv2 * r2_
+    acc[4] += wn_ * rn * dpn + wt_ * rdvt
+    if dv2 > acc[5]:
+        acc[5] = dv2
+    if dv2 * r2_ > acc[6]:
+        acc[6] = dv2 * r2_
+    if pn_new > 0.0:
+        acc[7] += 1.0
+
+
+@njit(cache=True)
+def _converged(acc, tol, norm, stats):
+    """LMGC90 criteria from the sums of :func:`_accumulate`; fills ``stats``."""
+    n_act = acc[7]
+    stats[STAT_N_ACTIVE] = n_act
+    if n_act == 0.0 or acc[2] <= 0.0:
+        for q in range(STAT_MEAN_DVOR, STAT_MAXM_DVR + 1):
+            stats[q] = 0.0
+        return acc[0] == 0.0  # no force anywhere: converged iff nothing moved
+    quad_wr = np.sqrt(acc[1] / n_act)
+    mean_wrr = acc[2] / n_act
+    mean_dvor = acc[4] / (acc[2] * tol)
+    quad_dv = np.sqrt(acc[0] / n_act) / (quad_wr * tol)
+    quad_dvr = np.sqrt(acc[3] / n_act) / (mean_wrr * tol)
+    maxm_dv = np.sqrt(acc[5]) / (quad_wr * tol)
+    maxm_dvr = np.sqrt(acc[6]) / (mean_wrr * tol)
+    stats[STAT_MEAN_DVOR] = mean_dvor
+    stats[STAT_QUAD_DV] = quad_dv
+    stats[STAT_QUAD_DVR] = quad_dvr
+    stats[STAT_MAXM_DV] = maxm_dv
+    stats[STAT_MAXM_DVR] = maxm_dvr
+    if norm == 0:
+        return abs(mean_dvor) < 1.0 and quad_dv < 1.0 and quad_dvr < 1.0
+    return abs(mean_dvor) < 1.0 and maxm_dv < 1.0 and maxm_dvr < 1.0
+
+
+@njit(cache=True)
+def _gs2(order, c1, c2, nrm, goff, r1, r2, wnn, wtt, mu, P, v, w, vw, im, ii, imw, wall_normal,
+         relax, tol, min_iter, max_iter, check_every, norm, stats):
+    """Gauss-Seidel sweeps in 2D (the local solve written out for speed)."""
+    nc = c1.shape[0]
+    acc = np.zeros(8)
+    it = 0
+    while it < max_iter:
+        it += 1
+        check = (it % check_every == 0) and it >= min_iter
+        acc[:] = 0.0
+        for kk in range(nc):
+            k = order[kk]
+            i = c1[k]
+            j = c2[k]
+            nx = nrm[k, 0]
+            ny = nrm[k, 1]
+            a1 = r1[k]
+            a2 = r2[k]
+            # u = v2 - r2 w2 t - v1 - r1 w1 t
+            ux = -v[i, 0]
+            uy = -v[i, 1]
+            ut_rot = -a1 * w[i, 0]
+            if j >= 0:
+                ux += v[j, 0]
+                uy += v[j, 1]
+                ut_rot -= a2 * w[j, 0]
+            else:
+                wl = -j - 1
+                ux += vw[wl] * wall_normal[wl, 0]
+                uy += vw[wl] * wall_normal[wl, 1]
+            px = P[k, 0]
+            py = P[k, 1]
+            pn_old = px * nx + py * ny
+            pt_old = py * nx - px * ny
+            bn = ux * nx + uy * ny + goff[k] - wnn[k] * pn_old
+            bt = uy * nx - ux * ny + ut_rot - wtt[k] * pt_old
+            pn = -bn / wnn[k]
+            if pn < 0.0:
+                pn = 0.0
+            pt = -bt / wtt[k]
+            lim = mu[k] * pn
+            if pt > lim:
+                pt = lim
+            elif pt < -lim:
+                pt = -lim
+            pn = relax * pn + (1.0 - relax) * pn_old
+            pt = relax * pt + (1.0 - relax) * pt_old
+            dpn = pn - pn_old
+            dpt = pt - pt_old
+            dx = dpn * nx - dpt * ny
+            dy = dpn * ny + dpt * nx
+            P[k, 0] = px + dx
+            P[k, 1] = py + dy
+            v[i, 0] -= im[i] * dx
+            v[i, 1] -= im[i] * dy
+            w[i, 0] -= ii[i] * a1 * dpt
+            if j >= 0:
+                v[j, 0] += im[j] * dx
+                v[j, 1] += im[j] * dy
+                w[j, 0] -= ii[j] * a2 * dpt
+            else:
+                wl = -j - 1
+                vw[wl] += imw[wl] * (dx * wall_normal[wl, 0] + dy * wall_normal[wl, 1])
+            if check:
+                pn_new, dpt2, rt2, rdvt = pn, dpt * dpt, 0.25 * (pt + pt_old) * (pt + pt_old), 0.5 * (pt + pt_old) * dpt
+                _accumulate(acc, wnn[k], wtt[k], pn_old, pn_new, dpt2, rt2, rdvt)
+        if check:
+            stats[STAT_ITER] = it
+            if _converged(acc, tol, norm, stats):
+                stats[STAT_CONVERGED] = 1.0
+                return
+    stats[STAT_ITER] = it
+
+
+@njit(cache=True)
+def _gs3(order, c1, c2, nrm, goff, r1, r2, wnn, wtt, mu, P, v, w, vw, im, ii, imw, wall_normal,
+         relax, tol, min_iter, max_iter, check_every, norm, stats):
+    """Gauss-Seidel sweeps in 3D (the local solve written out for speed)."""
+    nc = c1.shape[0]
+    acc = np.zeros(8)
+    it = 0
+    while it < max_iter:
+        it += 1
+        check = (it % check_every == 0) and it >= min_iter
+        acc[:] = 0.0
+        for kk in range(nc):
+            k = order[kk]
+            i = c1[k]
+            j = c2[k]
+            nx = nrm[k, 0]
+            ny = nrm[k, 1]
+            nz = nrm[k, 2]
+            a1 = r1[k]
+            a2 = r2[k]
+            # u = v2 - r2 (w2 x n) - v1 - r1 (w1 x n)
+            wx = w[i, 0]
+            wy = w[i, 1]
+            wz = w[i, 2]
+            ux = -v[i, 0] - a1 * (wy * nz - wz * ny)
+            uy = -v[i, 1] - a1 * (wz * nx - wx * nz)
+            uz = -v[i, 2] - a1 * (wx * ny - wy * nx)
+            if j >= 0:
+                wx = w[j, 0]
+                wy = w[j, 1]
+                wz = w[j, 2]
+                ux += v[j, 0] - a2 * (wy * nz - wz * ny)
+                uy += v[j, 1] - a2 * (wz * nx - wx * nz)
+                uz += v[j, 2] - a2 * (wx * ny - wy * nx)
+            else:
+                wl = -j - 1
+                ux += vw[wl] * wall_normal[wl, 0]
+                uy += vw[wl] * wall_normal[wl, 1]
+                uz += vw[wl] * wall_normal[wl, 2]
+            px = P[k, 0]
+            py = P[k, 1]
+            pz = P[k, 2]
+            pn_old = px * nx + py * ny + pz * nz
+            ptx = px - pn_old * nx
+            pty = py - pn_old * ny
+            ptz = pz - pn_old * nz
+            un = ux * nx + uy * ny + uz * nz
+            bn = un + goff[k] - wnn[k] * pn_old
+            W = wtt[k]
+            tx = -((ux - un * nx) - W * ptx) / W
+            ty = -((uy - un * ny) - W * pty) / W
+            tz = -((uz - un * nz) - W * ptz) / W
+            pn = -bn / wnn[k]
+            if pn < 0.0:
+                pn = 0.0
+            lim = mu[k] * pn
+            s2 = tx * tx + ty * ty + tz * tz
+            if s2 > lim * lim:
+                sc = lim / np.sqrt(s2)
+                tx *= sc
+                ty *= sc
+                tz *= sc
+            pn = relax * pn + (1.0 - relax) * pn_old
+            tx = relax * tx + (1.0 - relax) * ptx
+            ty = relax * ty + (1.0 - relax) * pty
+            tz = relax * tz + (1.0 - relax) * ptz
+            dpn = pn - pn_old
+            dtx = tx - ptx
+            dty = ty - pty
+            dtz = tz - ptz
+            dx = dpn * nx + dtx
+            dy = dpn * ny + dty
+            dz = dpn * nz + dtz
+            P[k, 0] = px + dx
+            P[k, 1] = py + dy
+            P[k, 2] = pz + dz
+            # n x dP (normal part drops out)
+            cx = ny * dz - nz * dy
+            cy = nz * dx - nx * dz
+            cz = nx * dy - ny * dx
+            v[i, 0] -= im[i] * dx
+            v[i, 1] -= im[i] * dy
+            v[i, 2] -= im[i] * dz
+            f = ii[i] * a1
+            w[i, 0] -= f * cx
+            w[i, 1] -= f * cy
+            w[i, 2] -= f * cz
+            if j >= 0:
+                v[j, 0] += im[j] * dx
+                v[j, 1] += im[j] * dy
+                v[j, 2] += im[j] * dz
+                f = ii[j] * a2
+                w[j, 0] -= f * cx
+                w[j, 1] -= f * cy
+                w[j, 2] -= f * cz
+            else:
+                wl = -j - 1
+                vw[wl] += imw[wl] * (dx * wall_normal[wl, 0] + dy * wall_normal[wl, 1] + dz * wall_normal[wl, 2])
+            rx = 0.5 * (tx + ptx)
+            ry = 0.5 * (ty + pty)
+            rz = 0.5 * (tz + ptz)
+            if check:
+                pn_new, dpt2, rt2, rdvt = (pn, dtx * dtx + dty * dty + dtz * dtz, rx * rx + ry * ry + rz * rz,
+                                           rx * dtx + ry * dty + rz * dtz)
+                _accumulate(acc, wnn[k], wtt[k], pn_old, pn_new, dpt2, rt2, rdvt)
+        if check:
+            stats[STAT_ITER] = it
+            if _converged(acc, tol, norm, stats):
+                stats[STAT_CONVERGED] = 1.0
+                return
+    stats[STAT_ITER] = it
+
+
+@njit(cache=True)
 def gauss_seidel(
     d, order, c1, c2, nrm, goff, r1, r2, wnn, wtt, mu, P,
     v, w, vw, im, ii, imw, wall_normal,
@@ -168,127 +404,14 @@ def gauss_seidel(
 
     Returns an array of ``N_STATS`` floats (see the ``STAT_*`` indices).
     """
-    nc = c1.shape[0]
     stats = np.zeros(N_STATS)
-    u = np.empty(3)
-    arm = np.empty(3)
-    tmp = np.empty(3)
-    pt = np.empty(3)
-    dp = np.empty(3)
-    if nc == 0:
+    if c1.shape[0] == 0:
         stats[STAT_CONVERGED] = 1.0
         return stats
-    it = 0
-    while it < max_iter:
-        it += 1
-        check = (it % check_every == 0) and it >= min_iter
-        s_dv2 = 0.0
-        s_wr2 = 0.0
-        s_rwr = 0.0
-        s_dv2r2 = 0.0
-        s_rdv = 0.0
-        m_dv = 0.0
-        m_dvr = 0.0
-        n_act = 0
-        for kk in range(nc):
-            k = order[kk]
-            _relative_velocity(d, k, c1, c2, nrm, r1, r2, v, w, vw, wall_normal, u, arm, tmp)
-            # old impulse in the local frame
-            pn_old = 0.0
-            for a in range(d):
-                pn_old += P[k, a] * nrm[k, a]
-            bn = goff[k]
-            for a in range(d):
-                bn += u[a] * nrm[k, a]
-            bn -= wnn[k] * pn_old
-            pn = -bn / wnn[k]
-            if pn < 0.0:
-                pn = 0.0
-            # tangential: b_T = u_T - W_TT P_T,old
-            ut_n = 0.0
-            for a in range(d):
-                ut_n += u[a] * nrm[k, a]
-            s2 = 0.0
-            for a in range(d):
-                pto = P[k, a] - pn_old * nrm[k, a]
-                bt = (u[a] - ut_n * nrm[k, a]) - wtt[k] * pto
-                pt[a] = -bt / wtt[k]
-                s2 += pt[a] * pt[a]
-            lim = mu[k] * pn
-            if s2 > lim * lim:
-                sc = lim / np.sqrt(s2) if s2 > 0.0 else 0.0
-                for a in range(d):
-                    pt[a] *= sc
-            # new global impulse, relaxed
-            dpn = 0.0
-            dpt2 = 0.0
-            rn = 0.0
-            rt2 = 0.0
-            rdvt = 0.0
-            for a in range(d):
-                pnew = pn * nrm[k, a] + pt[a]
-                pnew = relax * pnew + (1.0 - relax) * P[k, a]
-                dp[a] = pnew - P[k, a]
-                P[k, a] = pnew
-            if check:
-                pn_new = 0.0
-                for a in range(d):
-                    pn_new += P[k, a] * nrm[k, a]
-                dpn = pn_new - pn_old
-                rn = 0.5 * (pn_new + pn_old)
-                for a in range(d):
-                    dta = dp[a] - dpn * nrm[k, a]
-                    rta = 0.5 * (P[k, a] - pn_new * nrm[k, a] + P[k, a] - dp[a] - pn_old * nrm[k, a])
-                    dpt2 += dta * dta
-                    rt2 += rta * rta
-                    rdvt += rta * dta
-                dv2 = wnn[k] * wnn[k] * dpn * dpn + wtt[k] * wtt[k] * dpt2
-                r2_ = rn * rn + rt2
-                s_dv2 += dv2
-                s_wr2 += wnn[k] * wnn[k] * rn * rn + wtt[k] * wtt[k] * rt2
-                s_rwr += wnn[k] * rn * rn + wtt[k] * rt2
-                s_dv2r2 += dv2 * r2_
-                s_rdv += wnn[k] * rn * dpn + wtt[k] * rdvt
-                if dv2 > m_dv:
-                    m_dv = dv2
-                if dv2 * r2_ > m_dvr:
-                    m_dvr = dv2 * r2_
-                if pn_new > 0.0:
-                    n_act += 1
-            _apply_impulse(d, k, c1, c2, nrm, r1, r2, v, w, vw, im, ii, imw, wall_normal, dp, arm)
-        if check:
-            stats[STAT_ITER] = it
-            stats[STAT_N_ACTIVE] = n_act
-            if n_act == 0 or s_rwr <= 0.0:
-                # no force anywhere: converged iff nothing moved
-                stats[STAT_MEAN_DVOR] = 0.0
-                stats[STAT_QUAD_DV] = 0.0
-                stats[STAT_QUAD_DVR] = 0.0
-                stats[STAT_MAXM_DV] = 0.0
-                stats[STAT_MAXM_DVR] = 0.0
-                if s_dv2 == 0.0:
-                    stats[STAT_CONVERGED] = 1.0
-                    return stats
-                continue
-            nn = float(n_act)
-            quad_wr = np.sqrt(s_wr2 / nn)
-            mean_wrr = s_rwr / nn
-            mean_dvor = s_rdv / (s_rwr * tol)
-            quad_dv = np.sqrt(s_dv2 / nn) / (quad_wr * tol)
-            quad_dvr = np.sqrt(s_dv2r2 / nn) / (mean_wrr * tol)
-            maxm_dv = np.sqrt(m_dv) / (quad_wr * tol)
-            maxm_dvr = np.sqrt(m_dvr) / (mean_wrr * tol)
-            stats[STAT_MEAN_DVOR] = mean_dvor
-            stats[STAT_QUAD_DV] = quad_dv
-            stats[STAT_QUAD_DVR] = quad_dvr
-            stats[STAT_MAXM_DV] = maxm_dv
-            stats[STAT_MAXM_DVR] = maxm_dvr
-            if norm == 0:
-                ok = abs(mean_dvor) < 1.0 and quad_dv < 1.0 and quad_dvr < 1.0
-            else:
-                ok = abs(mean_dvor) < 1.0 and maxm_dv < 1.0 and maxm_dvr < 1.0
-            if ok:
-                stats[STAT_CONVERGED] = 1.0
-                return stats
-    stats[STAT_ITER] = it
+    if d == 2:
+        _gs2(order, c1, c2, nrm, goff, r1, r2, wnn, wtt, mu, P, v, w, vw, im, ii, imw, wall_normal,
+             relax, tol, min_iter, max_iter, check_every, norm, stats)
+    else:
+        _gs3(order, c1, c2, nrm, goff, r1, r2, wnn, wtt, mu, P, v, w, vw, im, ii, imw, wall_normal,
+             relax, tol, min_iter, max_iter, check_every, norm, stats)
     return stats
