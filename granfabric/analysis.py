@@ -47,7 +47,8 @@ class Analysis:
         """Flat dict with stable keys (the CLI's JSON output).
 
         ``phi_deg`` and ``mu`` are None when a principal stress is tensile
-        (``|sin phi| > 1``: no Coulomb angle exists).
+        (``|sin phi| > 1``: no Coulomb angle exists); ``q_t_over_q`` is None
+        when ``q = 0``.
         """
         an, inv = self.anisotropies, self.invariants
         out = {
@@ -67,7 +68,7 @@ class Analysis:
             "theta_n": an.theta_n,
             "theta_t": an.theta_t,
             "theta_l": an.theta_l,
-            "q_t_over_q": self.split.q_t_over_q,
+            "q_t_over_q": self.split.q_t / self.split.q if self.split.q != 0 else None,
             "sin_phi": inv.sin_phi,
             "phi_deg": None,
             "mu": None,

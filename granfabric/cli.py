@@ -47,6 +47,16 @@ class _Analyze:
             "--map", action="append", default=[], metavar="KEY=COLUMN[,COLUMN...]",
             help="what a contact column means (id1, id2, force, force_normal, force_tangential, force_on, ...)",
         )
+        p.add_argument("--xi-curve", action="store_true",
+                       help="partial stresses and anisotropies of S(xi) against the force threshold xi")
+        p.add_argument("--xi", help="comma-separated xi grid for --xi-curve (default: 201 points from 0 to max)")
+        p.add_argument("--pdf", choices=("linear", "log"), help="force PDF of f_n/<f_n> with this binning")
+        p.add_argument("--series", action="store_true",
+                       help="every frame of a multi-frame file -> one table (CSV, or JSON with --json)")
+        p.add_argument("--critical-state", action="store_true",
+                       help="with --series: detect the stationary window and print its means")
+        p.add_argument("--mu-s", type=float, help="interparticle friction coefficient (sliding statistics)")
+        p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
         p.add_argument("--json", action="store_true", help="print JSON with stable keys")
 
     @staticmethod
@@ -62,16 +72,96 @@ class _Analyze:
                 raise UsageError(f"--map expects KEY=COLUMN[,COLUMN...], got {item!r}")
             cols = value.split(",")
             opts[key] = cols[0] if len(cols) == 1 else tuple(cols)
+        if args.critical_state and not args.series:
+            raise UsageError("--critical-state needs --series")
+        if args.series:
+            return _run_series(args, opts)
         frame = read(args.file, args.format, **opts)
         contacts = frame.contacts
         if contacts.volume is None and frame.volume is not None:
             contacts = contacts.with_volume(frame.volume)
         res = analyze(contacts, method=args.method).to_dict()
+        from . import networks
+
+        weak = networks.weak_strong(contacts, method=args.method).to_dict()
+        res.update({k: weak[k] for k in ("weak_fraction", "weak_p_share", "p_weak", "q_weak_over_p")})
+        extra = {}
+        if args.xi_curve:
+            grid = _parse_grid(args.xi)
+            extra["xi_curve"] = networks.xi_curve(contacts, grid, method=args.method).to_dict()
+        elif args.xi:
+            raise UsageError("--xi needs --xi-curve")
+        if args.pdf:
+            extra["pdf"] = networks.force_pdf(contacts, scale=args.pdf).to_dict()
         if args.json:
-            print(json.dumps(res, indent=2, sort_keys=False))
+            print(json.dumps({**res, **extra}, indent=2, default=_json_default))
         else:
             print(_table(res))
+            for key, block in extra.items():
+                print(f"\n[{key}]")
+                print(_columns(block))
         return 0
+
+
+def _parse_grid(text):
+    if text is None:
+        return None
+    try:
+        vals = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise UsageError(f"--xi expects comma-separated numbers, got {text!r}") from None
+    if not vals:
+        raise UsageError("--xi is empty")
+    return vals
+
+
+def _json_default(o):
+    import numpy as np
+
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, np.generic):
+        return o.item()
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+
+def _columns(block: dict) -> str:
+    """Print the equal-length list entries of a dict as aligned columns, scalars as key/value."""
+    lists = {k: v for k, v in block.items() if isinstance(v, (list, tuple)) and v and not isinstance(v[0], (list, dict))}
+    scalars = {k: v for k, v in block.items() if k not in lists and not isinstance(v, (list, tuple, dict))}
+    lines = [_table(scalars)] if scalars else []
+    if lists:
+        n = max(len(v) for v in lists.values())
+        lists = {k: v for k, v in lists.items() if len(v) == n}
+        keys = list(lists)
+        w = [max(len(k), 10) for k in keys]
+        lines.append("  ".join(f"{k:>{x}}" for k, x in zip(keys, w)))
+        for i in range(n):
+            lines.append("  ".join(f"{_fmt(lists[k][i]):>{x}}" for k, x in zip(keys, w)))
+    return "\n".join(lines)
+
+
+def _run_series(args, opts) -> int:
+    from .io import iter_frames
+    from .series import analyze_series, critical_state
+
+    opts.pop("step", None)
+    frames = iter_frames(args.file, args.format, **opts)
+    df = analyze_series(frames, mu_s=args.mu_s, method=args.method, progress=not args.quiet)
+    out = {"series": df}
+    if args.critical_state:
+        out["critical_state"] = critical_state(df).to_dict()
+    if args.json:
+        payload = {"series": json.loads(df.to_json(orient="records"))}
+        if "critical_state" in out:
+            payload["critical_state"] = out["critical_state"]
+        print(json.dumps(payload, indent=2, default=_json_default))
+    else:
+        print(df.to_csv(index=False), end="")
+        if "critical_state" in out:
+            print("\n[critical_state]")
+            print(_columns(out["critical_state"]))
+    return 0
 
 
 def _fmt(v) -> str:

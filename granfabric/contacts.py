@@ -106,11 +106,30 @@ def _readonly(arr: np.ndarray) -> np.ndarray:
     return arr
 
 
+class _Picklable:
+    """Pickling that keeps arrays read-only and metadata a read-only mapping
+    (frames travel to worker processes in :mod:`granfabric.series`)."""
+
+    def __getstate__(self):
+        state = dict(self.__dict__)
+        if isinstance(state.get("metadata"), MappingProxyType):
+            state["metadata"] = dict(state["metadata"])
+        return state
+
+    def __setstate__(self, state):
+        for v in state.values():
+            if isinstance(v, np.ndarray):
+                v.setflags(write=False)
+        if "metadata" in state:
+            state["metadata"] = MappingProxyType(state["metadata"])
+        self.__dict__.update(state)
+
+
 # --------------------------------------------------------------------------
 # ContactSet
 # --------------------------------------------------------------------------
 @dataclasses.dataclass(frozen=True, eq=False)
-class ContactSet:
+class ContactSet(_Picklable):
     """An immutable, validated set of N contacts in dimension d = 2 or 3.
 
     Parameters
@@ -492,7 +511,7 @@ class ContactSet:
 # Particles, Cell, Walls, Frame
 # --------------------------------------------------------------------------
 @dataclasses.dataclass(frozen=True, eq=False)
-class Particles:
+class Particles(_Picklable):
     """Immutable particle data of one frame.
 
     Parameters
@@ -573,7 +592,7 @@ class Particles:
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
-class Cell:
+class Cell(_Picklable):
     """A simulation cell: a parallelepiped spanned by the rows of ``matrix``.
 
     Parameters
@@ -634,7 +653,7 @@ class Cell:
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
-class Walls:
+class Walls(_Picklable):
     """Rigid plane walls.
 
     Parameters
@@ -675,7 +694,7 @@ class Walls:
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
-class WallContacts:
+class WallContacts(_Picklable):
     """Particle-wall contacts, kept apart from particle-particle contacts.
 
     Parameters
@@ -715,7 +734,7 @@ class WallContacts:
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
-class Frame:
+class Frame(_Picklable):
     """One snapshot: contacts plus whatever else the source provides.
 
     Parameters

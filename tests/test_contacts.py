@@ -142,3 +142,20 @@ def test_particles_and_cell():
     assert f.volume == 2.0 and f.metadata["mu_s"] == 0.5
     with pytest.raises(TypeError):
         f.metadata["x"] = 1
+
+
+def test_pickle_round_trip_keeps_immutability():
+    import pickle
+
+    cs = two_contacts()
+    cs.f_n  # a cached quantity travels too
+    f = Frame(cs, particles=Particles([1, 2, 3], [[0, 0], [1, 0], [1, 2]]), metadata={"mu_s": 0.5})
+    g = pickle.loads(pickle.dumps(f))
+    np.testing.assert_array_equal(g.contacts.force, cs.force)
+    assert g.metadata["mu_s"] == 0.5
+    with pytest.raises(ValueError):
+        g.contacts.branch[0, 0] = 1.0
+    with pytest.raises(ValueError):
+        g.contacts.f_n[0] = 1.0
+    with pytest.raises(TypeError):
+        g.metadata["mu_s"] = 1.0

@@ -113,3 +113,32 @@ def test_cli_derive():
     assert "2*(z_max - z_min)/(z_max + z_min)" in out.stdout
     out = run_cli("derive", "qp", "--dim", "3", "--angles")
     assert out.returncode == 2 and out.stderr.strip() == "granfabric: error: --angles is 2D only"
+
+
+def test_cli_xi_curve_and_weak_network_keys():
+    out = run_cli("analyze", SYN / "contacts_2d.csv", "--json", "--xi-curve", "--xi", "0.5,1,2,100")
+    assert out.returncode == 0, out.stderr
+    got = json.loads(out.stdout)
+    curve = got["xi_curve"]
+    for k in ("xi", "q_over_p", "a", "a_n", "a_t", "fraction"):
+        assert len(curve[k]) == 4, k
+    assert curve["xi"] == [0.5, 1.0, 2.0, 100.0]
+    # the whole set: S(100) is every contact and q(100)/p is the total q/p
+    assert curve["fraction"][-1] == 1.0 and curve["q_over_p"][-1] == pytest.approx(got["q_over_p"], rel=1e-12)
+    for k in ("weak_fraction", "weak_p_share", "p_weak", "q_weak_over_p"):
+        assert k in got
+    assert got["weak_fraction"] == pytest.approx(curve["fraction"][1])
+    out = run_cli("analyze", SYN / "contacts_2d.csv", "--xi", "1,x", "--xi-curve")
+    assert out.returncode == 2 and "--xi expects comma-separated numbers" in out.stderr
+
+
+def test_cli_series_on_a_multi_frame_lammps_dump():
+    lmp = ROOT / "reference_data" / "lammps"
+    out = run_cli("analyze", lmp / "shear3d_triclinic.atoms_frames.dump.gz",
+                  "--contacts", lmp / "shear3d_triclinic.contacts_frames.dump.gz", "--series", "-q", "--json")
+    assert out.returncode == 0, out.stderr
+    rows = json.loads(out.stdout)["series"]
+    assert [r["step"] for r in rows] == [100000, 120000, 140000, 160000]
+    assert all(r["n_particles"] == 729 for r in rows)
+    out = run_cli("analyze", SYN / "contacts_2d.csv", "--critical-state")
+    assert out.returncode == 2 and "--critical-state needs --series" in out.stderr
