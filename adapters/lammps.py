@@ -205,7 +205,7 @@ class _Lines:
 def _parse_rows(path, lines, columns, first_line):
     import pandas as pd
 
-    n, k = len(lines), len(columns)
+    n = len(lines)
     if n == 0:
         return pd.DataFrame({c: np.zeros(0) for c in columns})
     try:

@@ -22,7 +22,7 @@ from __future__ import annotations
 import dataclasses
 from functools import cached_property
 from types import MappingProxyType
-from typing import Any, Mapping, Sequence
+from typing import Any, Mapping
 
 import numpy as np
 

@@ -47,7 +47,6 @@ Two estimators are offered:
 from __future__ import annotations
 
 import dataclasses
-from typing import Callable
 
 import numpy as np
 
@@ -169,11 +168,21 @@ def _mag_angle(v: np.ndarray) -> tuple[float, float]:
 
 
 def _invert_2d(A, D, exact):
-    """Harmonic vector X from D = 2 devvec(chi) with chi from P(A) and weight(X)."""
+    """Harmonic 2-vector X from D = 2 devvec(chi), chi built from P(A) and the weight form X.
+
+    Arrays of shape (..., 2) (also used on whole xi grids by :mod:`granfabric.networks`).
+    """
     if not exact:
         return D - A
-    denom = 1.0 - 0.5 * (A @ D)
-    return (D - A) + 0.5 * D * (A @ (D - A)) / denom
+    dot = lambda x, y: np.sum(x * y, axis=-1, keepdims=True)  # noqa: E731
+    return (D - A) + 0.5 * D * dot(A, D - A) / (1.0 - 0.5 * dot(A, D))
+
+
+def _tangential_2d(A, An, Dt, exact):
+    """A_t from D_t = 2 devvec(chi_t): exact ``D_t (2 + A.A_n)/2`` or first order ``D_t``; (..., 2)."""
+    if not exact:
+        return Dt
+    return 0.5 * Dt * (2 + np.sum(A * An, axis=-1, keepdims=True))
 
 
 # ------------------------------------------------------------------ 3D algebra
@@ -182,10 +191,17 @@ def _dev(x):
 
 
 def _invert_3d_axi(a, dmm, exact):
-    """a_n (or a_l) from m.dev(chi).m = dmm, exact for the axisymmetric forms."""
+    """a_n (or a_l) from m.dev(chi).m = dmm, exact for the axisymmetric forms (elementwise)."""
     if not exact:
         return 15.0 / 4.0 * dmm - a
     return (dmm - 4 * a / 15) / (4 / 15 + 16 * a / 105 - 4 * a * dmm / 5)
+
+
+def _tangential_3d(a, an, tmm, exact):
+    """a_t from m.chi_t.m = tmm, exact for the axisymmetric forms (elementwise)."""
+    if not exact:
+        return 15.0 / 4.0 * tmm
+    return tmm * (1 + 0.8 * a * an) / (4 / 15 + 8 * a / 105)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -306,10 +322,7 @@ def anisotropies(contacts: ContactSet, *, method: str = "exact", direction=None)
         A = 2 * _devvec2(t.fabric)
         An = _invert_2d(A, 2 * _devvec2(t.normal), exact)
         Al = _invert_2d(A, 2 * _devvec2(t.branch), exact)
-        At = None
-        if t.tangential is not None:
-            Dt = 2 * _devvec2(t.tangential)
-            At = 0.5 * Dt * (2 + A @ An) if exact else Dt
+        At = None if t.tangential is None else _tangential_2d(A, An, 2 * _devvec2(t.tangential), exact)
         (a, tb), (an, tn), (al, tl) = _mag_angle(A), _mag_angle(An), _mag_angle(Al)
         at, tt = _mag_angle(At) if At is not None else (None, None)
         return Anisotropies(
@@ -332,7 +345,7 @@ def anisotropies(contacts: ContactSet, *, method: str = "exact", direction=None)
     else:
         an = _invert_3d_axi(a, m @ _dev(t.normal) @ m, True)
         al = _invert_3d_axi(a, m @ _dev(t.branch) @ m, True)
-        at = None if t.tangential is None else (m @ t.tangential @ m) * (1 + 0.8 * a * an) / (4 / 15 + 8 * a / 105)
+        at = None if t.tangential is None else _tangential_3d(a, an, m @ t.tangential @ m, True)
     f = lambda x: None if x is None else float(x)  # noqa: E731
     return Anisotropies(
         3, method, len(contacts), m, f(a), f(an), f(at), f(al), f(a), f(an), f(at), f(al),

@@ -46,12 +46,12 @@ The value used is returned with every result.
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import numpy as np
 
 from .contacts import ContactSet, Frame, Particles
 from .errors import ContactDataError, InsufficientDataError, MissingFieldError
+from .fabric import _invert_2d, _invert_3d_axi, _tangential_2d, _tangential_3d
 
 __all__ = [
     "mean_normal_force",
@@ -314,18 +314,9 @@ def _anis_2d(F, chin, chit, m, exact):
     e_ref = np.array([np.cos(2 * th_ref), np.sin(2 * th_ref)])
     A = 2 * _devvec2(F)
 
-    def inv(D):
-        if not exact:
-            return D - A
-        denom = 1.0 - 0.5 * np.sum(A * D, axis=-1)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            return (D - A) + 0.5 * D * (np.sum(A * (D - A), axis=-1) / denom)[:, None]
-
-    An = inv(2 * _devvec2(chin))
-    At = None
-    if chit is not None:
-        Dt = 2 * _devvec2(chit)
-        At = 0.5 * Dt * (2 + np.sum(A * An, axis=-1))[:, None] if exact else Dt
+    with np.errstate(divide="ignore", invalid="ignore"):  # empty subsets are masked by the caller
+        An = _invert_2d(A, 2 * _devvec2(chin), exact)
+        At = None if chit is None else _tangential_2d(A, An, 2 * _devvec2(chit), exact)
 
     def mag(V):
         th = np.mod(0.5 * np.arctan2(V[:, 1], V[:, 0]), np.pi)
@@ -344,12 +335,9 @@ def _axi_3d(F, chin, chit, m, exact):
     dF = proj(F)
     dn = proj(chin)
     a = 15 / 4 * dF
-    with np.errstate(divide="ignore", invalid="ignore"):
-        an = (dn - 4 * a / 15) / (4 / 15 + 16 * a / 105 - 4 * a * dn / 5) if exact else 15 / 4 * (dn - dF)
-        at = None
-        if chit is not None:
-            tmm = np.einsum("ki,kij,kj->k", m, chit, m)
-            at = tmm * (1 + 0.8 * a * an) / (4 / 15 + 8 * a / 105) if exact else 15 / 4 * tmm
+    with np.errstate(divide="ignore", invalid="ignore"):  # empty subsets are masked by the caller
+        an = _invert_3d_axi(a, dn, exact)
+        at = None if chit is None else _tangential_3d(a, an, np.einsum("ki,kij,kj->k", m, chit, m), exact)
     return a, an, at
 
 
