@@ -484,8 +484,6 @@ def critical_state(
         Too few rows, or no stationary tail: the message names the column
         that drifts and by how much on the shortest window.
     """
-    import pandas as pd
-
     if not tol > 0:
         raise ValueError(f"tol must be positive, got {tol!r}")
     if columns is None:
