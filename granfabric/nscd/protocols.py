@@ -185,6 +185,22 @@ def _coordination(sim):
     return 2.0 * pp.sum() / sim.n_particles
 
 
+def _backbone_vrms(sim):
+    """rms velocity of the particles with at least 2 force-carrying contacts
+    (rattlers keep their velocity between collisions and are left out)."""
+    if sim.c1.size == 0:
+        return float(np.sqrt((sim.v**2).sum(1).mean()))
+    pn = np.einsum("ij,ij->i", sim.P, sim.normal)
+    act = pn > 0
+    cnt = np.bincount(sim.c1[act], minlength=sim.n_particles)
+    pp = act & (sim.c2 >= 0)
+    cnt += np.bincount(sim.c2[pp], minlength=sim.n_particles)
+    keep = cnt >= 2
+    if not keep.any():
+        return float(np.sqrt((sim.v**2).sum(1).mean()))
+    return float(np.sqrt((sim.v[keep] ** 2).sum(1).mean()))
+
+
 def _set_stress_walls(sim, box, stresses, driven_axes):
     A = box.face_areas(sim)
     for a in driven_axes:
@@ -210,7 +226,7 @@ def compact(
     tol: float = 1.666e-4,
     max_iter: int = 1000,
     max_steps: int = 20000,
-    static_velocity: float = 1e-4,
+    static_velocity: float = 1e-3,
     static_stress: float = 1e-2,
     check_every: int = 50,
     on_nonconvergence: str = "warn",
@@ -228,8 +244,10 @@ def compact(
     friction is 0.
 
     The packing is *static* when, at a check (every ``check_every`` steps),
-    the rms particle velocity is below ``static_velocity * sqrt(p / rho)``
-    and every wall stress is within ``static_stress * p`` of ``p``.
+    the rms velocity of the non-rattler particles (at least 2 force-carrying
+    contacts) and the speed of every driven wall are below
+    ``static_velocity * sqrt(p / rho)``, and every wall stress is within
+    ``static_stress * p`` of ``p``.
 
     Returns
     -------
@@ -255,15 +273,18 @@ def compact(
     infos = []
     steps = 0
     while steps < max_steps:
+        s = np.zeros(dim)
         for _ in range(check_every):
             _set_stress_walls(sim, box, target, range(dim))
             infos.append(sim.step())
+            s += wall_stress(sim, box) / check_every
         steps += check_every
-        vrms = float(np.sqrt((sim.v**2).sum(1).mean()))
-        s = wall_stress(sim, box)
+        vrms = _backbone_vrms(sim)
+        vwall = max(abs(sim.walls[box.pairs[a][1]].velocity) for a in range(dim))
         if progress is not None:
             progress(steps, vrms / v_ref, s)
-        if vrms < static_velocity * v_ref and np.all(np.abs(s - pressure) < static_stress * pressure):
+        if (vrms < static_velocity * v_ref and vwall < static_velocity * v_ref
+                and np.all(np.abs(s - pressure) < static_stress * pressure)):
             static = True
             break
     sim.mu = mu_s
