@@ -402,6 +402,8 @@ class ContactDynamics:
             posc = np.minimum(pos, self._keys.size - 1)
             hit = self._keys[posc] == keys
             P[hit] = self.P[posc[hit]]
+        # the local problem of this step, kept for export (see delassus_problem)
+        self._free = (v.copy(), w.copy(), vw.copy(), goff, mu, imw, nm)
         if nc:
             K.apply_all(d, c1, c2, nrm, r1, r2, v, w, vw, self.im, self.ii, imw, nm, P)
         order = self.rng.permutation(nc).astype(np.int64)
@@ -483,6 +485,67 @@ class ContactDynamics:
         rot = self.inertia[:, None] * self.w**2
         rot = np.where(self.ii[:, None] > 0, rot, 0.0)
         return float(0.5 * (self.m[:, None] * self.v**2).sum() + 0.5 * rot.sum())
+
+
+def delassus_problem(sim: ContactDynamics):
+    """The last step's contact problem as ``u = W r + q`` in local coordinates.
+
+    Returns ``(W, q, mu, r)``: ``W`` a ``scipy.sparse.csr_matrix`` of shape
+    ``(dN, dN)`` (``W = H^T M^-1 H``, blocks ordered ``[n, t]`` in 2D and
+    ``[n, t1, t2]`` in 3D), ``q = H^T v_free`` plus ``g_m/(h theta)`` on the
+    normal rows, the friction coefficients and the solver's impulses ``r``
+    in the same local coordinates.  Signorini: ``u_N >= 0, r_N >= 0,
+    u_N r_N = 0``; Coulomb ``|r_T| <= mu r_N`` (Siconos' convention).
+    Velocity-controlled walls enter ``q`` only; force-controlled walls are
+    degrees of freedom like particles.
+    """
+    import scipy.sparse as sp
+
+    d, p = sim.dim, sim.n_particles
+    v_free, w_free, vw_free, goff, mu, imw, wnorm = sim._free
+    c1, c2, nrm, r1, r2 = sim.c1, sim.c2, sim.normal, sim._r1, sim._r2
+    nc = c1.size
+    rd = sim.rd
+    nw = len(sim.walls)
+    ndof = p * (d + rd) + nw
+    # local bases: rows e_0 = n, e_1.. = tangents
+    if d == 2:
+        basis = np.stack([nrm, np.column_stack((-nrm[:, 1], nrm[:, 0]))], axis=1)
+    else:
+        a = np.where(np.abs(nrm[:, 0:1]) < 0.9, np.array([[1.0, 0, 0]]), np.array([[0, 1.0, 0]]))
+        t1 = np.cross(nrm, a)
+        t1 /= np.linalg.norm(t1, axis=1)[:, None]
+        basis = np.stack([nrm, t1, np.cross(nrm, t1)], axis=1)
+    rows, cols, vals = [], [], []
+
+    def add(rr, cc, vv):
+        rows.append(rr)
+        cols.append(cc)
+        vals.append(vv)
+
+    ar = np.arange(nc)
+    isw = c2 < 0
+    for e in range(d):
+        row = ar * d + e
+        b = basis[:, e, :]
+        for a_ in range(d):
+            add(row, c1 * (d + rd) + a_, -b[:, a_])
+            add(row[~isw], c2[~isw] * (d + rd) + a_, b[~isw, a_])
+        # rotation: u += -r1 (w1 x n) - r2 (w2 x n);  e . (w x n) = w . (n x e)
+        nxe = np.cross(nrm, b) if d == 3 else (nrm[:, 0] * b[:, 1] - nrm[:, 1] * b[:, 0])[:, None]
+        for a_ in range(rd):
+            add(row, c1 * (d + rd) + d + a_, -r1 * nxe[:, a_])
+            add(row[~isw], c2[~isw] * (d + rd) + d + a_, -r2[~isw] * nxe[~isw, a_])
+        wl = -c2[isw] - 1
+        add(row[isw], p * (d + rd) + wl, np.einsum("ij,ij->i", b[isw], wnorm[wl]))
+    Ht = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(nc * d, ndof))
+    minv = np.concatenate([np.column_stack([np.repeat(sim.im[:, None], d, 1), np.repeat(sim.ii[:, None], rd, 1)]).ravel(), imw[:nw]])
+    W = (Ht @ sp.diags(minv) @ Ht.T).tocsr()
+    vfree = np.concatenate([np.column_stack([v_free, w_free]).ravel(), vw_free[:nw]])
+    q = Ht @ vfree
+    q[0::d] += goff
+    r = np.einsum("kij,kj->ki", basis, sim.P).ravel()
+    return W, q, mu.copy(), r
 
 
 def report_nonconvergence(steps: Sequence[StepInfo], mode: str = "warn") -> int:
