@@ -246,8 +246,12 @@ def compact(
     The packing is *static* when, at a check (every ``check_every`` steps),
     the rms velocity of the non-rattler particles (at least 2 force-carrying
     contacts) and the speed of every driven wall are below
-    ``static_velocity * sqrt(p / rho)``, and every wall stress is within
-    ``static_stress * p`` of ``p``.
+    ``static_velocity * sqrt(p / rho)``, and every wall stress, averaged
+    over the last ``check_every`` steps, is within ``static_stress * p`` of
+    ``p``.  If ``max_steps`` is reached first, ``static`` is False in the
+    result (reported, not hidden).  Known limitation: the frictionless
+    (dense) route keeps creeping at rms velocities ~1e-2 sqrt(p/rho) and
+    usually does not meet the default criterion.
 
     Returns
     -------
