@@ -160,6 +160,8 @@ FORMATS: dict[str, tuple[str, str, str | None, str]] = {
     "csv": ("granfabric.io", "read_contacts_csv", None, "granfabric neutral contact table"),
     "lammps-dump": ("granfabric.adapters.lammps", "read_frame", "iter_frames",
                     "LAMMPS text dump: dump custom atoms (+ contacts= dump local)"),
+    "nscd": ("granfabric.nscd.frames", "read_frame", "read_frames",
+             "frames of granfabric's NSCD solver (run directory of frame_*.npz)"),
 }
 
 
@@ -172,11 +174,14 @@ def detect_format(path) -> str:
         When nothing matches; the message lists the known formats.
     """
     path = os.fspath(path)
-    try:
-        with open(path, "rb") as fh:
-            head = fh.read(256)
-    except OSError as exc:
-        raise FormatError(f"cannot read: {exc.strerror}", path=path) from None
+    if os.path.isdir(path):
+        head = b""
+    else:
+        try:
+            with open(path, "rb") as fh:
+                head = fh.read(256)
+        except OSError as exc:
+            raise FormatError(f"cannot read: {exc.strerror}", path=path) from None
     if head.startswith(MAGIC.encode()):
         return "csv"
     for name, (module, *_rest) in FORMATS.items():

@@ -297,3 +297,19 @@ def read_frames(path) -> Iterator[Frame]:
         raise FormatError("no such file or directory", path=str(path))
     for f in files:
         yield _read_one(f)
+
+
+def read_frame(path, *, step: int | None = None) -> Frame:
+    """Read one stored frame: the first (or the one at ``step``) of a run directory or a ``.npz`` file."""
+    for fr in read_frames(path):
+        if step is None or fr.step == step:
+            return fr
+    raise FormatError(f"no frame at step {step}", path=os.fspath(path))
+
+
+def sniff(path, head: bytes) -> bool:
+    """True for a ``granfabric-nscd`` frame file (a zip archive named ``*.npz``) or run directory."""
+    p = Path(os.fspath(path))
+    if p.is_dir():
+        return any(p.glob("frame_*.npz"))
+    return head[:2] == b"PK" and p.suffix == ".npz"
