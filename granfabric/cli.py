@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 
 from .errors import GranfabricError
@@ -25,6 +26,8 @@ EPILOG_ANALYZE = """examples:
   granfabric analyze dump.atoms.gz --contacts dump.contacts.gz
   granfabric analyze dump.atoms --contacts dump.local --map id1=c_pp[1] --map id2=c_pp[2] \\
       --map force=c_pl[2],c_pl[3],c_pl[4] --map force_on=id1
+  granfabric analyze reference_data/synthetic/contacts_2d.csv --bootstrap 1000 --seed 1   # 95% intervals
+  granfabric analyze reference_data/synthetic/contacts_2d.csv --csv > row.csv
 """
 
 
@@ -57,7 +60,11 @@ class _Analyze:
                        help="with --series: detect the stationary window and print its means")
         p.add_argument("--mu-s", type=float, help="interparticle friction coefficient (sliding statistics)")
         p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
-        p.add_argument("--json", action="store_true", help="print JSON with stable keys")
+        _add_bootstrap_arguments(p)
+        out = p.add_mutually_exclusive_group()
+        out.add_argument("--json", action="store_true", help="print JSON with stable keys")
+        out.add_argument("--csv", action="store_true",
+                         help="print CSV: one row (intervals as <name>_lo, <name>_hi), or the series table")
 
     @staticmethod
     def run(args) -> int:
@@ -85,6 +92,18 @@ class _Analyze:
 
         weak = networks.weak_strong(contacts, method=args.method).to_dict()
         res.update({k: weak[k] for k in ("weak_fraction", "weak_p_share", "p_weak", "q_weak_over_p")})
+        intervals = None
+        if args.bootstrap:
+            from .uncertainty import bootstrap
+
+            bs = bootstrap(frame if frame.contacts is contacts else
+                           type(frame)(contacts, frame.particles, frame.cell, step=frame.step),
+                           n_boot=args.bootstrap, confidence=args.confidence, seed=args.seed, method=args.method)
+            intervals = bs.intervals
+            if "z" in bs.estimates:
+                res.setdefault("z", bs.estimates["z"])
+            res["intervals"] = {k: list(v) for k, v in intervals.items()}
+            res["bootstrap"] = {k: v for k, v in bs.to_dict().items() if k not in ("intervals",)}
         extra = {}
         if args.xi_curve:
             grid = _parse_grid(args.xi)
@@ -95,8 +114,17 @@ class _Analyze:
             extra["pdf"] = networks.force_pdf(contacts, scale=args.pdf).to_dict()
         if args.json:
             print(json.dumps({**res, **extra}, indent=2, default=_json_default))
+        elif args.csv:
+            if extra:
+                raise UsageError("--csv prints one row; use --json with --xi-curve or --pdf")
+            print(_csv_row(res), end="")
         else:
-            print(_table(res))
+            plain = {k: v for k, v in res.items() if k not in ("intervals", "bootstrap")}
+            print(_table(plain, intervals))
+            if intervals:
+                b = res["bootstrap"]
+                print(f"\n[{100 * b['confidence']:g}% percentile intervals: {b['n_boot']} bootstrap replicates "
+                      f"over contacts (z over particles), seed {b['seed']}]")
             for key, block in extra.items():
                 print(f"\n[{key}]")
                 print(_columns(block))
@@ -149,8 +177,22 @@ def _run_series(args, opts) -> int:
     frames = iter_frames(args.file, args.format, **opts)
     df = analyze_series(frames, mu_s=args.mu_s, method=args.method, progress=not args.quiet)
     out = {"series": df}
+    if args.bootstrap:
+        from .uncertainty import bootstrap_series
+
+        bands = bootstrap_series(iter_frames(args.file, args.format, **opts), n_boot=args.bootstrap,
+                                 confidence=args.confidence, seed=args.seed, method=args.method)
+        df = df.merge(bands, on="frame", how="left")
+        out["series"] = df
     if args.critical_state:
-        out["critical_state"] = critical_state(df).to_dict()
+        cs = critical_state(df)
+        out["critical_state"] = cs.to_dict()
+        if args.bootstrap:
+            from .uncertainty import critical_state_intervals
+
+            ci = critical_state_intervals(df, cs, n_boot=args.bootstrap, confidence=args.confidence, seed=args.seed)
+            out["critical_state"]["intervals"] = {k: list(v) for k, v in ci.intervals.items()}
+            out["critical_state"]["bootstrap"] = {k: v for k, v in ci.to_dict().items() if k != "intervals"}
     if args.json:
         payload = {"series": json.loads(df.to_json(orient="records"))}
         if "critical_state" in out:
@@ -172,14 +214,67 @@ def _fmt(v) -> str:
     return str(v)
 
 
-def _table(d: dict) -> str:
+def _table(d: dict, intervals: dict | None = None) -> str:
     labels = {
         "theta_sigma": "theta_sigma (rad)", "theta_b": "theta_b (rad)", "theta_n": "theta_n (rad)",
         "theta_t": "theta_t (rad)", "theta_l": "theta_l (rad)", "phi_deg": "phi (deg)",
     }
     rows = [(labels.get(k, k), _fmt(v)) for k, v in d.items()]
     w = max(len(k) for k, _ in rows)
-    return "\n".join(f"{k:<{w}}  {v}" for k, v in rows)
+    if not intervals:
+        return "\n".join(f"{k:<{w}}  {v}" for k, v in rows)
+    wv = max(len(v) for _, v in rows)
+    lines = []
+    for key, (k, v) in zip(d, rows):
+        ci = intervals.get(key)
+        tail = f"  [{_fmt(float(ci[0]))}, {_fmt(float(ci[1]))}]" if ci is not None else ""
+        lines.append(f"{k:<{w}}  {v:<{wv}}{tail}".rstrip())
+    return "\n".join(lines)
+
+
+def _csv_row(res: dict) -> str:
+    """One CSV row of the scalar results; intervals as ``<name>_lo``, ``<name>_hi``."""
+    import csv
+    import io
+
+    row = {k: v for k, v in res.items() if k not in ("intervals", "bootstrap")}
+    for k, (lo, hi) in res.get("intervals", {}).items():
+        row[f"{k}_lo"], row[f"{k}_hi"] = lo, hi
+    if "bootstrap" in res:
+        row["n_boot"], row["confidence"] = res["bootstrap"]["n_boot"], res["bootstrap"]["confidence"]
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=list(row), lineterminator="\n")
+    w.writeheader()
+    w.writerow({k: ("" if v is None else repr(v) if isinstance(v, float) else v) for k, v in row.items()})
+    return buf.getvalue()
+
+
+def _add_bootstrap_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--bootstrap", type=_positive_int, metavar="N", default=0,
+                   help="N bootstrap replicates: percentile intervals of p, q, q/p, a, a_n, a_t, z "
+                        "(with --series --critical-state: block bootstrap of the critical-state means)")
+    p.add_argument("--seed", type=int, help="seed of the bootstrap (default: fresh entropy)")
+    p.add_argument("--confidence", type=_fraction, default=0.95, help="interval level (default 0.95)")
+
+
+def _positive_int(text):
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if v < 2:
+        raise argparse.ArgumentTypeError(f"needs at least 2 replicates, got {v}")
+    return v
+
+
+def _fraction(text):
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number in (0, 1), got {text!r}") from None
+    if not 0 < v < 1:
+        raise argparse.ArgumentTypeError(f"expected a number in (0, 1), got {text!r}")
+    return v
 
 
 EPILOG_DERIVE = """examples:
@@ -230,7 +325,171 @@ class _Derive:
         return 0
 
 
-COMMANDS = {"analyze": (_Analyze, EPILOG_ANALYZE), "derive": (_Derive, EPILOG_DERIVE)}
+EPILOG_PLOT = """kinds:
+  rose      polar roses of P(theta), <f_n>(theta), <f_t>(theta) with the harmonic fits (3D: on --plane)
+  network   weak and strong normal forces, width ~ f_n, two grey levels (2D, needs particle centres)
+  xi        q(xi)/p and a(xi), a_n(xi), a_t(xi) against the force threshold xi
+  pdf       force PDFs on linear and log axes with the weak/strong fits
+  lambert   3D contact-direction density, Lambert equal-area projection
+  states    accessible-states domain a_max(z) with the file's (z, a) trajectory (all frames)
+  series    q/p measured and predicted, a, a_n, a_t, z, solid fraction against shear strain (all frames)
+
+examples:
+  granfabric plot rose reference_data/synthetic/contacts_2d.csv -o rose.png
+  granfabric plot network reference_data/lammps/biax2d.atoms_full.dump.gz \\
+      --contacts reference_data/lammps/biax2d.contacts_full.dump.gz -o network.pdf
+  granfabric plot series reference_data/lammps/biax2d.atoms_frames.dump.gz \\
+      --contacts reference_data/lammps/biax2d.contacts_frames.dump.gz --bootstrap 200 --seed 1 -o series.svg
+  granfabric plot states reference_data/lammps/biax2d.atoms_frames.dump.gz \\
+      --contacts reference_data/lammps/biax2d.contacts_frames.dump.gz --z-min 3 -o states.png
+  granfabric plot lambert reference_data/lammps/shear3d_triclinic.atoms_full.dump.gz \\
+      --contacts reference_data/lammps/shear3d_triclinic.contacts_full.dump.gz --axis major -o lambert.png
+"""
+
+PLOT_KINDS = ("rose", "network", "xi", "pdf", "lambert", "states", "series")
+FIGURE_FORMATS = (".png", ".pdf", ".svg")
+
+
+class _Plot:
+    help = "write one of the seed's figures (PNG, PDF or SVG by the extension of -o)"
+
+    @staticmethod
+    def add_arguments(p: argparse.ArgumentParser) -> None:
+        p.add_argument("kind", choices=PLOT_KINDS, help="figure type (see below)")
+        p.add_argument("file", help="contact file (neutral CSV or a simulator format)")
+        p.add_argument("-o", "--output", required=True, help="output figure: .png, .pdf or .svg")
+        p.add_argument("--format", help="file format (default: detected)")
+        p.add_argument("--contacts", help="contact file paired with an atom file (LAMMPS/LIGGGHTS dump local)")
+        p.add_argument("--dim", type=int, choices=(2, 3), help="dimension (checked against the file)")
+        p.add_argument("--volume", type=float, help="control volume (area in 2D), if the file lacks it")
+        p.add_argument("--step", type=int, help="timestep of a multi-frame file (single-frame kinds)")
+        p.add_argument("--map", action="append", default=[], metavar="KEY=COLUMN[,COLUMN...]",
+                       help="what a contact column means (as for analyze)")
+        p.add_argument("--xi", type=float, default=1.0, help="network: weak/strong threshold in <f_n> (default 1)")
+        p.add_argument("--bins", type=int, help="rose/pdf: number of bins")
+        p.add_argument("--quantity", choices=("P", "fn", "ft", "all"), default="all",
+                       help="rose: which function of theta (default all)")
+        p.add_argument("--plane", help="3D rose: two axis letters (xz) or a normal vector nx,ny,nz "
+                                       "(default: the major-minor principal stress plane)")
+        p.add_argument("--axis", default="z", help="lambert: view axis x, y, z, major or nx,ny,nz (default z)")
+        p.add_argument("--z-min", type=float, help="states: loosest isotropic z (default 3 in 2D, 4 in 3D)")
+        p.add_argument("--z-max", type=float,
+                       help="states: densest isotropic z (default: the tightest domain holding the trajectory)")
+        p.add_argument("--critical-state", action="store_true", help="series: shade the detected critical state")
+        _add_bootstrap_arguments(p)
+        p.add_argument("--dpi", type=int, default=150, help="PNG resolution (default 150)")
+        p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+
+    @staticmethod
+    def run(args) -> int:
+        import os
+
+        out = args.output
+        ext = os.path.splitext(out)[1].lower()
+        if ext not in FIGURE_FORMATS:
+            raise UsageError(f"-o {out}: unknown figure format {ext or '(none)'!r}; use one of {', '.join(FIGURE_FORMATS)}")
+        if args.bins is not None and args.bins < 2:
+            raise UsageError(f"--bins must be at least 2, got {args.bins}")
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        opts = _read_options(args)
+        try:
+            fig = _make_figure(args, opts, plt)
+        except (ValueError, KeyError, TypeError) as exc:
+            if isinstance(exc, GranfabricError) or args.traceback:
+                raise
+            raise UsageError(str(exc).strip("'\"")) from None
+        fig.savefig(out, dpi=args.dpi)
+        plt.close(fig)
+        if not args.quiet:
+            print(f"wrote {out}", file=sys.stderr)
+        return 0
+
+
+def _read_options(args) -> dict:
+    opts = {k: v for k, v in (("dim", args.dim), ("volume", args.volume), ("contacts", args.contacts),
+                              ("step", getattr(args, "step", None))) if v is not None}
+    for item in args.map:
+        key, sep, value = item.partition("=")
+        if not sep or not key or not value:
+            raise UsageError(f"--map expects KEY=COLUMN[,COLUMN...], got {item!r}")
+        cols = value.split(",")
+        opts[key] = cols[0] if len(cols) == 1 else tuple(cols)
+    return opts
+
+
+def _vector_or_name(text, names):
+    if text is None or text in names:
+        return text
+    try:
+        v = [float(x) for x in text.split(",")]
+    except ValueError:
+        raise UsageError(f"expected one of {', '.join(names)} or three comma-separated numbers, got {text!r}") from None
+    if len(v) != 3:
+        raise UsageError(f"a direction needs three components nx,ny,nz, got {text!r}")
+    return v
+
+
+def _make_figure(args, opts, plt):
+    from . import plot
+    from .io import iter_frames, read
+
+    kind = args.kind
+    if kind in ("states", "series"):
+        from .series import analyze_series
+
+        opts.pop("step", None)
+        df = analyze_series(iter_frames(args.file, args.format, **opts), progress=not args.quiet)
+        if kind == "series":
+            critical = None
+            if args.bootstrap:
+                from .uncertainty import bootstrap_series
+
+                bands = bootstrap_series(iter_frames(args.file, args.format, **opts), n_boot=args.bootstrap,
+                                         confidence=args.confidence, seed=args.seed)
+                df = df.merge(bands, on="frame", how="left")
+            if args.critical_state:
+                from .series import critical_state
+
+                critical = critical_state(df)
+            return plot.series_figure(df, critical=critical)
+        from .states import fit_accessible_states
+
+        dim = df.attrs.get("dim", 2)
+        z_min = args.z_min if args.z_min is not None else (3.0 if dim == 2 else 4.0)
+        z_max = args.z_max
+        if z_max is None:
+            z_max = fit_accessible_states(df["z"], df["a"], z_min=z_min, method="envelope").z_max
+        return plot.accessible_states(z_min, z_max, [df], labels=[os.path.basename(args.file)]).figure
+    frame = read(args.file, args.format, **opts)
+    if frame.contacts.volume is None and frame.volume is not None:
+        from .contacts import Frame
+
+        frame = Frame(frame.contacts.with_volume(frame.volume), frame.particles, frame.cell, step=frame.step)
+    c = frame.contacts
+    if kind == "rose":
+        kinds = ["P", "fn"] + (["ft"] if c.has_tangential else []) if args.quantity == "all" else [args.quantity]
+        fig, axes = plt.subplots(1, len(kinds), subplot_kw={"projection": "polar"},
+                                 figsize=(3.6 * len(kinds), 3.8), layout="constrained", squeeze=False)
+        plane = _vector_or_name(args.plane, ()) if args.plane and len(args.plane) != 2 else args.plane
+        for ax, k in zip(axes[0], kinds):
+            plot.rose(c, kind=k, bins=args.bins or (36 if c.dim == 2 else 18), ax=ax, plane=plane)
+        return fig
+    if kind == "network":
+        return plot.force_network(frame, xi=args.xi).figure
+    if kind == "xi":
+        return plot.xi_figure(c).figure
+    if kind == "pdf":
+        return plot.force_pdf_figure(c, bins=args.bins or 40)
+    if kind == "lambert":
+        return plot.direction_density(c, axis=_vector_or_name(args.axis, ("x", "y", "z", "major"))).figure
+    raise UsageError(f"unknown kind {kind!r}")  # pragma: no cover - argparse choices
+
+
+COMMANDS = {"analyze": (_Analyze, EPILOG_ANALYZE), "plot": (_Plot, EPILOG_PLOT), "derive": (_Derive, EPILOG_DERIVE)}
 
 
 def build_parser() -> argparse.ArgumentParser:
