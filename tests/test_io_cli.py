@@ -19,7 +19,9 @@ KEYS = ["p", "q", "q_over_p", "q_over_p_predicted", "a", "a_n", "a_t", "a_l", "t
 
 
 def run_cli(*args):
-    return subprocess.run([sys.executable, "-m", "granfabric.cli", *map(str, args)], capture_output=True, text=True)
+    # run outside the source tree, so that the installed package (with granfabric.adapters) is imported
+    return subprocess.run([sys.executable, "-m", "granfabric.cli", *map(str, args)], capture_output=True, text=True,
+                          cwd=pathlib.Path(__file__).parent)
 
 
 def test_csv_round_trip_is_exact(tmp_path):
