@@ -499,16 +499,16 @@ def series_figure(df, *, critical=None, strain: str = "strain_q", fig=None):
         (axes[3], [("solid_fraction", r"$\rho$", "black", "-o")], r"solid fraction $\rho$"),
     ]
     for ax, cols, ylabel in panels:
-        drawn = False
+        drawn = 0
         for col, label, colour, style in cols:
             if col in df and df[col].notna().any():
                 _band(ax, x, df, col, PALETTE[colour])
                 ax.plot(x, df[col].to_numpy(float), style, color=PALETTE[colour], label=label, **mk)
-                drawn = True
+                drawn += 1
         if not drawn:
             ax.text(0.5, 0.5, "no data", transform=ax.transAxes, ha="center", va="center", color="0.5")
         elif len(cols) > 1:
-            ax.legend(frameon=False, fontsize=7)
+            ax.legend(frameon=False, fontsize=7, ncol=drawn if ax is not axes[0] else 1)
         ax.set_ylabel(ylabel)
         if critical is not None:
             stop = min(critical.stop, len(x)) - 1
