@@ -6,8 +6,21 @@ laws of F. Radjai, "Particle-scale origins of shear strength in granular
 media" (the seed paper of this project).
 """
 
-from .contacts import Cell, ContactSet, Frame, Particles, WallContacts, Walls
-from .errors import (
+import os as _os
+
+# The simulator readers live in the top-level folder adapters/ and are
+# installed as granfabric.adapters (pyproject.toml, package-dir).  When this
+# package is imported from a source checkout instead (Python started in the
+# repository root), let granfabric.adapters resolve to that folder too.
+_here = _os.path.dirname(_os.path.abspath(__file__))
+_root = _os.path.dirname(_here)
+if not _os.path.isdir(_os.path.join(_here, "adapters")) and _os.path.isfile(
+    _os.path.join(_root, "adapters", "__init__.py")
+) and _os.path.isfile(_os.path.join(_root, "pyproject.toml")):
+    __path__.append(_root)  # noqa: F821 - the package's own search path
+
+from .contacts import Cell, ContactSet, Frame, Particles, WallContacts, Walls  # noqa: E402
+from .errors import (  # noqa: E402
     ContactDataError,
     FormatError,
     GranfabricError,
