@@ -133,11 +133,13 @@ def rose(contacts: ContactSet, *, kind: str = "P", bins: int = 36, ax=None, fit:
     width = np.pi / bins
     centres = np.concatenate([ff.bin_centres, ff.bin_centres + np.pi])
     values = np.concatenate([np.where(valid, y, 0.0)] * 2)
-    ax.bar(centres, values, width=width, bottom=0, color=PALETTE["sky"], edgecolor="white", linewidth=0.5)
+    # a polar axis cannot show negative radii: <f_t> is drawn as |<f_t>|, its sign by colour
+    colours = np.where(values >= 0, PALETTE["sky"], PALETTE["orange"])
+    ax.bar(centres, np.abs(values), width=width, bottom=0, color=colours, edgecolor="white", linewidth=0.5)
     if fit:
         th = np.linspace(0, 2 * np.pi, 721)
-        ax.plot(th, fn(np.mod(th, np.pi)), color=PALETTE["vermillion"], lw=1.5)
-    ax.set_title(_LABELS[kind][0], fontsize=10)
+        ax.plot(th, np.abs(fn(np.mod(th, np.pi))), color=PALETTE["vermillion"], lw=1.5)
+    ax.set_title(_LABELS[kind][0] + (" (|value|; orange < 0)" if kind == "ft" else ""), fontsize=10)
     return ax
 
 
