@@ -160,6 +160,8 @@ FORMATS: dict[str, tuple[str, str, str | None, str]] = {
     "csv": ("granfabric.io", "read_contacts_csv", None, "granfabric neutral contact table"),
     "lammps-dump": ("granfabric.adapters.lammps", "read_frame", "iter_frames",
                     "LAMMPS text dump: dump custom atoms (+ contacts= dump local)"),
+    "liggghts-dump": ("granfabric.adapters.liggghts", "read_frame", "iter_frames",
+                      "LIGGGHTS text dumps: atoms + contacts= pair/gran/local (+ walls= wall/gran/local)"),
     "nscd": ("granfabric.nscd.frames", "read_frame", "read_frames",
              "frames of granfabric's NSCD solver (run directory of frame_*.npz)"),
 }

@@ -18,7 +18,7 @@ import numpy as np
 
 from ._kernels import outer_sum
 from .contacts import ContactSet
-from .errors import InsufficientDataError
+from .errors import InsufficientDataError, MissingFieldError
 
 __all__ = [
     "love_weber_stress",
@@ -42,21 +42,31 @@ def _volume(contacts: ContactSet, volume: float | None, what: str) -> float:
     return v
 
 
-def love_weber_stress(contacts: ContactSet, *, volume: float | None = None) -> np.ndarray:
+def love_weber_stress(contacts: ContactSet, *, volume: float | None = None, wall_contacts=None) -> np.ndarray:
     r"""Love-Weber stress tensor of a contact set.
 
     .. math:: \sigma_{\alpha\beta} = \frac{1}{V} \sum_c \ell^c_\alpha f^c_\beta
+              \;\Big[ + \frac{1}{V} \sum_w b^w_\alpha f^w_\beta \Big]
 
     (seed eq. sig, :math:`\sigma = n_b \langle \ell \otimes f \rangle` with
     :math:`n_b = N_c / V`).  The first index is the branch-vector index.
     The tensor is not symmetrised: its antisymmetric part measures the
     imbalance of torques (see :func:`stress_split`).
 
+    For a sample bounded by walls, the stress of the volume between the
+    walls also needs the particle-wall contacts ``w``: ``b`` from the
+    particle centre to the contact point, ``f`` the force exerted by the
+    particle on the wall (:class:`~granfabric.contacts.WallContacts`).
+    Without them the sum falls short by a boundary layer of order
+    ``<d>/L`` of the sample.
+
     Parameters
     ----------
     contacts : ContactSet
     volume : float, optional
         Control volume; defaults to ``contacts.volume``.
+    wall_contacts : WallContacts, optional
+        Particle-wall contacts to include (they need ``branch``).
 
     Returns
     -------
@@ -66,8 +76,17 @@ def love_weber_stress(contacts: ContactSet, *, volume: float | None = None) -> n
     f = contacts.require_force("the Love-Weber stress")
     v = _volume(contacts, volume, "the Love-Weber stress")
     if "moments" in contacts.__dict__:  # already summed by another call
-        return contacts.moments.lf / v
-    return outer_sum(contacts.branch, f) / v
+        sigma = contacts.moments.lf / v
+    else:
+        sigma = outer_sum(contacts.branch, f) / v
+    if wall_contacts is not None and len(wall_contacts):
+        if wall_contacts.branch is None:
+            raise MissingFieldError("branch", "the wall contacts' part of the stress",
+                                    "WallContacts.branch: particle centre -> contact point")
+        if wall_contacts.normal.shape[1] != contacts.dim:
+            raise ValueError(f"wall contacts are {wall_contacts.normal.shape[1]}D, contacts {contacts.dim}D")
+        sigma = sigma + outer_sum(wall_contacts.branch, wall_contacts.force) / v
+    return sigma
 
 
 @dataclasses.dataclass(frozen=True)

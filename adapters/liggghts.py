@@ -1,0 +1,262 @@
+"""LIGGGHTS: ``dump custom`` atoms, ``dump local`` of ``compute pair/gran/local`` and ``wall/gran/local``.
+
+The text format is LAMMPS' (the parser of :mod:`granfabric.adapters.lammps`
+is reused).  What is specific, verified on ``reference_data/liggghts``
+(LIGGGHTS-PUBLIC 3.8.0, Debian):
+
+* ``compute pair/gran/local`` writes its columns in a **fixed order whatever
+  the order of its keywords**: ``pos`` (x1, x2: 6), ``vel`` (6), ``id``
+  (id1, id2, periodic flag: 3), ``force`` (3), ``force_normal`` (3),
+  ``force_tangential`` (3), ``torque`` (3), ``history`` (as many as the
+  pair style stores), ``contactArea`` (1), ``delta`` (1), ``contactPoint``
+  (3), ``heatFlux`` (1).  Column names are generic (``c_pgl[k]``), so the
+  reader needs the keywords the compute was given (``keywords=``) and
+  checks that they account for every column.
+* ``force``, ``force_normal``, ``force_tangential`` are the force **on
+  particle 1 (first id) by particle 2**; granfabric's force is its opposite.
+* The periodic flag says a contact crosses a periodic boundary but gives no
+  image shift: branch vectors are rebuilt with the minimum image of the cell,
+  and the reader checks that the flag agrees with the image it finds.
+* ``compute wall/gran/local`` (mesh walls only): ``pos`` = contact point on
+  the wall (3) and particle position (3), ``id`` = mesh index, triangle
+  index, particle id, ``force`` on the particle by the wall; its
+  ``contactPoint`` columns are zeros (the contact point is in ``pos``).
+* Dump headers print the box with 6 significant digits whatever the line
+  format: pass ``cell=`` (e.g. a :class:`~granfabric.contacts.Cell` built
+  from the thermo output) when that is not precise enough.
+* The files look like LAMMPS dumps, so the format cannot be told from the
+  content: pass ``format="liggghts-dump"`` to :func:`granfabric.io.read`
+  (``--format liggghts-dump`` on the command line).
+* LIGGGHTS' ``vol`` and ``compute pressure`` use the whole simulation box.
+  The Love-Weber stress with the default volume (the box) equals LIGGGHTS'
+  pair virial to round-off.  For the stress of the sample between walls,
+  pass that volume and include the wall contacts:
+  ``love_weber_stress(frame.contacts, volume=V, wall_contacts=frame.wall_contacts)``.
+"""
+
+from __future__ import annotations
+
+import os
+from contextlib import closing
+from typing import Iterator, Sequence
+
+import numpy as np
+
+from granfabric.contacts import Cell, ContactSet, Frame, WallContacts
+from granfabric.errors import ContactDataError, FormatError
+
+from .lammps import DumpBlock, _cell_dim, _detect_dim, _ids, _particles, iter_dump
+
+__all__ = ["PAIR_KEYWORDS", "column_layout", "read_frame", "iter_frames"]
+
+#: The keywords of the contact recipe in the README, and the only ones whose
+#: placement was verified against LIGGGHTS 3.8.0 output.
+PAIR_KEYWORDS = ("pos", "id", "force", "force_normal", "force_tangential", "delta", "contactPoint")
+
+# (keyword, width) in the order LIGGGHTS writes them; None = variable width (history)
+_ORDER = (
+    ("pos", 6), ("vel", 6), ("id", 3), ("force", 3), ("force_normal", 3), ("force_tangential", 3),
+    ("torque", 3), ("history", None), ("contactArea", 1), ("delta", 1), ("contactPoint", 3), ("heatFlux", 1),
+)
+
+
+def column_layout(keywords: Sequence[str], n_columns: int, *, path: str | None = None) -> dict:
+    """Column slices of each keyword of ``compute pair/gran/local`` (or wall/gran/local).
+
+    Parameters
+    ----------
+    keywords : sequence of str
+        The keywords given to the compute, in any order.
+    n_columns : int
+        Number of columns in the dump; fixes the width of ``history``.
+
+    Returns
+    -------
+    dict
+        keyword -> slice of column positions.
+
+    Raises
+    ------
+    FormatError
+        Unknown keyword, or keywords that do not account for every column.
+    """
+    known = {k for k, _ in _ORDER}
+    bad = [k for k in keywords if k not in known]
+    if bad:
+        raise FormatError(f"unknown pair/gran/local keyword(s) {', '.join(bad)}; known: {', '.join(k for k, _ in _ORDER)}",
+                          path=path)
+    fixed = sum(w for k, w in _ORDER if k in keywords and w is not None)
+    hist = n_columns - fixed if "history" in keywords else 0
+    if hist < 0 or ("history" not in keywords and fixed != n_columns):
+        raise FormatError(
+            f"the keywords {' '.join(keywords)} make {fixed} columns but the dump has {n_columns}",
+            path=path, expected="the keywords given to compute pair/gran/local (keywords=...)",
+        )
+    out, k = {}, 0
+    for name, width in _ORDER:
+        if name in keywords:
+            w = hist if width is None else width
+            out[name] = slice(k, k + w)
+            k += w
+    return out
+
+
+def _cols(block: DumpBlock, sl: slice) -> np.ndarray:
+    return block.data.iloc[:, sl].to_numpy(dtype=np.float64)
+
+
+def _int_col(block: DumpBlock, pos: int) -> np.ndarray:
+    name = block.columns[pos]
+    return _ids(block, name)
+
+
+def _pair_contacts(block, layout, particles, cell, dim) -> ContactSet:
+    if "id" not in layout:
+        raise FormatError("pair/gran/local without the 'id' keyword: contacts cannot be matched to particles",
+                          path=block.path, expected="keyword id")
+    ids = layout["id"]
+    id1, id2 = _int_col(block, ids.start), _int_col(block, ids.start + 1)
+    flag = _cols(block, slice(ids.start + 2, ids.start + 3))[:, 0]
+    n = len(id1)
+    if "force" in layout:
+        f_on_1 = _cols(block, layout["force"])
+    elif "force_normal" in layout and "force_tangential" in layout:
+        f_on_1 = _cols(block, layout["force_normal"]) + _cols(block, layout["force_tangential"])
+    else:
+        raise FormatError("pair/gran/local needs 'force' (or force_normal and force_tangential)", path=block.path)
+    idx = []
+    for k, ids_ in enumerate((id1, id2)):
+        try:
+            idx.append(particles.index_of(ids_))
+        except ContactDataError as exc:
+            raise FormatError(f"contact names atom id {ids_[exc.index]} that the atom dump lacks", path=block.path,
+                              line=block.first_line + exc.index, column=block.columns[ids.start + k]) from None
+    x = particles.position
+    raw = x[idx[1]] - x[idx[0]]
+    branch = cell.minimum_image(raw)
+    shifted = np.any(np.abs(branch - raw) > 1e-9 * np.max(cell.matrix), axis=1)
+    disagree = shifted != (flag > 0.5)
+    if n and disagree.any():
+        i = int(np.flatnonzero(disagree)[0])
+        raise FormatError(
+            f"periodic flag {int(flag[i])} but the minimum image {'does' if shifted[i] else 'does not'} cross the "
+            "boundary: the cell (dump header, 6 digits) or the atom positions do not match the contacts",
+            path=block.path, line=block.first_line + i, column=block.columns[ids.start + 2],
+        )
+    f = -f_on_1  # force by particle 1 on particle 2
+    cp = _cols(block, layout["contactPoint"])[:, :dim] if "contactPoint" in layout else None
+    if dim == 2:
+        if n and np.abs(f[:, 2]).max() > 0:
+            raise FormatError("read as 2D but contact forces have a z component; pass dim=3", path=block.path)
+        f = f[:, :2]
+    lb = np.linalg.norm(branch, axis=1)
+    try:
+        return ContactSet(id1, id2, branch, branch / lb[:, None] if n else branch, f, contact_point=cp,
+                          volume=cell.volume, dim=dim, normalize=True, copy=False)
+    except ContactDataError as exc:
+        line = None if exc.index is None else block.first_line + exc.index
+        raise FormatError(str(exc), path=block.path, line=line) from None
+
+
+def _wall_contacts(block, layout, particles, dim) -> WallContacts:
+    for need in ("pos", "id", "force"):
+        if need not in layout:
+            raise FormatError(f"wall/gran/local needs the keyword {need!r}", path=block.path,
+                              expected="keywords pos id force")
+    pos = _cols(block, layout["pos"])
+    contact_point, centre = pos[:, 0:3], pos[:, 3:6]
+    ids = layout["id"]
+    mesh = _int_col(block, ids.start)
+    pid = _int_col(block, ids.start + 2)
+    try:
+        particles.index_of(pid)
+    except ContactDataError as exc:
+        raise FormatError(f"wall contact names atom id {pid[exc.index]} that the atom dump lacks", path=block.path,
+                          line=block.first_line + exc.index) from None
+    b = contact_point - centre
+    lb = np.linalg.norm(b, axis=1)
+    if len(lb) and (lb == 0).any():
+        i = int(np.flatnonzero(lb == 0)[0])
+        raise FormatError("wall contact point at the particle centre", path=block.path, line=block.first_line + i)
+    f_on_particle = _cols(block, layout["force"])
+    return WallContacts(particle=pid, wall=mesh, normal=(b / lb[:, None])[:, :dim],
+                        force=(-f_on_particle)[:, :dim], branch=b[:, :dim])
+
+
+def iter_frames(path, contacts=None, *, walls=None, keywords: Sequence[str] = PAIR_KEYWORDS,
+                wall_keywords: Sequence[str] | None = None, dim: int | None = None,
+                cell: Cell | None = None) -> Iterator[Frame]:
+    """Frames of a LIGGGHTS atom dump paired by timestep with its contact (and wall) dumps.
+
+    Parameters
+    ----------
+    path : path-like
+        ``dump custom`` atom file (needs ``id`` and positions).
+    contacts : path-like, optional
+        ``dump local`` of ``compute pair/gran/local``.
+    walls : path-like, optional
+        ``dump local`` of ``compute wall/gran/local``; read into
+        ``frame.wall_contacts`` (kept apart from the particle contacts).
+    keywords, wall_keywords : sequence of str
+        The keywords given to each compute (default :data:`PAIR_KEYWORDS`;
+        ``wall_keywords`` defaults to ``keywords``).
+    dim : {2, 3}, optional
+        Default: 2 when every z coordinate is equal.
+    cell : Cell, optional
+        Replaces the cell of the dump header (printed with 6 digits).
+    """
+    wall_keywords = tuple(keywords) if wall_keywords is None else tuple(wall_keywords)
+    with closing(iter_dump(path)) as a_it, \
+            closing(iter_dump(contacts) if contacts is not None else _nothing()) as c_it, \
+            closing(iter_dump(walls) if walls is not None else _nothing()) as w_it:
+        for atoms in a_it:
+            if atoms.kind != "ATOMS":
+                raise FormatError("this is a dump local (ENTRIES); pass the atom dump first", path=atoms.path)
+            cell3 = cell if cell is not None else atoms.cell()
+            if cell3.dim != 3:
+                raise FormatError("cell= must be the 3D cell of the dump (use dim=2 to read a 2D frame)",
+                                  path=atoms.path)
+            d = _detect_dim(atoms, cell3, dim)
+            cell_d = _cell_dim(cell3, d)
+            particles = _particles(atoms, cell3, d)
+            meta = {"source": "LIGGGHTS dump", "path": atoms.path, "keywords": list(keywords)}
+            cs = ContactSet.empty(d, volume=cell_d.volume)
+            wcs = None
+            for kind, it, src in (("contacts", c_it, contacts), ("walls", w_it, walls)):
+                if src is None:
+                    continue
+                blk = next(it, None)
+                if blk is None:
+                    raise FormatError(f"no frame for timestep {atoms.step}", path=os.fspath(src))
+                if blk.step != atoms.step:
+                    raise FormatError(f"timestep {blk.step} does not match timestep {atoms.step} of the atom dump",
+                                      path=blk.path)
+                if blk.kind != "ENTRIES":
+                    raise FormatError(f"{kind}= must be a dump local file (ITEM: ENTRIES)", path=blk.path)
+                kw = keywords if kind == "contacts" else wall_keywords
+                layout = column_layout(kw, len(blk.columns), path=blk.path)
+                if kind == "contacts":
+                    cs = _pair_contacts(blk, layout, particles, cell_d, d)
+                    meta["contacts_path"] = blk.path
+                else:
+                    wcs = _wall_contacts(blk, layout, particles, d)
+                    meta["walls_path"] = blk.path
+            yield Frame(cs, particles=particles, cell=cell_d, wall_contacts=wcs, step=atoms.step,
+                        time=atoms.time, metadata=meta)
+        for src, it in ((contacts, c_it), (walls, w_it)):
+            if src is not None and next(it, None) is not None:
+                raise FormatError("this dump has more frames than the atom dump", path=os.fspath(src))
+
+
+def _nothing():
+    yield from ()
+
+
+def read_frame(path, contacts=None, *, walls=None, step: int | None = None, **options) -> Frame:
+    """Read one frame (the first, or the one at ``step``); see :func:`iter_frames`."""
+    with closing(iter_frames(path, contacts, walls=walls, **options)) as frames:
+        for fr in frames:
+            if step is None or fr.step == step:
+                return fr
+    raise FormatError(f"no frame at timestep {step}" if step is not None else "no frame in this file",
+                      path=os.fspath(path))
