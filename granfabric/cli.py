@@ -45,6 +45,7 @@ class _Analyze:
             help="inversion of the anisotropy moments (default: exact)",
         )
         p.add_argument("--contacts", help="contact file paired with an atom file (LAMMPS/LIGGGHTS dump local)")
+        p.add_argument("--walls", help="LIGGGHTS wall/gran/local dump paired with the atom file (--format liggghts-dump)")
         p.add_argument("--step", type=int, help="timestep to read from a multi-frame file (default: the first)")
         p.add_argument(
             "--map", action="append", default=[], metavar="KEY=COLUMN[,COLUMN...]",
@@ -71,14 +72,7 @@ class _Analyze:
         from .analysis import analyze
         from .io import read
 
-        opts = {k: v for k, v in (("dim", args.dim), ("volume", args.volume), ("contacts", args.contacts),
-                                  ("step", args.step)) if v is not None}
-        for item in args.map:
-            key, sep, value = item.partition("=")
-            if not sep or not key or not value:
-                raise UsageError(f"--map expects KEY=COLUMN[,COLUMN...], got {item!r}")
-            cols = value.split(",")
-            opts[key] = cols[0] if len(cols) == 1 else tuple(cols)
+        opts = _read_options(args)
         if args.critical_state and not args.series:
             raise UsageError("--critical-state needs --series")
         if args.series:
@@ -360,6 +354,7 @@ class _Plot:
         p.add_argument("-o", "--output", required=True, help="output figure: .png, .pdf or .svg")
         p.add_argument("--format", help="file format (default: detected)")
         p.add_argument("--contacts", help="contact file paired with an atom file (LAMMPS/LIGGGHTS dump local)")
+        p.add_argument("--walls", help="LIGGGHTS wall/gran/local dump paired with the atom file (--format liggghts-dump)")
         p.add_argument("--dim", type=int, choices=(2, 3), help="dimension (checked against the file)")
         p.add_argument("--volume", type=float, help="control volume (area in 2D), if the file lacks it")
         p.add_argument("--step", type=int, help="timestep of a multi-frame file (single-frame kinds)")
@@ -410,7 +405,7 @@ class _Plot:
 
 
 def _read_options(args) -> dict:
-    opts = {k: v for k, v in (("dim", args.dim), ("volume", args.volume), ("contacts", args.contacts),
+    opts = {k: v for k, v in (("dim", args.dim), ("volume", args.volume), ("contacts", args.contacts), ("walls", args.walls),
                               ("step", getattr(args, "step", None))) if v is not None}
     for item in args.map:
         key, sep, value = item.partition("=")
