@@ -1,0 +1,22 @@
+#!/bin/sh
+# Regenerates the YADE fixtures of this folder from scratch (Debian package `yade`, binary yade).
+# Deterministic: fixed seeds, one thread (-j1).  Usage: sh generate.sh [case ...]
+# The scripts import adapters/yade_export.py (plain python, copied next to them here).
+# YADE opens its usual python/XMLRPC info ports on localhost while it runs.
+set -eu
+here=$(cd "$(dirname "$0")" && pwd)
+cases=${*:-"peri3d_shear walls3d_triax"}
+for case in $cases; do
+    work=$(mktemp -d)
+    cp "$here/$case.py" "$here/../../adapters/yade_export.py" "$work/"
+    (cd "$work" && yade -j1 -n -x "$case.py" > "$case.log" 2>&1)
+    for f in "$work/$case".*; do
+        case "$f" in
+            *.py|*.json) ;;
+            *) gzip -n -9 -c "$f" > "$here/$(basename "$f").gz" ;;
+        esac
+    done
+    cp "$work/$case.expected.json" "$here/"
+    rm -rf "$work"
+    python3 "$here/check_$case.py" | tail -n 1
+done
