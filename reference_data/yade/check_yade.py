@@ -212,6 +212,21 @@ def main(case):
     if periodic:
         # are the VTK line ends the wrapped positions of both bodies, or an image-resolved pair?
         out["VTK interactions: lines longer than 3 r_max"] = int((np.linalg.norm(lv, axis=1) > 3 * np.nanmax(r2)).sum())
+    # VTKRecorder (XML, ascii=True) spheres file of the same final step
+    import glob
+    import xml.etree.ElementTree as ET
+    (vtu,) = glob.glob(os.path.join(HERE, f"{case}.vtkrec-spheres.*.vtu.gz"))
+    with gzip.open(vtu, "rt") as fh:
+        root = ET.fromstring(fh.read())
+    arrays = {a.get("Name"): np.array(a.text.split(), dtype=float) for a in root.iter("DataArray")}
+    pts = arrays["Points"].reshape(-1, 3)
+    out["VTKRecorder spheres: file label (iteration)"] = os.path.basename(vtu).split(".")[-3]
+    out["VTKRecorder spheres: arrays"] = sorted(arrays)
+    out["VTKRecorder spheres: ids == sphere ids"] = bool(np.array_equal(arrays["id"].astype(int), sph_ids))
+    out["VTKRecorder spheres: points vs unwrapped State.pos (rel)"] = rel(pts, Bx[sph])
+    if periodic:
+        out["VTKRecorder spheres: points vs wrapped State.pos (rel)"] = rel(pts, wrapped)
+    out["VTKRecorder spheres: radii vs r (rel)"] = rel(arrays["radii"], np.array([float(r[b["r"]]) for r in brows])[sph])
     ok = out["getStress vs -sigma^T (force index first, compression negative), all interactions (rel)"]
     for k, v in out.items():
         print(f"{k}: {v}")

@@ -59,6 +59,9 @@ triax.dead = True
 O.cell.velGrad = Matrix3.Zero
 print("sheared at iter", O.iter, "hSize", O.cell.hSize, "stress", utils.getStress())
 # one more step with velGrad = 0 so that the exported forces belong to the exported positions
+# VTKRecorder (XML VTK) placed last, so that it records the state of that same final step
+# (its "intr" recorder segfaults in this periodic scene after writing its file, so only spheres here)
+O.engines = O.engines + [VTKRecorder(fileName="peri3d_shear.vtkrec-", recorders=["spheres", "velocity", "id"], iterPeriod=1, ascii=True)]
 O.run(1, True)
 
 

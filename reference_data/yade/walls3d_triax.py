@@ -59,6 +59,9 @@ for k in range(200):
     print("triax iter", O.iter, "strain", list(triax.strain), "stress y", triax.stress(triax.wall_bottom_id)[1])
 # hold the walls still for the exported step: forces then belong to the exported positions
 triax.goal2 = 0.0
+# VTKRecorder (XML VTK) placed last, so that it records the state of that same final step
+# (its "intr" recorder segfaults in this build right after writing its file, so no interactions here)
+O.engines = O.engines + [VTKRecorder(fileName="walls3d_triax.vtkrec-", recorders=["spheres", "velocity", "id", "boxes"], iterPeriod=1, ascii=True)]
 O.run(1, True)
 
 
