@@ -3,7 +3,12 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from check_lammps import main  # noqa: E402
+from check_lammps import main as _main  # noqa: E402
+
+
+def main():
+    return _main("shear3d_triclinic")
+
 
 if __name__ == "__main__":
-    sys.exit(main("shear3d_triclinic"))
+    sys.exit(main())

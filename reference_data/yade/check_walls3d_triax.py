@@ -3,7 +3,12 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from check_yade import main  # noqa: E402
+from check_yade import main as _main  # noqa: E402
+
+
+def main():
+    return _main("walls3d_triax")
+
 
 if __name__ == "__main__":
-    sys.exit(main("walls3d_triax"))
+    sys.exit(main())

@@ -5,6 +5,9 @@
 # YADE opens its usual python/XMLRPC info ports on localhost while it runs.
 set -eu
 here=$(cd "$(dirname "$0")" && pwd)
+# GF_FIXTURE_OUT=DIR writes the files to DIR instead of this folder (used by the regeneration test)
+out=${GF_FIXTURE_OUT:-$here}
+mkdir -p "$out"
 cases=${*:-"peri3d_shear walls3d_triax"}
 for case in $cases; do
     work=$(mktemp -d)
@@ -13,10 +16,10 @@ for case in $cases; do
     for f in "$work/$case".*; do
         case "$f" in
             *.py|*.json) ;;
-            *) gzip -n -9 -c "$f" > "$here/$(basename "$f").gz" ;;
+            *) gzip -n -9 -c "$f" > "$out/$(basename "$f").gz" ;;
         esac
     done
-    cp "$work/$case.expected.json" "$here/"
+    cp "$work/$case.expected.json" "$out/"
     rm -rf "$work"
-    python3 "$here/check_$case.py" | tail -n 1
+    if [ "$out" = "$here" ]; then python3 "$here/check_$case.py" | tail -n 1; fi
 done
