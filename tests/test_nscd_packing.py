@@ -120,7 +120,9 @@ def test_biaxial_smoke():
     assert m["test"] == "biaxial"
     assert 0.019 < m["axial_strain"] <= 0.021
     assert m["inertial_number"] > 0 and m["mu_s"] == 0.5
-    assert m["q_over_p_walls"] > 0  # compression along the axis
+    # compression along the axis (window-averaged wall stresses; the last
+    # frame's window may be a single, noisy step)
+    assert np.mean([f.metadata["q_over_p_walls"] for f in frames]) > 0
     assert m["sigma3"] == pytest.approx(prep.stress.mean())
     # instantaneous wall stresses fluctuate; their mean over the run is sigma3
     lateral = np.mean([f.metadata["wall_stress"][0] for f in frames])

@@ -227,8 +227,10 @@ def compact(
     max_iter: int = 1000,
     max_steps: int = 20000,
     static_velocity: float = 1e-3,
-    static_stress: float = 1e-2,
-    check_every: int = 50,
+    static_stress: float = 2e-2,
+    static_volume: float = 1e-4,
+    check_every: int | None = None,
+    quench: bool = True,
     on_nonconvergence: str = "warn",
     progress: Callable | None = None,
 ) -> CompactionResult:
@@ -243,15 +245,30 @@ def compact(
     ``mu_s``); ``route="loose"``: friction ``mu_s`` throughout.  Wall
     friction is 0.
 
-    The packing is *static* when, at a check (every ``check_every`` steps),
-    the rms velocity of the non-rattler particles (at least 2 force-carrying
-    contacts) and the speed of every driven wall are below
-    ``static_velocity * sqrt(p / rho)``, and every wall stress, averaged
-    over the last ``check_every`` steps, is within ``static_stress * p`` of
-    ``p``.  If ``max_steps`` is reached first, ``static`` is False in the
-    result (reported, not hidden).  Known limitation: the frictionless
-    (dense) route keeps creeping at rms velocities ~1e-2 sqrt(p/rho) and
-    usually does not meet the default criterion.
+    Relaxation.  The run is cut into windows of ``check_every`` steps
+    (default: the number of steps in ``t_ref = <d> sqrt(rho/p)``, at least
+    10).  With ``quench=True`` (default) every particle and wall velocity is
+    set to zero at the end of each window (kinetic-energy quenching, a
+    standard way of draining energy when preparing rigid packings: rigid
+    contacts are perfectly inelastic but frictionless sliding and the
+    finite Gauss–Seidel accuracy otherwise keep the packing creeping).  The
+    velocities measured at the end of a window have then grown from rest in
+    ``check_every`` steps: they measure the residual force imbalance.
+
+    Static criterion, tested at the end of every window, with
+    ``v_ref = sqrt(p/rho)`` and ``m_ref`` the mean particle mass:
+
+    * kinetic energy per particle ``< static_velocity**2 * m_ref v_ref**2 / 2``
+      (default ``static_velocity = 1e-3``);
+    * every driven wall slower than ``static_velocity * v_ref``;
+    * every wall stress, averaged over the window, within
+      ``static_stress * p`` of ``p`` (default 2%);
+    * the solid fraction changed by less than ``static_volume`` (relative)
+      over the window.
+
+    If ``max_steps`` is reached first, ``static`` is False in the result
+    (reported, not hidden).  At the end friction is set to ``mu_s`` and all
+    velocities are zeroed.
 
     Returns
     -------
@@ -262,20 +279,23 @@ def compact(
     rng = np.random.default_rng(0) if rng is None else rng
     x, r, lo, hi = random_packing(n, dim, rng, d_mean=d_mean, size_ratio=size_ratio, distribution=distribution, aspect=aspect)
     walls = box_walls(lo, hi)
-    sim = ContactDynamics(x, r, dt=1.0 if dt is None else dt, density=density, mu=0.0 if route == "dense" else mu_s,
-                          walls=walls, tol=tol, max_iter=max_iter, rng=rng)
-    if dt is None:
-        sim.dt = 0.02 * d_mean * np.sqrt(density / pressure)
+    t_ref = d_mean * np.sqrt(density / pressure)
+    sim = ContactDynamics(x, r, dt=0.02 * t_ref if dt is None else dt, density=density,
+                          mu=0.0 if route == "dense" else mu_s, walls=walls, tol=tol, max_iter=max_iter, rng=rng)
+    if check_every is None:
+        check_every = max(10, int(round(t_ref / sim.dt)))
     box = Box.standard(dim)
     mw = float(sim.m.sum() / n ** (1.0 / dim)) if wall_mass is None else float(wall_mass)
-    for a in range(dim):
-        wl = sim.walls[box.pairs[a][1]]
+    driven = [sim.walls[box.pairs[a][1]] for a in range(dim)]
+    for wl in driven:
         wl.mode, wl.mass = "force", mw
     target = np.full(dim, pressure)
     v_ref = np.sqrt(pressure / density)
+    ke_max = 0.5 * static_velocity**2 * float(sim.m.mean()) * v_ref**2
     static = False
     infos = []
     steps = 0
+    phi_old = _solid_fraction(sim, box)
     while steps < max_steps:
         s = np.zeros(dim)
         for _ in range(check_every):
@@ -283,17 +303,31 @@ def compact(
             infos.append(sim.step())
             s += wall_stress(sim, box) / check_every
         steps += check_every
-        vrms = _backbone_vrms(sim)
-        vwall = max(abs(sim.walls[box.pairs[a][1]].velocity) for a in range(dim))
+        ke = sim.kinetic_energy() / n
+        vwall = max(abs(wl.velocity) for wl in driven)
+        phi = _solid_fraction(sim, box)
+        dphi = abs(phi - phi_old) / phi
+        phi_old = phi
         if progress is not None:
-            progress(steps, vrms / v_ref, s)
-        if (vrms < static_velocity * v_ref and vwall < static_velocity * v_ref
+            progress(steps, np.sqrt(2 * ke / sim.m.mean()) / v_ref, s)
+        if (ke < ke_max and vwall < static_velocity * v_ref and dphi < static_volume
                 and np.all(np.abs(s - pressure) < static_stress * pressure)):
             static = True
             break
+        if quench:
+            _quench(sim)
     sim.mu = mu_s
+    _quench(sim)
     bad = report_nonconvergence(infos, on_nonconvergence)
     return CompactionResult(sim, box, static, steps, _solid_fraction(sim, box), _coordination(sim), wall_stress(sim, box), bad)
+
+
+def _quench(sim):
+    sim.v[:] = 0.0
+    sim.w[:] = 0.0
+    for wl in sim.walls:
+        if wl.mode == "force":
+            wl.velocity = 0.0
 
 
 def _shear(prep: CompactionResult, *, sigma3: float | None, inertial: float, max_strain: float, every: int,
@@ -318,10 +352,13 @@ def _shear(prep: CompactionResult, *, sigma3: float | None, inertial: float, max
     step0 = sim.step_count
     infos = []
     window = []
+    s_sum = np.zeros(d)
 
     def make_frame():
         L = box.lengths(sim)
-        s = wall_stress(sim, box)
+        s_now = wall_stress(sim, box)
+        s = s_sum / max(len(window), 1) if window else s_now
+        s_sum[:] = 0.0
         eps1 = float((L0[ax] - L[ax]) / L0[ax])
         eps_v = float((V0 - np.prod(L)) / V0)
         p = float(s.mean())
@@ -338,7 +375,8 @@ def _shear(prep: CompactionResult, *, sigma3: float | None, inertial: float, max
             "inertial_number": inertial_number(rate, d_mean, p if p > 0 else sigma3, density),
             "inertial_number_nominal": inertial,
             "sigma3": sigma3,
-            "wall_stress": s.tolist(),
+            "wall_stress": s_now.tolist(),
+            "wall_stress_window": s.tolist(),
             "p_walls": p,
             "q_walls": float(q),
             "q_over_p_walls": float(q / p) if p > 0 else float("nan"),
@@ -351,6 +389,7 @@ def _shear(prep: CompactionResult, *, sigma3: float | None, inertial: float, max
             "solver_steps_in_window": len(window),
             "density": density,
             "d_mean": d_mean,
+            "mu_s": float(sim.mu),
         }
         window.clear()
         return frame_from_state(sim, box=box, metadata=meta)
@@ -366,6 +405,7 @@ def _shear(prep: CompactionResult, *, sigma3: float | None, inertial: float, max
             info = sim.step()
             infos.append(info)
             window.append(info)
+            s_sum += wall_stress(sim, box)
             L = box.lengths(sim)
             strain = (L0[ax] - L[ax]) / L0[ax]
             if (sim.step_count - step0) % every == 0:
@@ -386,8 +426,11 @@ def biaxial(prep: CompactionResult, *, sigma3: float | None = None, inertial: fl
     ``sigma3 * L_y`` (the current height), left and bottom are fixed.  A
     frame (:func:`~granfabric.nscd.frames.frame_from_state`) is yielded every
     ``every`` steps and at the end; its metadata hold the axial and
-    volumetric strains, wall stresses, ``q/p`` from the walls
-    (``p = (s1+s2)/2``, ``q = (s1-s2)/2``), the inertial number and the
+    volumetric strains, wall stresses (``wall_stress``: at the frame's
+    step; ``wall_stress_window``: averaged over the steps since the previous
+    frame), ``p_walls``, ``q_walls`` and ``q_over_p_walls`` from the window
+    average (``p = (s1+s2)/2``, ``q = (s1-s2)/2``; rigid-particle wall
+    forces fluctuate strongly from step to step), the inertial number and the
     solver statistics since the previous frame.  Stops at ``max_strain``
     (axial) or ``max_steps``.
     """

@@ -115,6 +115,9 @@ class Wall:
         unit thickness).
     mass : float, default inf
         Wall mass in force mode.
+    damping : float, default 0
+        Viscous damping rate ``c`` (1/time) of a force-controlled wall:
+        ``M dv/dt = F + F_contacts - c M v``, integrated implicitly.
     """
 
     name: str
@@ -125,6 +128,7 @@ class Wall:
     velocity: float = 0.0
     force: float = 0.0
     mass: float = np.inf
+    damping: float = 0.0
 
     def __post_init__(self):
         self.point = np.array(self.point, dtype=np.float64)
@@ -220,6 +224,12 @@ class ContactDynamics:
         Initial velocities; zero by default.
     ids : array_like of int, optional
         Particle ids written into frames; ``0..P-1`` by default.
+    damping : float, default 0
+        Viscous damping rate ``c`` (1/time) acting on the particles'
+        translational and rotational velocities, ``m dv/dt = F - c m v``,
+        integrated implicitly (free velocity ``(v + h F/m) / (1 + h c)``).
+        Used to drain kinetic energy during sample preparation only; keep 0
+        for the physics.
     """
 
     def __init__(
@@ -246,6 +256,7 @@ class ContactDynamics:
         velocity=None,
         angular_velocity=None,
         ids=None,
+        damping: float = 0.0,
     ):
         x = np.array(position, dtype=np.float64, order="C")
         if x.ndim != 2 or x.shape[1] not in (2, 3):
@@ -299,6 +310,9 @@ class ContactDynamics:
         self.min_iter = int(min_iter)
         self.check_every = int(check_every)
         self.relax = float(relax)
+        if not damping >= 0:
+            raise NSCDError(f"damping must be >= 0, got {damping!r}")
+        self.damping = float(damping)
         self.rng = np.random.default_rng(0) if rng is None else rng
         self.step_count = 0
         self.time = 0.0
@@ -371,10 +385,13 @@ class ContactDynamics:
         pt, nm, vw_old, imw = self._wall_arrays()
         v = v_old + h * self.gravity[None, :]
         w = w_old.copy()
+        if self.damping > 0:
+            v /= 1.0 + h * self.damping
+            w /= 1.0 + h * self.damping
         vw = vw_old.copy()
         for k, wl in enumerate(self.walls):
             if wl.mode == "force":
-                vw[k] = vw_old[k] + h * wl.force / wl.mass
+                vw[k] = (vw_old[k] + h * wl.force / wl.mass) / (1.0 + h * wl.damping)
         # intermediate configuration
         xm = self.x + h * (1.0 - th) * v_old
         ptm = pt + h * (1.0 - th) * vw_old[:, None] * nm

@@ -1,0 +1,202 @@
+"""Validation of granfabric's theory on its own contact-dynamics data (issue 5).
+
+Run:  python benchmarks/validate_nscd.py [--n 2000] [--strain 0.35] [--inertial 2e-3]
+                                          [--routes dense,loose] [-o reference_data/nscd]
+
+For each preparation route (``dense``: compacted without friction,
+``loose``: compacted with friction ``mu_s``), a 2D sample of ``n``
+polydisperse disks (radii uniform in [r, 2r]) is compacted isotropically
+to a static state at ``p = 1`` (see ``granfabric.nscd.protocols.compact``),
+then sheared biaxially (top wall at constant velocity, inertial number
+``I``; lateral wall at constant stress) with ``mu_s = 0.5``.  Frames are
+streamed into ``granfabric.series.analyze_series``; the critical state is
+the stationary tail found by ``granfabric.series.critical_state``.
+
+Written to the output directory:
+
+* ``validation_<n>.csv``: one row per quantity, with each route's
+  measured critical-state value beside the seed's;
+* ``validation_<n>.json``: the same plus the preparation (z_0, solid
+  fraction, steps) and timings;
+* ``series_<route>_<n>.csv``: the per-frame series (small).
+
+Seed values (``../shared/seeds/000_32a514c2e5e3cc4a.txt``): q/p equals
+1/2 (a + a_n + a_t) (eq. qcp); z_c ~ 3.35 and a_c ~ 0.24 (fig. az); in the
+critical state > 58% of the contacts are weak (f_n < <f_n>) and they carry
+~29% of p; q(xi = 1) ~ 0; ~10% of contacts slide, nearly all weak; the
+tangential share q_t/q is small (< 10%); loose and dense samples reach the
+same critical state.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def run_route(route, args):
+    from granfabric.networks import coordination, sliding, weak_strong
+    from granfabric.nscd.frames import frame_from_state
+    from granfabric.nscd.protocols import biaxial, compact
+    from granfabric.series import analyze_series, critical_state
+
+    rng = np.random.default_rng(args.seed)
+    t0 = time.perf_counter()
+    prep = compact(args.n, 2, route=route, mu_s=args.mu_s, rng=rng, dt=args.dt_compact,
+                   max_steps=args.max_compaction_steps, on_nonconvergence="ignore")
+    t_prep = time.perf_counter() - t0
+    c0 = coordination(frame_from_state(prep.sim, box=prep.box))
+    print(f"[{route}] compaction: static={prep.static} steps={prep.steps} phi={prep.solid_fraction:.4f} "
+          f"z0*={c0.z_nonrattler:.3f} ({t_prep:.0f} s)", flush=True)
+    prep.sim.dt = args.dt
+    frames = []
+    t1 = time.perf_counter()
+    last = [t1]
+
+    def gen():
+        for fr in biaxial(prep, inertial=args.inertial, max_strain=args.strain, every=args.every,
+                          on_nonconvergence="ignore"):
+            frames.append(fr)
+            m = fr.metadata
+            if time.perf_counter() - last[0] > 60:
+                last[0] = time.perf_counter()
+                print(f"[{route}] eps1={m['axial_strain']:.3f} q/p={m['q_over_p_walls']:.3f} "
+                      f"it={m['solver_mean_iterations']:.0f} ({last[0] - t1:.0f} s)", flush=True)
+            yield fr
+
+    df = analyze_series(gen(), mu_s=args.mu_s, errors="nan", progress=False)
+    t_shear = time.perf_counter() - t1
+    cols = ("q_over_p", "z_nonrattler", "a")
+    cs = None
+    try:
+        cs = critical_state(df, columns=cols, tol=args.cs_tol)
+    except Exception as exc:  # reported, not hidden
+        print(f"[{route}] no critical-state window: {exc}", flush=True)
+    # network statistics averaged over the critical window (or the last 30%)
+    start = cs.start if cs is not None else int(0.7 * len(frames))
+    sel = frames[start:]
+    qw, sl_frac, sl_weak = [], [], []
+    for fr in sel:
+        ws = weak_strong(fr)
+        qw.append(ws.q_weak_over_p)
+        s = sliding(fr, mu_s=args.mu_s, tol=1e-3)
+        sl_frac.append(s.fraction)
+        if s.weak_share is not None:
+            sl_weak.append(s.weak_share)
+    tail = df.iloc[start:]
+
+    def mean(col):
+        return float(np.nanmean(tail[col].to_numpy(float)))
+
+    qp = mean("q_over_p")
+    pred = 0.5 * (mean("a") + mean("a_n") + mean("a_t"))
+    out = {
+        "route": route,
+        "n": args.n,
+        "static": bool(prep.static),
+        "compaction_steps": int(prep.steps),
+        "solid_fraction_0": float(prep.solid_fraction),
+        "z0_nonrattler": float(c0.z_nonrattler),
+        "critical_window_found": cs is not None,
+        "critical_window_start_strain": None if cs is None else cs.start_strain,
+        "frames": len(frames),
+        "frames_in_window": len(sel),
+        "final_axial_strain": float(frames[-1].metadata["axial_strain"]),
+        "q_over_p_c": qp,
+        "half_sum_anisotropies_c": pred,
+        "q_over_p_predicted_c": mean("q_over_p_predicted"),
+        "rel_err_half_sum": abs(pred - qp) / abs(qp),
+        "z_c": mean("z_nonrattler"),
+        "a_c": mean("a"),
+        "a_nc": mean("a_n"),
+        "a_tc": mean("a_t"),
+        "solid_fraction_c": mean("solid_fraction"),
+        "weak_fraction": mean("weak_fraction"),
+        "weak_p_share": mean("weak_p_share"),
+        "q_weak_over_p": float(np.mean(qw)),
+        "q_weak_over_q": float(np.mean(qw)) / qp,
+        "sliding_fraction": float(np.mean(sl_frac)),
+        "sliding_weak_share": float(np.mean(sl_weak)) if sl_weak else None,
+        "q_t_over_q": mean("q_t_over_q"),
+        "mean_gs_iterations": float(np.mean([f.metadata["solver_mean_iterations"] for f in frames])),
+        "unconverged_steps": int(sum(f.metadata["solver_unconverged_steps"] for f in frames)),
+        "seconds_compaction": t_prep,
+        "seconds_shear": t_shear,
+    }
+    print(f"[{route}] done: {json.dumps(out)}", flush=True)
+    return out, df
+
+
+SEED = [
+    ("q/p vs 1/2(a+a_n+a_t): relative difference", "rel_err_half_sum", "< 0.05"),
+    ("q/p (critical)", "q_over_p_c", "-"),
+    ("1/2(a+a_n+a_t) (critical)", "half_sum_anisotropies_c", "= q/p"),
+    ("z_c (non-rattler)", "z_c", "3.35"),
+    ("a_c", "a_c", "0.24"),
+    ("a_nc", "a_nc", "-"),
+    ("a_tc", "a_tc", "-"),
+    ("weak fraction of contacts", "weak_fraction", "0.58"),
+    ("weak share of p", "weak_p_share", "0.29"),
+    ("q(xi=1)/q of weak network", "q_weak_over_q", "~0"),
+    ("sliding fraction", "sliding_fraction", "~0.10"),
+    ("sliding contacts in weak network", "sliding_weak_share", "~1"),
+    ("q_t/q", "q_t_over_q", "< 0.10"),
+    ("z_0 (prepared, non-rattler)", "z0_nonrattler", "3.7 dense / 3.1 loose"),
+    ("solid fraction prepared", "solid_fraction_0", "-"),
+    ("critical window start strain", "critical_window_start_strain", "-"),
+]
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--n", type=int, default=2000)
+    ap.add_argument("--mu-s", type=float, default=0.5)
+    ap.add_argument("--strain", type=float, default=0.35)
+    ap.add_argument("--inertial", type=float, default=2e-3)
+    ap.add_argument("--dt", type=float, default=0.04, help="shear time step in units of <d> sqrt(rho/p)")
+    ap.add_argument("--dt-compact", type=float, default=0.05)
+    ap.add_argument("--max-compaction-steps", type=int, default=20000)
+    ap.add_argument("--every", type=int, default=40)
+    ap.add_argument("--cs-tol", type=float, default=0.05)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--routes", default="dense,loose")
+    ap.add_argument("-o", "--output", default="reference_data/nscd")
+    args = ap.parse_args(argv)
+    outdir = Path(args.output)
+    outdir.mkdir(parents=True, exist_ok=True)
+    results = {}
+    for route in args.routes.split(","):
+        res, df = run_route(route, args)
+        results[route] = res
+        df.drop(columns=[c for c in ("notes",) if c in df.columns]).to_csv(outdir / f"series_{route}_{args.n}.csv", index=False,
+                                                                           float_format="%.5g")
+        _write(outdir, args, results)
+    return 0
+
+
+def _write(outdir, args, results):
+    # merge with the routes of an earlier (or concurrent) run into the same table
+    old = outdir / f"validation_{args.n}.json"
+    if old.exists():
+        prev = json.loads(old.read_text()).get("results", {})
+        results = {**{k: v for k, v in prev.items() if k not in results}, **results}
+    routes = [r for r in ("dense", "loose") if r in results] + [r for r in results if r not in ("dense", "loose")]
+    lines = ["quantity,seed," + ",".join(routes)]
+    for label, key, seed in SEED:
+        vals = []
+        for r in routes:
+            v = results[r].get(key)
+            vals.append("" if v is None else f"{v:.4g}")
+        lines.append(f"\"{label}\",\"{seed}\"," + ",".join(vals))
+    (outdir / f"validation_{args.n}.csv").write_text("\n".join(lines) + "\n")
+    meta = {"parameters": {k: v for k, v in vars(args).items() if k != "output"}, "results": results}
+    (outdir / f"validation_{args.n}.json").write_text(json.dumps(meta, indent=1) + "\n")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

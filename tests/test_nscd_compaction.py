@@ -1,0 +1,67 @@
+"""Isotropic compaction reaches a static state; the dense route (friction
+off while compacting) is denser and better connected than the loose one.
+
+The seed's 2D samples have z_0 ~ 3.7 (dense) and 3.1 (loose); small
+samples bounded by walls sit lower (particles at the walls lose particle
+contacts), so only the order and the static criterion are pinned here.
+"""
+
+import numpy as np
+import pytest
+
+pytest.importorskip("numba")
+
+from granfabric.networks import coordination  # noqa: E402
+from granfabric.nscd.frames import frame_from_state  # noqa: E402
+from granfabric.nscd.protocols import compact, wall_stress  # noqa: E402
+
+N = 120
+
+
+@pytest.fixture(scope="module")
+def routes():
+    out = {}
+    for route in ("dense", "loose"):
+        res = compact(N, 2, route=route, mu_s=0.5, rng=np.random.default_rng(3), dt=0.05, max_steps=6000,
+                      on_nonconvergence="ignore")
+        out[route] = (res, coordination(frame_from_state(res.sim, box=res.box)))
+    return out
+
+
+@pytest.mark.parametrize("route", ["dense", "loose"])
+def test_compaction_is_static(routes, route):
+    res, _ = routes[route]
+    assert res.static, f"{route} route did not reach the static criterion in {res.steps} steps"
+    sim = res.sim
+    assert sim.mu == 0.5  # friction restored for shearing
+    assert sim.kinetic_energy() == 0.0  # quenched on exit
+    # stress: window-mean within 2% at the last check; the last step's own
+    # wall stress within 10% (rigid contacts: step-to-step noise)
+    np.testing.assert_allclose(wall_stress(sim, res.box), 1.0, rtol=0.1)
+
+
+def test_a_static_packing_stays_put(routes):
+    """Restarted from rest with the same wall forces, the packing keeps its
+    solid fraction and gains no kinetic energy to speak of."""
+    from granfabric.nscd.protocols import _set_stress_walls, _solid_fraction
+
+    res, _ = routes["dense"]
+    sim, box = res.sim, res.box
+    sim.mu = 0.0
+    phi0 = _solid_fraction(sim, box)
+    for _ in range(20):
+        _set_stress_walls(sim, box, np.ones(2), range(2))
+        sim.step()
+    assert abs(_solid_fraction(sim, box) - phi0) / phi0 < 1e-4
+    assert np.sqrt(2 * sim.kinetic_energy() / sim.m.sum()) < 3e-3
+    sim.mu = 0.5
+
+
+def test_dense_route_is_denser_and_better_connected(routes):
+    (d, cd), (lo, cl) = routes["dense"], routes["loose"]
+    print(f"dense: phi={d.solid_fraction:.4f} z*={cd.z_nonrattler:.3f}; loose: phi={lo.solid_fraction:.4f} "
+          f"z*={cl.z_nonrattler:.3f}")
+    assert d.solid_fraction > lo.solid_fraction + 0.01
+    assert cd.z_nonrattler > cl.z_nonrattler + 0.3
+    assert 3.0 < cd.z_nonrattler < 4.2
+    assert 2.3 < cl.z_nonrattler < 3.4
