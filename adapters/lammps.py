@@ -39,7 +39,6 @@ import io
 import os
 import zlib
 from contextlib import closing
-from itertools import islice
 from typing import Iterator, Mapping
 
 import numpy as np
@@ -157,11 +156,20 @@ def sniff(path: str, head: bytes) -> bool:
     return head.lstrip().startswith((b"ITEM: TIMESTEP", b"ITEM: UNITS", b"ITEM: TIME"))
 
 
+_CHUNK = 1 << 22  # bytes asked of the (decompressed) stream per read
+
+
 class _Lines:
-    """Line reader over a binary stream that counts lines and turns I/O errors into FormatError."""
+    """Line reader over a binary stream that counts lines and turns I/O errors into FormatError.
+
+    It keeps its own buffer so that a frame's data block comes out as one
+    bytes object (:meth:`block`) instead of a list of line objects.
+    """
 
     def __init__(self, path, fh):
         self.path, self.fh, self.lineno = path, fh, 0
+        self.buf, self.pos = b"", 0
+        self._read1 = getattr(fh, "read1", fh.read)
 
     def _guard(self, fn):
         try:
@@ -169,12 +177,33 @@ class _Lines:
         except (OSError, EOFError, zlib.error, gzip.BadGzipFile) as exc:
             raise FormatError(f"corrupt or truncated compressed data ({exc})", path=self.path, line=self.lineno + 1) from None
 
+    def _read(self) -> bytes:
+        return self._guard(lambda: self._read1(_CHUNK))
+
     def next(self) -> bytes | None:
-        line = self._guard(self.fh.readline)
-        if not line:
-            return None
-        self.lineno += 1
-        return line
+        buf, pos = self.buf, self.pos
+        i = buf.find(b"\n", pos)
+        if i >= 0:
+            self.pos = i + 1
+            self.lineno += 1
+            return buf[pos:i + 1]
+        parts = [buf[pos:]]
+        while True:
+            chunk = self._read()
+            if not chunk:
+                self.buf, self.pos = b"", 0
+                line = b"".join(parts)
+                if not line:
+                    return None
+                self.lineno += 1
+                return line
+            i = chunk.find(b"\n")
+            if i >= 0:
+                parts.append(chunk[:i + 1])
+                self.buf, self.pos = chunk, i + 1
+                self.lineno += 1
+                return b"".join(parts)
+            parts.append(chunk)
 
     def expect(self, prefix: bytes, what: str) -> bytes:
         line = self.next()
@@ -196,25 +225,81 @@ class _Lines:
         except (ValueError, UnicodeDecodeError):
             raise FormatError(f"cannot read the {what} from {line[:40]!r}", path=self.path, line=self.lineno) from None
 
-    def block(self, n: int) -> list:
-        lines = self._guard(lambda: list(islice(self.fh, n)))
-        self.lineno += len(lines)
-        return lines
+    def block(self, n: int) -> tuple:
+        """The next ``n`` lines as one bytes object, and how many lines it holds (fewer at end of file)."""
+        if n == 0:
+            return b"", 0
+        buf, pos = self.buf, self.pos
+        parts = []
+        need = n
+        while True:
+            c = buf.count(b"\n", pos)
+            if c >= need:
+                end = _nth_newline(buf, pos, need)
+                parts.append(buf[pos:end])
+                self.buf, self.pos = buf, end
+                got = n
+                break
+            if pos < len(buf):
+                parts.append(buf[pos:])
+            need -= c
+            buf, pos = self._read(), 0  # an error names the block's first line, as before
+            if not buf:
+                # as iterating over the file would, count an unterminated last line
+                got = n - need + (1 if parts and not parts[-1].endswith(b"\n") else 0)
+                self.buf, self.pos = b"", 0
+                break
+        self.lineno += got
+        data = parts[0] if len(parts) == 1 else b"".join(parts)
+        return data, got
 
 
-def _parse_rows(path, lines, columns, first_line):
+def _nth_newline(buf: bytes, pos: int, k: int) -> int:
+    """Offset just after the k-th newline of ``buf`` from ``pos`` (there are at least k)."""
+    if k <= 64:
+        for _ in range(k):
+            pos = buf.index(b"\n", pos) + 1
+        return pos
+    nl = np.flatnonzero(np.frombuffer(buf, np.uint8, offset=pos) == 10)
+    return pos + int(nl[k - 1]) + 1
+
+
+def _split_lines(data: bytes) -> list:
+    """The rows as the file iterator gave them (split at b"\\n" only)."""
+    lines = data.split(b"\n")
+    if lines[-1] == b"":
+        lines.pop()
+    return lines
+
+
+def _parse_rows(path, holder, n, columns, first_line):
+    """Parse the n rows of ``holder.pop()`` (the caller's only reference, so the text can be freed early)."""
     import pandas as pd
 
-    n = len(lines)
+    data = holder.pop()
     if n == 0:
         return pd.DataFrame({c: np.zeros(0) for c in columns})
+    # Fast path: values separated by single spaces, as LAMMPS writes them.  Dump
+    # local rows end with one space, removed first (this changes neither the
+    # whitespace parse below nor the line numbers).  Its result is accepted only
+    # when every row gave exactly len(columns) non-NaN numbers, in which case it
+    # is what the whitespace parse gives too; otherwise the old path runs.
+    if data[:data.find(b"\n")].endswith(b" "):
+        data = data.replace(b" \n", b"\n")
+    df = None
     try:
-        df = pd.read_csv(io.BytesIO(b"".join(lines)), sep=r"\s+", header=None, names=columns,
+        df = pd.read_csv(io.BytesIO(data), sep=" ", header=None, names=columns, dtype=np.float64, engine="c")
+    except (ValueError, pd.errors.ParserError):
+        pass
+    if df is not None and len(df) == n and isinstance(df.index, pd.RangeIndex) and not np.isnan(df.to_numpy()).any():
+        return df
+    try:
+        df = pd.read_csv(io.BytesIO(data), sep=r"\s+", header=None, names=columns,
                          dtype=np.float64, engine="c")
     except (ValueError, pd.errors.ParserError):
         df = None
     if df is None or len(df) != n or df.isna().to_numpy().any():
-        _locate_bad_row(path, lines, columns, first_line)
+        _locate_bad_row(path, _split_lines(data), columns, first_line)
     return df
 
 
@@ -290,13 +375,15 @@ def iter_dump(path) -> Iterator[DumpBlock]:
             if len(set(columns)) != len(columns):
                 raise FormatError("repeated column names", path=path, line=rd.lineno, expected=" ".join(columns))
             first = rd.lineno + 1
-            lines = rd.block(n)
-            if len(lines) < n:
+            text, got = rd.block(n)
+            if got < n:
                 raise FormatError(
-                    f"frame at timestep {step} is truncated: {len(lines)} of {n} rows", path=path,
+                    f"frame at timestep {step} is truncated: {got} of {n} rows", path=path,
                     line=rd.lineno + 1,
                 )
-            data = _parse_rows(path, lines, columns, first)
+            holder = [text]
+            del text
+            data = _parse_rows(path, holder, n, columns, first)
             yield DumpBlock(path, step, kind, box_header, np.array(rows), columns, data, first, time, units)
     finally:
         fh.close()
