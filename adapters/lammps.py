@@ -226,9 +226,10 @@ class _Lines:
             raise FormatError(f"cannot read the {what} from {line[:40]!r}", path=self.path, line=self.lineno) from None
 
     def block(self, n: int) -> tuple:
-        """The next ``n`` lines as one bytes object, and how many lines it holds (fewer at end of file)."""
+        """The next ``n`` lines as a list of bytes pieces (not copied into one), and how many
+        lines they hold (fewer at end of file)."""
         if n == 0:
-            return b"", 0
+            return [], 0
         buf, pos = self.buf, self.pos
         parts = []
         need = n
@@ -250,8 +251,7 @@ class _Lines:
                 self.buf, self.pos = b"", 0
                 break
         self.lineno += got
-        data = parts[0] if len(parts) == 1 else b"".join(parts)
-        return data, got
+        return parts, got
 
 
 def _nth_newline(buf: bytes, pos: int, k: int) -> int:
@@ -272,27 +272,149 @@ def _split_lines(data: bytes) -> list:
     return lines
 
 
-def _parse_rows(path, holder, n, columns, first_line):
-    """Parse the n rows of ``holder.pop()`` (the caller's only reference, so the text can be freed early)."""
+class _SpanReader(io.RawIOBase):
+    """A read-only stream over spans of bytes objects, read without joining them."""
+
+    def __init__(self, spans):
+        self.spans, self.i, self.pos = spans, 0, 0
+
+    def readable(self):
+        return True
+
+    def readinto(self, b):
+        while self.i < len(self.spans):
+            mv, start, end = self.spans[self.i]
+            k = min(len(b), end - start - self.pos)
+            if k > 0:
+                b[:k] = mv[start + self.pos:start + self.pos + k]
+                self.pos += k
+                return k
+            self.i, self.pos = self.i + 1, 0
+        return 0
+
+
+_TRAIL = "\0trailing space"
+_PIECE = 1 << 23  # parse in parallel threads blocks of more than 2 such pieces
+#: Threads for parsing one large frame (None: the CPUs this process may use, at most 8).
+PARSE_THREADS: int | None = None
+
+
+def _n_threads() -> int:
+    if PARSE_THREADS is not None:
+        return max(1, int(PARSE_THREADS))
+    try:
+        return min(8, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return min(8, os.cpu_count() or 1)
+
+
+def _pieces(parts, nthreads):
+    """Split the text in ``parts`` at line starts into at most ``nthreads`` lists of spans."""
+    total = sum(len(p) for p in parts)
+    cuts = []  # (part index, offset) where a piece starts
+    acc, j = 0, 0
+    for t in range(1, nthreads):
+        target = total * t // nthreads
+        while j < len(parts) and acc + len(parts[j]) <= target:
+            acc += len(parts[j])
+            j += 1
+        k, off, base = j, target - acc, acc
+        while k < len(parts):
+            q = parts[k].find(b"\n", off)
+            if q >= 0:
+                cuts.append((k, q + 1))
+                break
+            base += len(parts[k])
+            k, off = k + 1, 0
+    mvs = [memoryview(p) for p in parts]
+    bounds = [(0, 0)] + [c for c in cuts] + [(len(parts) - 1, len(parts[-1]))]
+    out = []
+    for (k0, o0), (k1, o1) in zip(bounds[:-1], bounds[1:]):
+        if (k1, o1) <= (k0, o0):
+            continue
+        spans = [(mvs[k], o0 if k == k0 else 0, o1 if k == k1 else len(parts[k])) for k in range(k0, k1 + 1)]
+        out.append([sp for sp in spans if sp[2] > sp[1]])
+    return [sp for sp in out if sp]
+
+
+def _fast_parse(parts, n, columns):
+    """Parse rows of values separated by single spaces, as LAMMPS writes them; None if they are not.
+
+    Dump local rows end with one space: an extra column then must be empty
+    on every row.  The result is returned only when every row gave exactly
+    len(columns) non-NaN numbers, which is then exactly what the whitespace
+    parse of :func:`_parse_rows` gives too.  Large blocks are cut at line
+    starts and parsed in threads (pandas' C parser releases the GIL).
+    """
     import pandas as pd
 
-    data = holder.pop()
+    head = parts[0][:parts[0].find(b"\n")]
+    trailing = head.endswith(b" ")
+    names = list(columns) + [_TRAIL] if trailing else list(columns)
+    kw = {"sep": " ", "header": None, "names": names, "engine": "c"}
+    if trailing:
+        kw.update(dtype={**{c: np.float64 for c in columns}, _TRAIL: object}, keep_default_na=False,
+                  na_values={_TRAIL: [""]})
+    else:
+        kw["dtype"] = np.float64
+    total = sum(len(p) for p in parts)
+    nthreads = max(1, min(_n_threads(), total // _PIECE))
+    pieces = _pieces(parts, nthreads)
+
+    def parse(spans):
+        try:
+            df = pd.read_csv(_SpanReader(spans), **kw)
+        except (ValueError, pd.errors.ParserError):
+            return None
+        if not isinstance(df.index, pd.RangeIndex):
+            return None
+        if trailing:
+            if not df[_TRAIL].isna().all():
+                return None
+            df = df.drop(columns=_TRAIL)
+        return df
+
+    if len(pieces) == 1:
+        got = [parse(pieces[0])]
+    else:
+        from concurrent.futures import ThreadPoolExecutor
+
+        with ThreadPoolExecutor(len(pieces)) as ex:
+            got = list(ex.map(parse, pieces))
+    if any(g is None for g in got) or sum(len(g) for g in got) != n:
+        return None
+    if len(got) == 1:
+        df = got[0]
+        out = df.to_numpy()
+    else:
+        out = np.empty((len(columns), n))
+        r = 0
+        for g in got:
+            m = len(g)
+            for j, c in enumerate(columns):
+                out[j, r:r + m] = g[c].to_numpy()
+            r += m
+        out = out.T
+        df = None
+    del got
+    if np.isnan(out).any():
+        return None
+    return df if df is not None else pd.DataFrame(out, columns=list(columns), copy=False)
+
+
+def _parse_rows(path, holder, n, columns, first_line):
+    """Parse the n rows held by ``holder.pop()`` (a list of bytes pieces; the caller's
+    only reference, so the text is freed as soon as it is parsed)."""
+    import pandas as pd
+
+    parts = holder.pop()
     if n == 0:
         return pd.DataFrame({c: np.zeros(0) for c in columns})
-    # Fast path: values separated by single spaces, as LAMMPS writes them.  Dump
-    # local rows end with one space, removed first (this changes neither the
-    # whitespace parse below nor the line numbers).  Its result is accepted only
-    # when every row gave exactly len(columns) non-NaN numbers, in which case it
-    # is what the whitespace parse gives too; otherwise the old path runs.
-    if data[:data.find(b"\n")].endswith(b" "):
-        data = data.replace(b" \n", b"\n")
-    df = None
-    try:
-        df = pd.read_csv(io.BytesIO(data), sep=" ", header=None, names=columns, dtype=np.float64, engine="c")
-    except (ValueError, pd.errors.ParserError):
-        pass
-    if df is not None and len(df) == n and isinstance(df.index, pd.RangeIndex) and not np.isnan(df.to_numpy()).any():
+    df = _fast_parse(parts, n, columns)
+    if df is not None:
         return df
+    data = b"".join(parts)
+    del parts
     try:
         df = pd.read_csv(io.BytesIO(data), sep=r"\s+", header=None, names=columns,
                          dtype=np.float64, engine="c")

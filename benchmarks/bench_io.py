@@ -240,6 +240,8 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=2)
     ap.add_argument("--mem-gb", type=float, default=4.0, help="size of the atom+contact files for the memory run (0: skip)")
     ap.add_argument("--skip", nargs="*", default=[], choices=["ase", "ovito", "frames"])
+    ap.add_argument("--threads", type=int, nargs="+", default=[0],
+                    help="granfabric parse threads to time (0: its default, the available CPUs)")
     ap.add_argument("--tmpdir", default=None)
     ap.add_argument("--mem-child", nargs=3, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
@@ -275,9 +277,17 @@ def main(argv=None):
             print(f"  {fname:<8} {reader:<28} {t:8.2f} s {size / 1e6 / t:8.0f} MB/s", flush=True)
 
         aoff, coff = block_offsets(apath), block_offsets(cpath)
+        from granfabric.adapters import lammps
+
+        def gf_name(t):
+            return "granfabric iter_dump" + (f" {t} thr" if t else "")
+
         for fname, path, size, off in (("atoms", apath, asize, aoff), ("contacts", cpath, csize, coff)):
             rec(fname, "pandas read_csv(sep=' ')", size, lambda: pandas_read(path, off))
-            rec(fname, "granfabric iter_dump", size, lambda: gf_iter_dump(path))
+            for t in args.threads:
+                lammps.PARSE_THREADS = t or None
+                rec(fname, gf_name(t), size, lambda: gf_iter_dump(path))
+            lammps.PARSE_THREADS = None
         if "frames" not in args.skip:
             rec("both", "granfabric iter_frames", asize + csize, lambda: gf_iter_frames(apath, cpath))
         if "ase" not in args.skip:
@@ -298,12 +308,13 @@ def main(argv=None):
 
         print("ratios (granfabric iter_dump speed / other):")
         for fname in ("atoms", "contacts"):
-            gf = results.get((fname, "granfabric iter_dump"))
-            if gf is None:
-                continue
-            for (f, r), v in results.items():
-                if f == fname and r != "granfabric iter_dump":
-                    print(f"  {fname:<8} vs {r:<28} {gf / v:6.2f}x")
+            for t in args.threads:
+                gf = results.get((fname, gf_name(t)))
+                if gf is None:
+                    continue
+                for (f, r), v in results.items():
+                    if f == fname and not r.startswith("granfabric iter_dump"):
+                        print(f"  {fname:<8} {gf_name(t):<26} vs {r:<28} {gf / v:6.2f}x")
 
         if args.mem_gb > 0:
             per_frame = len(ablock) + len(cblock) + 2 * len(header(0, nc, L, "ENTRIES", CONTACT_COLS, True))
