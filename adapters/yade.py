@@ -206,7 +206,7 @@ def _int_col(arr: np.ndarray, name: str, path, start: int) -> np.ndarray:
     bad = arr != np.round(arr)
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
-        raise FormatError(f"{arr[i]!r} is not an integer", path=path, line=start + i + 1, column=name)
+        raise FormatError(f"{float(arr[i])!r} is not an integer", path=path, line=start + i + 1, column=name)
     return arr.astype(np.int64)
 
 
@@ -513,6 +513,8 @@ def read_interactions(path, bodies=None, *, volume=None, wall_branch: str = "con
         branch = x2 + cd @ H.T - x1
         cell = Cell(H.T)
         vol = meta["volume"]
+        if isinstance(volume, str):
+            raise FormatError(f"volume={volume!r} in a periodic scene (its volume is the cell's)", path=path)
         if volume is not None and not (isinstance(volume, (int, float)) and math.isclose(volume, vol, rel_tol=1e-12)):
             raise FormatError(f"volume={volume!r} given but the periodic cell's volume is {vol!r}", path=path)
     else:
@@ -863,7 +865,7 @@ def read_vtk(path, *, spheres=None, cell=None, wall_positions: Mapping[int, obje
         ids = pdat["id"][0]
         if (ids != np.round(ids)).any():
             i = int(np.flatnonzero(ids != np.round(ids))[0])
-            raise FormatError(f"id {ids[i]!r} is not an integer", path=path, line=pdat["id"][1], column="id")
+            raise FormatError(f"id {float(ids[i])!r} is not an integer", path=path, line=pdat["id"][1], column="id")
         vel = pdat["vel"][0] if "vel" in pdat else None
         try:
             particles = Particles(ids.astype(np.int64), v["points"], radius=pdat["radius"][0], velocity=vel)
