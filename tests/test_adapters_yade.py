@@ -330,3 +330,37 @@ def test_vtu_without_meshio_names_the_extra(monkeypatch):
     monkeypatch.setattr(builtins, "__import__", no_meshio)
     with pytest.raises(ImportError, match=r"granfabric\[vtk\]"):
         yade.read_vtu(next(DATA.glob("peri3d_shear.vtkrec-spheres.*.vtu.gz")))
+
+
+# ---------------------------------------------------- mutation property test
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+
+def independent_parse(text):
+    """A naive parse of a yade_export table sharing nothing with the adapter: l, f per row."""
+    rows = [ln.split() for ln in text.splitlines() if ln and not ln.startswith("#")]
+    h = [[float(v) for v in ln.split(":")[1].split()] for ln in text.splitlines() if ln.startswith("# hSize row")]
+    a = np.array([[float(v) for v in r] for r in rows])
+    return a[:, 5:8] + a[:, 8:11] @ np.array(h).T - a[:, 2:5], a[:, 14:17] + a[:, 17:20]
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(row=st.integers(0, 40), col=st.integers(0, 25),
+       token=st.one_of(st.floats(allow_nan=True, allow_infinity=True).map(repr), st.integers(-3, 700).map(str),
+                       st.text("0123456789.e-+x ", max_size=6)))
+def test_mutated_real_table_raises_or_matches_independent_parse(tmp_path, row, col, token):
+    lines = _lines("peri3d_shear", "interactions.txt.gz")
+    k0 = _first_row(lines)
+    keep = lines[: k0 + 41]
+    words = keep[k0 + row].split()
+    words[col] = token
+    keep[k0 + row] = " ".join(words)
+    path = _write(tmp_path, keep, "mut.interactions.txt")
+    try:
+        fr = yade.read_interactions(path)
+    except FormatError:
+        return
+    branch, force = independent_parse(pathlib.Path(path).read_text())
+    np.testing.assert_array_equal(fr.contacts.branch, branch)
+    np.testing.assert_array_equal(fr.contacts.force, force)
