@@ -33,6 +33,10 @@ from granfabric.nscd import _kernels as K
 from granfabric.nscd.protocols import box_walls, random_packing
 from granfabric.nscd.solver import delassus_problem
 
+# the Debian package installs Siconos for /usr/bin/python3; a "python3" found
+# first on PATH (pyenv, a virtualenv) usually cannot import it
+SYSTEM_PYTHON = "/usr/bin/python3" if os.path.exists("/usr/bin/python3") else "python3"
+
 SICONOS_SCRIPT = r"""
 import sys, time, numpy as np, scipy.sparse as sp
 import siconos.numerics as sn
@@ -40,13 +44,24 @@ z = np.load(sys.argv[1])
 W = sp.csr_matrix((z["data"], z["indices"], z["indptr"]), shape=tuple(z["shape"]))
 q, mu = z["q"], z["mu"]
 n = mu.size
-prob = sn.FrictionContactProblem(2, n, W, q, mu)
+Wc = W.tocsc()
+Wc.indices = Wc.indices.astype(np.int64)
+Wc.indptr = Wc.indptr.astype(np.int64)
+prob = sn.FrictionContactProblem(2, n, Wc, q, mu)
+if not hasattr(sn, "fc2d_nsgs"):
+    # Siconos 4.4: fc2d_driver only accepts dense or sparse-block storage;
+    # convert the sparse matrix into 2x2 blocks (the fc2d_nsgs_sbm path)
+    info_, sbm = sn.SBM_from_csparse(2, sn.NM_csc(prob.M))
+    M2 = sn.NM_create(sn.NM_SPARSE_BLOCK, 2 * n, 2 * n)
+    M2.matrix1 = sbm
+    prob.M = M2
 opts = sn.SolverOptions(sn.SICONOS_FRICTION_2D_NSGS)
 opts.iparam[sn.SICONOS_IPARAM_MAX_ITER] = 100000
 opts.dparam[sn.SICONOS_DPARAM_TOL] = float(sys.argv[2])
 r = np.zeros(2 * n); u = np.zeros(2 * n)
 t = time.perf_counter()
-info = sn.fc2d_nsgs(prob, r, u, opts)
+solve = getattr(sn, "fc2d_nsgs", None) or sn.fc2d_driver  # Siconos 4.4 exposes only the driver
+info = solve(prob, r, u, opts)
 dt = time.perf_counter() - t
 np.save(sys.argv[3], r)
 print(dt, info, opts.iparam[sn.SICONOS_IPARAM_ITER_DONE], opts.dparam[sn.SICONOS_DPARAM_RESIDU])
@@ -118,7 +133,7 @@ def main(argv=None):
 
     # --- Siconos comparison on the last step's problem
     try:
-        ok = subprocess.run(["python3", "-c", "import siconos.numerics"], capture_output=True).returncode == 0
+        ok = subprocess.run([SYSTEM_PYTHON, "-c", "import siconos.numerics"], capture_output=True).returncode == 0
     except OSError:
         ok = False
     if not ok:
@@ -135,7 +150,7 @@ def main(argv=None):
             fh.write(SICONOS_SCRIPT)
         # tighten Siconos until its residual matches ours (equal residual)
         for tol in (1e-3, 1e-4, 1e-5, 1e-6, 1e-7):
-            out = subprocess.run(["python3", script, f, str(tol), sol], capture_output=True, text=True)
+            out = subprocess.run([SYSTEM_PYTHON, script, f, str(tol), sol], capture_output=True, text=True)
             if out.returncode != 0:
                 print("Siconos run failed:", out.stderr.strip().splitlines()[-1:] or out.stderr)
                 return

@@ -47,8 +47,16 @@ def run_route(route, args):
 
     rng = np.random.default_rng(args.seed)
     t0 = time.perf_counter()
+    tick = [t0]
+
+    def report(steps, v, s):
+        if time.perf_counter() - tick[0] > 60:
+            tick[0] = time.perf_counter()
+            print(f"[{route}] compaction step {steps}: v/v_ref={v:.2e} wall stress={np.round(s, 3).tolist()} "
+                  f"({tick[0] - t0:.0f} s)", flush=True)
+
     prep = compact(args.n, 2, route=route, mu_s=args.mu_s, rng=rng, dt=args.dt_compact,
-                   max_steps=args.max_compaction_steps, on_nonconvergence="ignore")
+                   max_steps=args.max_compaction_steps, on_nonconvergence="ignore", progress=report)
     t_prep = time.perf_counter() - t0
     c0 = coordination(frame_from_state(prep.sim, box=prep.box))
     print(f"[{route}] compaction: static={prep.static} steps={prep.steps} phi={prep.solid_fraction:.4f} "

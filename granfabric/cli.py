@@ -484,7 +484,133 @@ def _make_figure(args, opts, plt):
     raise UsageError(f"unknown kind {kind!r}")  # pragma: no cover - argparse choices
 
 
-COMMANDS = {"analyze": (_Analyze, EPILOG_ANALYZE), "plot": (_Plot, EPILOG_PLOT), "derive": (_Derive, EPILOG_DERIVE)}
+EPILOG_SIMULATE = """examples:
+  granfabric simulate biaxial -o run1                       # 500 disks, dense route, to 30% axial strain
+  granfabric simulate biaxial --n 2000 --route loose --mu-s 0.5 --strain 0.3 --every 50 -o run2
+  granfabric simulate triaxial --n 500 --inertial 1e-3 -o run3
+  granfabric analyze run1 --series --critical-state       # the frames are format "nscd"
+"""
+
+
+class _Simulate:
+    help = "run the bundled contact-dynamics solver: a biaxial (2D disks) or triaxial (3D spheres) test"
+
+    @staticmethod
+    def add_arguments(p: argparse.ArgumentParser) -> None:
+        p.add_argument("test", choices=("biaxial", "triaxial"), help="biaxial: 2D disks; triaxial: 3D spheres")
+        p.add_argument("-o", "--output", required=True, help="directory for the frames (frame_<step>.npz)")
+        p.add_argument("--n", type=int, default=500, help="number of particles (default 500)")
+        p.add_argument("--mu-s", type=float, default=0.5, help="interparticle friction coefficient (default 0.5)")
+        p.add_argument("--route", choices=("dense", "loose"), default="dense",
+                       help="preparation: dense = friction off while compacting, loose = friction on")
+        p.add_argument("--strain", type=float, default=0.3, help="final axial strain (default 0.3)")
+        p.add_argument("--every", type=int, default=100, help="write a frame every K steps (default 100)")
+        p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+        p.add_argument("--inertial", type=float, default=1e-3,
+                       help="inertial number I = eps_dot <d> sqrt(rho/p) (default 1e-3)")
+        p.add_argument("--pressure", type=float, default=1.0, help="confining stress (default 1)")
+        p.add_argument("--dt", type=float, help="time step (default 0.02 <d> sqrt(rho/p))")
+        p.add_argument("--max-steps", type=int, help="stop shearing after this many steps")
+        p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+
+    @staticmethod
+    def run(args) -> int:
+        from .nscd.cli_support import simulate_biaxial, simulate_triaxial, tqdm_progress
+
+        _check_simulation_args(args)
+        progress = None if args.quiet else tqdm_progress(args.strain, desc=args.test, file=sys.stderr)
+        sim = simulate_biaxial if args.test == "biaxial" else simulate_triaxial
+        last, count = None, 0
+        try:
+            for fr in sim(args.n, mu_s=args.mu_s, route=args.route, pressure=args.pressure, inertial=args.inertial,
+                          max_strain=args.strain, every=args.every, seed=args.seed, output=args.output,
+                          progress=progress, dt=args.dt, max_steps=args.max_steps, on_nonconvergence="ignore"):
+                last, count = fr, count + 1
+        finally:
+            if progress is not None:
+                progress.bar.close()
+        m = last.metadata
+        print(f"{count} frames in {args.output}: axial strain {m['axial_strain']:.4f}, q/p (walls) "
+              f"{m['q_over_p_walls']:.4f}, inertial number {m['inertial_number']:.2e}, "
+              f"preparation static: {m['preparation_static']}")
+        return 0
+
+
+def _check_simulation_args(args) -> None:
+    if not 0 < args.strain < 1:
+        raise UsageError(f"--strain must lie in (0, 1), got {args.strain}")
+    if not args.inertial > 0:
+        raise UsageError(f"--inertial must be positive, got {args.inertial}")
+    if args.mu_s < 0:
+        raise UsageError(f"--mu-s must be >= 0, got {args.mu_s}")
+    if getattr(args, "pressure", 1.0) <= 0:
+        raise UsageError(f"--pressure must be positive, got {args.pressure}")
+    if getattr(args, "dt", None) is not None and not args.dt > 0:
+        raise UsageError(f"--dt must be positive, got {args.dt}")
+    if args.n < 4:
+        raise UsageError(f"--n must be at least 4 particles, got {args.n}")
+    if args.every < 1:
+        raise UsageError(f"--every must be a positive number of steps, got {args.every}")
+    if getattr(args, "max_steps", None) is not None and args.max_steps < 1:
+        raise UsageError(f"--max-steps must be positive, got {args.max_steps}")
+
+
+EPILOG_DEMO = """examples:
+  granfabric demo                      # 120 disks, about a minute; writes granfabric-demo/
+  granfabric demo -o demo --n 400      # larger, slower, closer to a critical state
+"""
+
+
+class _Demo:
+    help = "simulate a small biaxial test, analyse it and write the seed-style figures and a table"
+
+    @staticmethod
+    def add_arguments(p: argparse.ArgumentParser) -> None:
+        p.add_argument("-o", "--output", default="granfabric-demo", help="output directory (default granfabric-demo)")
+        p.add_argument("--n", type=int, default=120, help="number of disks (default 120)")
+        p.add_argument("--strain", type=float, default=0.25, help="final axial strain (default 0.25)")
+        p.add_argument("--mu-s", type=float, default=0.5, help="interparticle friction coefficient (default 0.5)")
+        p.add_argument("--route", choices=("dense", "loose"), default="dense", help="preparation route")
+        p.add_argument("--inertial", type=float, default=2e-3, help="inertial number (default 2e-3)")
+        p.add_argument("--every", type=int, default=40, help="a frame every K steps (default 40)")
+        p.add_argument("--seed", type=int, default=0)
+        p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+
+    @staticmethod
+    def run(args) -> int:
+        from .nscd.cli_support import tqdm_progress
+        from .nscd.demo import run_demo
+
+        _check_simulation_args(args)
+        progress = None if args.quiet else tqdm_progress(args.strain, desc="demo", file=sys.stderr)
+        try:
+            s = run_demo(args.output, n=args.n, strain=args.strain, mu_s=args.mu_s, route=args.route,
+                         inertial=args.inertial, every=args.every, seed=args.seed, progress=progress)
+        finally:
+            if progress is not None:
+                progress.bar.close()
+
+        def f(v):
+            return "n/a" if v is None else f"{v:.3f}"
+
+        print(f"demo: {s['n']} disks, mu_s = {s['mu_s']}, {s['route']} route, {s['frames']} frames to axial strain "
+              f"{s['final_axial_strain']:.3f} ({s['seconds_simulation']:.0f} s)")
+        print(f"  prepared: solid fraction {f(s['solid_fraction_0'])}, z0 (non-rattler) {f(s['z0_nonrattler'])}, "
+              f"static: {s['preparation_static']}")
+        if s["critical_state_found"]:
+            print(f"  critical state from strain_q = {f(s['critical_window_start_strain'])}:")
+        else:
+            print(f"  no critical-state window ({s['critical_state_note']}); values over the last 30% of the frames:")
+        print(f"  q/p = {f(s['q_over_p'])}, 1/2(a + a_n + a_t) = {f(s['half_sum_anisotropies'])}; "
+              f"z = {f(s['z'])}, a = {f(s['a'])}, a_n = {f(s['a_n'])}, a_t = {f(s['a_t'])}")
+        print(f"  weak network: {f(s['weak_fraction'])} of the contacts, {f(s['weak_p_share'])} of p; "
+              f"sliding {f(s['sliding_fraction'])}; q_t/q = {f(s['q_t_over_q'])}")
+        print(f"  wrote {args.output}/: frames/, series.csv, summary.csv, summary.json, " + ", ".join(s["figures"]))
+        return 0
+
+
+COMMANDS = {"analyze": (_Analyze, EPILOG_ANALYZE), "plot": (_Plot, EPILOG_PLOT), "derive": (_Derive, EPILOG_DERIVE),
+            "simulate": (_Simulate, EPILOG_SIMULATE), "demo": (_Demo, EPILOG_DEMO)}
 
 
 def build_parser() -> argparse.ArgumentParser:

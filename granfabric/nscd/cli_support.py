@@ -34,7 +34,7 @@ def tqdm_progress(max_strain: float, **tqdm_kwargs) -> Callable[[Frame], None]:
 
     def cb(frame: Frame) -> None:
         m = frame.metadata
-        target = round(100 * m["axial_strain"], 2)
+        target = min(round(100 * m["axial_strain"], 2), bar.total)
         bar.update(max(0.0, target - bar.n))
         bar.set_postfix(q_p=f"{m['q_over_p_walls']:.3f}", it=f"{m['solver_mean_iterations']:.0f}",
                         unconv=m["solver_unconverged_steps"], I=f"{m['inertial_number']:.1e}")
