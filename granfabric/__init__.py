@@ -28,9 +28,20 @@ from .errors import (  # noqa: E402
     MissingFieldError,
 )
 
+from .io import iter_frames, read  # noqa: E402
+from . import analysis, fabric, laws, networks, states, stress  # noqa: E402
+
 __version__ = "0.1.0"
 
 __all__ = [
+    "read",
+    "iter_frames",
+    "analysis",
+    "fabric",
+    "laws",
+    "networks",
+    "states",
+    "stress",
     "Cell",
     "ContactSet",
     "Frame",
