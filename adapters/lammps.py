@@ -513,13 +513,18 @@ def iter_dump(path) -> Iterator[DumpBlock]:
 
 
 # ------------------------------------------------------------ interpretation
+#: Integers above this cannot all be represented in the float64 the parser reads.
+MAX_ID = 2**53
+
+
 def _ids(block: DumpBlock, name: str) -> np.ndarray:
     v = block.column(name)
-    iv = v.astype(np.int64)
-    if (iv != v).any():
-        i = int(np.flatnonzero(iv != v)[0])
-        raise FormatError(f"id {v[i]!r} is not an integer", path=block.path, line=block.first_line + i, column=name)
-    return iv
+    bad = (v != np.round(v)) | (np.abs(v) > MAX_ID)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise FormatError(f"id {float(v[i])!r} is not an integer below 2**53", path=block.path,
+                          line=block.first_line + i, column=name)
+    return v.astype(np.int64)
 
 
 def _positions(block: DumpBlock, cell: Cell) -> np.ndarray:

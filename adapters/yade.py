@@ -203,10 +203,11 @@ def _table(lines: list[str], start: int, columns: list[str], path, *, str_cols=(
 
 
 def _int_col(arr: np.ndarray, name: str, path, start: int) -> np.ndarray:
-    bad = arr != np.round(arr)
+    bad = (arr != np.round(arr)) | (np.abs(arr) > 2**53)
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
-        raise FormatError(f"{float(arr[i])!r} is not an integer", path=path, line=start + i + 1, column=name)
+        raise FormatError(f"{float(arr[i])!r} is not an integer below 2**53", path=path, line=start + i + 1,
+                          column=name)
     return arr.astype(np.int64)
 
 

@@ -83,10 +83,11 @@ def _id_array(value: Any, name: str, n: int, *, copy: bool, owner: str = "contac
         if arr.size and not np.isfinite(arr).all():
             i = _first_bad(~np.isfinite(arr))
             raise ContactDataError(f"{name}: non-finite id at {owner} {i}", field=name, index=i)
-        if arr.size and (arr != np.round(arr)).any():
-            i = _first_bad(arr != np.round(arr))
+        bad = (arr != np.round(arr)) | (np.abs(arr) > 2**53)
+        if arr.size and bad.any():
+            i = _first_bad(bad)
             raise ContactDataError(
-                f"{name}: id {float(arr[i])!r} at {owner} {i} is not an integer", field=name, index=i
+                f"{name}: id {float(arr[i])!r} at {owner} {i} is not an integer (below 2**53)", field=name, index=i
             )
     elif arr.dtype.kind not in "iu" and arr.size:
         raise ContactDataError(f"{name}: ids must be integers, got dtype {arr.dtype}", field=name)
