@@ -174,3 +174,76 @@ def contact_moments(branch, normal, force, normal_force, fn_out, ell_out) -> Con
         n, sum_fn, sum_ell, lf if force is not None else None, l_fn_n, nn, fn_nn,
         nf if force is not None else None, ell_nn,
     )
+
+
+# --------------------------------------------------------------- binned sums
+def binned_columns(d: int, has_force: bool) -> int:
+    """Number of accumulated columns of :func:`binned_moments` (see its layout)."""
+    nsym = d * (d + 1) // 2
+    return 1 + 2 * d * d + 2 * nsym + (nsym if has_force else 0)
+
+
+@lru_cache(maxsize=None)
+def _compiled_binned_kernel(d: int, has_force: bool):
+    """Generated kernel: per-bin sums of the per-contact tensors in one pass.
+
+    Columns: ``f_n``; ``l_i f_j`` (d*d; ``f_n l_i n_j`` without force
+    vectors); ``f_n l_i n_j`` (d*d); ``n_i n_j`` (i <= j); ``f_n n_i n_j``
+    (i <= j); with force vectors ``(n_i f_j + n_j f_i)/2`` (i <= j).
+    """
+    ax = range(d)
+    sym = [(i, j) for i in ax for j in ax if i <= j]
+    src = ["def kernel(branch, normal, force, normal_force, bins, acc, count):", "    for c in range(branch.shape[0]):",
+           "        b = bins[c]", "        count[b] += 1"]
+    for i in ax:
+        src.append(f"        l{i} = branch[c, {i}]; n{i} = normal[c, {i}]")
+        if has_force:
+            src.append(f"        f{i} = force[c, {i}]")
+    src.append("        fn = " + (" + ".join(f"f{i} * n{i}" for i in ax) if has_force else "normal_force[c]"))
+    src += [f"        m{i} = fn * n{i}" for i in ax]
+    if not has_force:
+        src += [f"        f{i} = m{i}" for i in ax]
+    k = 0
+    lines = [f"acc[b, {k}] += fn"]
+    k += 1
+    for i in ax:
+        for j in ax:
+            lines.append(f"acc[b, {k}] += l{i} * f{j}")
+            k += 1
+    for i in ax:
+        for j in ax:
+            lines.append(f"acc[b, {k}] += l{i} * m{j}")
+            k += 1
+    for i, j in sym:
+        lines.append(f"acc[b, {k}] += n{i} * n{j}")
+        k += 1
+    for i, j in sym:
+        lines.append(f"acc[b, {k}] += m{i} * n{j}")
+        k += 1
+    if has_force:
+        for i, j in sym:
+            lines.append(f"acc[b, {k}] += n{i} * f{j}" if i == j else f"acc[b, {k}] += 0.5 * (n{i} * f{j} + n{j} * f{i})")
+            k += 1
+    assert k == binned_columns(d, has_force)
+    src += ["        " + ln for ln in lines]
+    namespace = {"np": np}
+    exec(compile("\n".join(src), f"<granfabric binned kernel d={d}>", "exec"), namespace)  # generated above, no input
+    return _nb.njit(nogil=True)(namespace["kernel"])
+
+
+def binned_moments(branch, normal, force, normal_force, bins, nbins):
+    """Compiled per-bin sums (layout of :func:`_compiled_binned_kernel`); None when numba is unavailable.
+
+    Returns ``(count (nbins,), acc (nbins, ncol))`` or None.
+    """
+    if not USE_NUMBA:
+        return None
+    d = branch.shape[1]
+    has_force = force is not None
+    acc = np.zeros((nbins, binned_columns(d, has_force)))
+    count = np.zeros(nbins, np.int64)
+    _compiled_binned_kernel(d, has_force)(
+        branch, normal, force if has_force else np.zeros((0, d)),
+        normal_force if not has_force else np.zeros(0), np.ascontiguousarray(bins, dtype=np.int64), acc, count,
+    )
+    return count, acc

@@ -49,6 +49,7 @@ import dataclasses
 
 import numpy as np
 
+from . import _kernels
 from .contacts import ContactSet, Frame, Particles
 from .errors import ContactDataError, InsufficientDataError, MissingFieldError
 from .fabric import _invert_2d, _invert_3d_axi, _tangential_2d, _tangential_3d
@@ -187,6 +188,12 @@ def _interval_sums(contacts: ContactSet, bins: np.ndarray, nbins: int, chunk: in
     pairs += [("n", i, "n", j) for i, j in iu]
     pairs += [("fnn", i, "n", j) for i, j in iu]
     ncol = 1 + len(pairs) + (nsym if f is not None else 0)
+    compiled = None
+    if len(fn) >= _kernels.COMPILE_MIN:  # one compiled pass, same column layout
+        compiled = _kernels.binned_moments(l, n, f, None if f is not None else fn, bins, nbins)
+    if compiled is not None:
+        count, acc = compiled
+        return _split_columns(count, acc, d, nsym, f is not None)
     acc = np.zeros((ncol, nbins))
     count = np.bincount(bins, minlength=nbins).astype(np.int64)
     WT = np.empty((ncol, min(chunk, max(len(fn), 1))))
@@ -211,7 +218,12 @@ def _interval_sums(contacts: ContactSet, bins: np.ndarray, nbins: int, chunk: in
                     W[o + k] *= 0.5
         onehot = sp.csr_matrix((np.ones(m), b, np.arange(m + 1)), shape=(m, nbins))
         acc += np.asarray(W @ onehot)
-    acc = acc.T
+    return _split_columns(count, acc.T, d, nsym, f is not None)
+
+
+def _split_columns(count, acc, d, nsym, has_force) -> _Sums:
+    """(nbins, ncol) accumulated columns -> _Sums (layout of ``_kernels.binned_moments``)."""
+    nbins = acc.shape[0]
     o = 1
     lf = acc[:, o : o + d * d].reshape(nbins, d, d)
     o += d * d
@@ -221,7 +233,7 @@ def _interval_sums(contacts: ContactSet, bins: np.ndarray, nbins: int, chunk: in
     o += nsym
     fnnn = _unpack_sym(acc[:, o : o + nsym], d)
     o += nsym
-    nf = _unpack_sym(acc[:, o : o + nsym], d) if f is not None else None
+    nf = _unpack_sym(acc[:, o : o + nsym], d) if has_force else None
     return _Sums(count, np.ascontiguousarray(acc[:, 0]), lf, lfn, nn, fnnn, nf)
 
 
