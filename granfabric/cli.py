@@ -609,8 +609,23 @@ class _Demo:
         return 0
 
 
-COMMANDS = {"analyze": (_Analyze, EPILOG_ANALYZE), "plot": (_Plot, EPILOG_PLOT), "derive": (_Derive, EPILOG_DERIVE),
-            "simulate": (_Simulate, EPILOG_SIMULATE), "demo": (_Demo, EPILOG_DEMO)}
+EPILOG_SERIES = """examples:
+  granfabric series run/ --critical-state            # frames written by granfabric simulate
+  granfabric series atoms.dump.gz --contacts contacts.dump.gz --json > series.json
+"""
+
+
+class _Series(_Analyze):
+    help = "every frame of a multi-frame file -> one table (same as analyze --series)"
+
+    @staticmethod
+    def add_arguments(p: argparse.ArgumentParser) -> None:
+        _Analyze.add_arguments(p)
+        p.set_defaults(series=True)
+
+
+COMMANDS = {"analyze": (_Analyze, EPILOG_ANALYZE), "series": (_Series, EPILOG_SERIES), "plot": (_Plot, EPILOG_PLOT),
+            "derive": (_Derive, EPILOG_DERIVE), "simulate": (_Simulate, EPILOG_SIMULATE), "demo": (_Demo, EPILOG_DEMO)}
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -144,3 +144,12 @@ def test_cli_series_on_a_multi_frame_lammps_dump():
     assert all(r["n_particles"] == 729 for r in rows)
     out = run_cli("analyze", SYN / "contacts_2d.csv", "--critical-state")
     assert out.returncode == 2 and "--critical-state needs --series" in out.stderr
+
+
+def test_cli_series_subcommand_equals_analyze_series():
+    lmp = ROOT / "reference_data" / "lammps"
+    args = (lmp / "biax2d.atoms_frames.dump.gz", "--contacts", lmp / "biax2d.contacts_frames.dump.gz", "-q", "--json")
+    a = run_cli("series", *args)
+    b = run_cli("analyze", *args, "--series")
+    assert a.returncode == 0 and a.stdout == b.stdout
+    assert len(json.loads(a.stdout)["series"]) >= 2
