@@ -928,6 +928,10 @@ class ForcePDF:
         return out
 
 
+#: Default lower end of log bins, relative to the largest force (see :func:`force_pdf`).
+LOG_FLOOR = 1e-12
+
+
 def force_pdf(
     contacts,
     *,
@@ -947,7 +951,8 @@ def force_pdf(
     ``[min(x, 0), max(x)]``); ``scale="log"``: ``bins`` geometric bins over
     ``range`` (default ``[min(x > 0), max(x)]``), the natural choice for the
     weak (power-law) part; contacts with ``x <= 0`` cannot be placed on a log
-    axis and are counted in ``n_excluded``.  ``density = counts/(N width)``.
+    axis and are counted in ``n_excluded``, as are, by default, forces below
+    ``LOG_FLOOR`` (1e-12) times the largest one.  ``density = counts/(N width)``.
 
     Fits (maximum likelihood on the raw values, independent of binning;
     seed section 6: a nearly uniform or power-law weak part below the mean,
@@ -1006,7 +1011,13 @@ def force_pdf(
         pos = x > 0
         if not pos.any():
             raise InsufficientDataError("log-binned force PDF undefined: no positive force")
-        lo, hi = (float(x[pos].min()), float(x[pos].max())) if range is None else map(float, range)
+        if range is None:
+            hi = float(x[pos].max())
+            # forces below LOG_FLOOR x the largest (round-off of a solver, denormals) would stretch the
+            # log axis over hundreds of decades: they fall below the range and count in n_excluded
+            lo = max(float(x[pos].min()), hi * LOG_FLOOR)
+        else:
+            lo, hi = map(float, range)
         if not (lo > 0 and hi > lo):
             if range is None and hi == lo:
                 hi = lo * (1 + 1e-9)

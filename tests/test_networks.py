@@ -432,3 +432,19 @@ def test_property_default_uniform_grid_binning_equals_binary_search(data, num):
     # the grid points themselves: f_n exactly at a threshold is not in S (strict inequality)
     r = c.f_n / c.f_n.mean()
     np.testing.assert_array_equal(auto.n_contacts, [(r < x).sum() for x in auto.xi])
+
+
+def test_log_pdf_ignores_round_off_forces_loudly():
+    """Solver round-off (1e-300) must not stretch the log bins into an overflow; such forces are counted as excluded."""
+    from granfabric.networks import force_pdf
+
+    rng = np.random.default_rng(4)
+    n = 500
+    nrm = rng.standard_normal((n, 2))
+    nrm /= np.linalg.norm(nrm, axis=1)[:, None]
+    fn = rng.exponential(1.0, n)
+    fn[:3] = 1e-300
+    cs = ContactSet(np.arange(n), np.arange(n) + n, nrm, nrm, fn[:, None] * nrm, volume=1.0)
+    pdf = force_pdf(cs, scale="log")
+    assert pdf.n_excluded == 3
+    assert np.isfinite(pdf.density).all()

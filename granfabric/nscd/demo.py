@@ -124,8 +124,7 @@ def run_demo(output, *, n: int = 150, strain: float = 0.3, mu_s: float = 0.5, in
         zmax = 4.0
     figs["states"] = plot.accessible_states(3.0, zmax, [df.rename(columns={"z": "z_all", "z_nonrattler": "z"})],
                                             labels=[f"{route}, n={n}"]).figure
-    with np.errstate(over="ignore", divide="ignore"):  # empty log bins in small samples
-        figs["force_pdf"] = plot.force_pdf_figure(last.contacts)
+    figs["force_pdf"] = plot.force_pdf_figure(last.contacts)
     fig, axes = plt.subplots(1, 3, subplot_kw={"projection": "polar"}, figsize=(10.8, 3.8), layout="constrained")
     for ax, k in zip(axes, ("P", "fn", "ft")):
         plot.rose(last.contacts, kind=k, ax=ax)
