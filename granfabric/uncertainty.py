@@ -42,6 +42,9 @@ import numpy as np
 
 from .contacts import ContactSet, Frame
 from .errors import InsufficientDataError
+from .fabric import _invert_2d, _invert_3d_axi, _tangential_2d, _tangential_3d
+from .laws import qp_exact_2d, qp_exact_coaxial_3d, qp_half_sum, qp_two_fifths
+from .networks import _iu, _unpack_sym
 
 __all__ = [
     "QUANTITIES",
@@ -146,10 +149,6 @@ def _summarise(estimates, reps, confidence):
 # --------------------------------------------------------------------------
 # contacts
 # --------------------------------------------------------------------------
-def _iu(d):
-    return [(i, j) for i in range(d) for j in range(i, d)]
-
-
 def _features(c: ContactSet) -> tuple[np.ndarray, dict]:
     """Per-contact tensor components (N, k) and the column layout."""
     d = c.dim
@@ -168,14 +167,6 @@ def _features(c: ContactSet) -> tuple[np.ndarray, dict]:
     add("nf", [0.5 * (n[:, i] * f[:, j] + n[:, j] * f[:, i]) for i, j in iu])
     add("sfn", [fn])
     return np.column_stack(cols), lay
-
-
-def _unpack_sym(flat, d):
-    out = np.zeros(flat.shape[:-1] + (d, d))
-    for k, (i, j) in enumerate(_iu(d)):
-        out[..., i, j] = flat[..., k]
-        out[..., j, i] = flat[..., k]
-    return out
 
 
 def _quantities(S: np.ndarray, lay: dict, count: np.ndarray, d: int, V: float, exact: bool):
@@ -199,30 +190,23 @@ def _quantities(S: np.ndarray, lay: dict, count: np.ndarray, d: int, V: float, e
         if d == 2:
             dv = lambda x: np.stack([x[:, 0, 0] - x[:, 1, 1], x[:, 0, 1] + x[:, 1, 0]], axis=-1)  # noqa: E731
             dot = lambda x, y: np.sum(x * y, axis=-1)  # noqa: E731
-            A, Dn, Dt = 2 * dv(F), 2 * dv(chin), 2 * dv(chit)
-            if exact:
-                An = (Dn - A) + 0.5 * Dn * (dot(A, Dn - A) / (1.0 - 0.5 * dot(A, Dn)))[:, None]
-                At = 0.5 * Dt * (2 + dot(A, An))[:, None]
-            else:
-                An, At = Dn - A, Dt
+            A = 2 * dv(F)
+            An = _invert_2d(A, 2 * dv(chin), exact)
+            At = _tangential_2d(A, An, 2 * dv(chit), exact)
             th = np.arctan2(m[:, 1], m[:, 0])
             e = np.stack([np.cos(2 * th), np.sin(2 * th)], axis=-1)
             a, an, at = (np.hypot(X[:, 0], X[:, 1]) for X in (A, An, At))
-            pred = 0.5 * (dot(A, e) + dot(An, e) + dot(At, e))
-            s = A + An + At
-            exact_qp = np.hypot(s[:, 0], s[:, 1]) / (2 + dot(A, An))
+            pred = qp_half_sum(dot(A, e), dot(An, e), dot(At, e))
+            exact_qp = qp_exact_2d(A, An, At)
         else:
             dev = lambda x: x - np.trace(x, axis1=1, axis2=2)[:, None, None] / 3 * np.eye(3)  # noqa: E731
             proj = lambda x: np.einsum("bi,bij,bj->b", m, x, m)  # noqa: E731
             dF, dn, tmm = proj(dev(F)), proj(dev(chin)), proj(chit)
             a = 15 / 4 * dF
-            if exact:
-                an = (dn - 4 * a / 15) / (4 / 15 + 16 * a / 105 - 4 * a * dn / 5)
-                at = tmm * (1 + 0.8 * a * an) / (4 / 15 + 8 * a / 105)
-            else:
-                an, at = 15 / 4 * dn - a, 15 / 4 * tmm
-            pred = 0.4 * (a + an + at)
-            exact_qp = (0.4 * (a + an + at) + 8 / 35 * a * an + 4 / 35 * a * at) / (1 + 0.8 * a * an)
+            an = _invert_3d_axi(a, dn, exact)
+            at = _tangential_3d(a, an, tmm, exact)
+            pred = qp_two_fifths(a, an, at)
+            exact_qp = qp_exact_coaxial_3d(a, an, at)
         qp = np.where(p > 0, q / np.where(p > 0, p, 1.0), np.nan)
     ok = (count > 0) & (sfn > 0)
     out = {"p": p, "q": q, "q_over_p": qp, "q_over_p_predicted": pred, "q_over_p_exact": exact_qp,
