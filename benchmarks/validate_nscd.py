@@ -2,6 +2,7 @@
 
 Run:  python benchmarks/validate_nscd.py [--n 2000] [--strain 0.35] [--inertial 2e-3]
                                           [--routes dense,loose] [-o reference_data/nscd]
+      python benchmarks/validate_nscd.py --dim 3 --n 2000 ...   (triaxial, spheres)
 
 For each preparation route (``dense``: compacted without friction,
 ``loose``: compacted with friction ``mu_s``), a 2D sample of ``n``
@@ -11,6 +12,13 @@ then sheared biaxially (top wall at constant velocity, inertial number
 ``I``; lateral wall at constant stress) with ``mu_s = 0.5``.  Frames are
 streamed into ``granfabric.series.analyze_series``; the critical state is
 the stationary tail found by ``granfabric.series.critical_state``.
+
+With ``--dim 3`` the sample is made of spheres and sheared triaxially
+(lateral walls at constant stress); the law checked is the seed's
+eq. qcp3D, q/p ~ 2/5 (a + a_n + a_t) with ``q = (s1 - s3)/3``, and the
+files are named ``validation_3d_<n>.*`` and ``series_3d_<route>_<n>.csv``.
+The seed's z_c, a_c and network figures are 2D values; they are printed
+beside the 3D results for reference only.
 
 Written to the output directory:
 
@@ -42,7 +50,7 @@ import numpy as np
 def run_route(route, args):
     from granfabric.networks import coordination, sliding, weak_strong
     from granfabric.nscd.frames import frame_from_state
-    from granfabric.nscd.protocols import biaxial, compact
+    from granfabric.nscd.protocols import biaxial, compact, triaxial
     from granfabric.series import analyze_series, critical_state
 
     rng = np.random.default_rng(args.seed)
@@ -55,7 +63,7 @@ def run_route(route, args):
             print(f"[{route}] compaction step {steps}: v/v_ref={v:.2e} wall stress={np.round(s, 3).tolist()} "
                   f"({tick[0] - t0:.0f} s)", flush=True)
 
-    prep = compact(args.n, 2, route=route, mu_s=args.mu_s, rng=rng, dt=args.dt_compact,
+    prep = compact(args.n, args.dim, route=route, mu_s=args.mu_s, rng=rng, dt=args.dt_compact,
                    max_steps=args.max_compaction_steps, on_nonconvergence="ignore", progress=report)
     t_prep = time.perf_counter() - t0
     c0 = coordination(frame_from_state(prep.sim, box=prep.box))
@@ -67,7 +75,8 @@ def run_route(route, args):
     last = [t1]
 
     def gen():
-        for fr in biaxial(prep, inertial=args.inertial, max_strain=args.strain, every=args.every,
+        shear = biaxial if args.dim == 2 else triaxial
+        for fr in shear(prep, inertial=args.inertial, max_strain=args.strain, every=args.every,
                           on_nonconvergence="ignore"):
             frames.append(fr)
             m = fr.metadata
@@ -102,10 +111,11 @@ def run_route(route, args):
         return float(np.nanmean(tail[col].to_numpy(float)))
 
     qp = mean("q_over_p")
-    pred = 0.5 * (mean("a") + mean("a_n") + mean("a_t"))
+    pred = (0.5 if args.dim == 2 else 0.4) * (mean("a") + mean("a_n") + mean("a_t"))
     out = {
         "route": route,
         "n": args.n,
+        "dim": args.dim,
         "static": bool(prep.static),
         "compaction_steps": int(prep.steps),
         "solid_fraction_0": float(prep.solid_fraction),
@@ -118,6 +128,7 @@ def run_route(route, args):
         "q_over_p_c": qp,
         "half_sum_anisotropies_c": pred,
         "q_over_p_predicted_c": mean("q_over_p_predicted"),
+        "q_over_p_exact_c": mean("q_over_p_exact"),
         "rel_err_half_sum": abs(pred - qp) / abs(qp),
         "z_c": mean("z_nonrattler"),
         "a_c": mean("a"),
@@ -160,9 +171,22 @@ SEED = [
 ]
 
 
+SEED_3D = [
+    ("q/p vs 2/5(a+a_n+a_t): relative difference", "rel_err_half_sum", "< 0.05"),
+    ("q/p (critical)", "q_over_p_c", "-"),
+    ("2/5(a+a_n+a_t) (critical)", "half_sum_anisotropies_c", "= q/p"),
+    ("exact coaxial law (critical)", "q_over_p_exact_c", "= q/p"),
+] + [(label + " [2D seed value]", key, seed) for label, key, seed in SEED[3:]]
+
+
+def _tag(args):
+    return "" if args.dim == 2 else "3d_"
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=2000)
+    ap.add_argument("--dim", type=int, default=2, choices=(2, 3), help="2: disks, biaxial; 3: spheres, triaxial")
     ap.add_argument("--mu-s", type=float, default=0.5)
     ap.add_argument("--strain", type=float, default=0.35)
     ap.add_argument("--inertial", type=float, default=2e-3)
@@ -181,7 +205,7 @@ def main(argv=None):
     for route in args.routes.split(","):
         res, df = run_route(route, args)
         results[route] = res
-        df.drop(columns=[c for c in ("notes",) if c in df.columns]).to_csv(outdir / f"series_{route}_{args.n}.csv", index=False,
+        df.drop(columns=[c for c in ("notes",) if c in df.columns]).to_csv(outdir / f"series_{_tag(args)}{route}_{args.n}.csv", index=False,
                                                                            float_format="%.5g")
         _write(outdir, args, results)
     return 0
@@ -189,21 +213,22 @@ def main(argv=None):
 
 def _write(outdir, args, results):
     # merge with the routes of an earlier (or concurrent) run into the same table
-    old = outdir / f"validation_{args.n}.json"
+    old = outdir / f"validation_{_tag(args)}{args.n}.json"
     if old.exists():
         prev = json.loads(old.read_text()).get("results", {})
         results = {**{k: v for k, v in prev.items() if k not in results}, **results}
     routes = [r for r in ("dense", "loose") if r in results] + [r for r in results if r not in ("dense", "loose")]
+    seeds = SEED if args.dim == 2 else SEED_3D
     lines = ["quantity,seed," + ",".join(routes)]
-    for label, key, seed in SEED:
+    for label, key, seed in seeds:
         vals = []
         for r in routes:
             v = results[r].get(key)
             vals.append("" if v is None else f"{v:.4g}")
         lines.append(f"\"{label}\",\"{seed}\"," + ",".join(vals))
-    (outdir / f"validation_{args.n}.csv").write_text("\n".join(lines) + "\n")
+    (outdir / f"validation_{_tag(args)}{args.n}.csv").write_text("\n".join(lines) + "\n")
     meta = {"parameters": {k: v for k, v in vars(args).items() if k != "output"}, "results": results}
-    (outdir / f"validation_{args.n}.json").write_text(json.dumps(meta, indent=1) + "\n")
+    (outdir / f"validation_{_tag(args)}{args.n}.json").write_text(json.dumps(meta, indent=1) + "\n")
 
 
 if __name__ == "__main__":
