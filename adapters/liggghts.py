@@ -242,7 +242,7 @@ def iter_frames(path, contacts=None, *, walls=None, keywords: Sequence[str] = PA
                     wcs = _wall_contacts(blk, layout, particles, d)
                     meta["walls_path"] = blk.path
             yield Frame(cs, particles=particles, cell=cell_d, wall_contacts=wcs, step=atoms.step,
-                        time=atoms.time, metadata=meta)
+                        time=atoms.time, metadata=meta, contacts_known=contacts is not None)
         for src, it in ((contacts, c_it), (walls, w_it)):
             if src is not None and next(it, None) is not None:
                 raise FormatError("this dump has more frames than the atom dump", path=os.fspath(src))

@@ -376,8 +376,13 @@ def read_bodies(path) -> Frame:
     md = {"source": "YADE export_bodies", "path": path, "walls": walls,
           "all_ids": ids, "all_positions": xyz}
     cell = Cell(meta["hSize"].T) if meta["periodic"] else None
-    return Frame(_no_contacts(meta.get("volume") if meta["periodic"] else None), particles=particles, cell=cell,
+    return _spheres_only(meta.get("volume") if meta["periodic"] else None, particles=particles, cell=cell,
                  step=meta["iter"], time=meta.get("time"), metadata=md)
+
+
+def _spheres_only(volume=None, **frame) -> Frame:
+    """A frame from a file without interactions (contacts unknown, not absent)."""
+    return Frame(_no_contacts(volume), contacts_known=False, **frame)
 
 
 def _no_contacts(volume=None) -> ContactSet:
@@ -695,7 +700,7 @@ def read_text(path, *, first_id: int = 0) -> Frame:
     md = {"source": f"yade.export.{'text' if fmt == 'x_y_z_r' else 'textExt'}", "path": path, "precision": 6,
           "ids": "from the file" if "id" in cols else f"row number + {first_id} (export.text has no ids)",
           "columns": cols}
-    return Frame(_no_contacts(), particles=particles, metadata=md)
+    return _spheres_only(particles=particles, metadata=md)
 
 
 # -------------------------------------------------------------- legacy VTK
@@ -854,7 +859,7 @@ def read_vtk(path, *, spheres=None, cell=None, wall_positions: Mapping[int, obje
     pdat, cdat = v["point_data"], v["cell_data"]
     if ds == "UNSTRUCTURED_GRID":
         c = read_periodic_cell(path)
-        return Frame(_no_contacts(c.volume), cell=c, metadata={"source": "YADE VTKExporter.exportPeriodicCell",
+        return _spheres_only(c.volume, cell=c, metadata={"source": "YADE VTKExporter.exportPeriodicCell",
                                                                "path": path, "precision": 6})
     if ds != "POLYDATA":
         raise FormatError(f"DATASET {ds}", path=path, expected="POLYDATA (exportSpheres, exportInteractions)")
@@ -873,7 +878,7 @@ def read_vtk(path, *, spheres=None, cell=None, wall_positions: Mapping[int, obje
         except ContactDataError as exc:
             raise FormatError(str(exc), path=path, column=exc.field) from None
         c = _as_cell(cell)
-        return Frame(_no_contacts(), particles=particles, cell=c,
+        return _spheres_only(particles=particles, cell=c,
                      metadata={"source": "YADE VTKExporter.exportSpheres", "path": path, "precision": 6,
                                "positions": "wrapped into the periodic cell"})
     # interactions
@@ -1018,6 +1023,6 @@ def read_vtu(path, *, cell=None) -> Frame:
                               velocity=get("linVelVec"), angular_velocity=get("angVelVec"))
     except ContactDataError as exc:
         raise FormatError(str(exc), path=path, column=exc.field) from None
-    return Frame(_no_contacts(), particles=particles, cell=_as_cell(cell),
+    return _spheres_only(particles=particles, cell=_as_cell(cell),
                  metadata={"source": "YADE VTKRecorder spheres", "path": path,
                            "precision": "points Float32, other fields Float64"})

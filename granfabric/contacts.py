@@ -752,6 +752,11 @@ class Frame(_Picklable):
     time : float, optional
     metadata : mapping, optional
         Free-form, read-only: ``source``, ``units``, ``mu_s``, strains, ...
+    contacts_known : bool, default True
+        False when the source has no contact information at all (a
+        particle-only file): ``contacts`` is then empty and quantities that
+        need the contacts (the coordination number) raise instead of
+        reporting zero.
     """
 
     contacts: ContactSet
@@ -762,8 +767,11 @@ class Frame(_Picklable):
     step: int | None = None
     time: float | None = None
     metadata: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+    contacts_known: bool = True
 
     def __post_init__(self):
+        if not self.contacts_known and len(self.contacts):
+            raise ContactDataError("contacts_known=False but the frame has contacts", field="contacts_known")
         if not isinstance(self.contacts, ContactSet):
             raise ContactDataError(f"contacts must be a ContactSet, got {type(self.contacts).__name__}", field="contacts")
         d = self.contacts.dim

@@ -80,6 +80,8 @@ _MEAN_OVER = ("all", "force-bearing")
 # --------------------------------------------------------------------------
 def _contacts_of(obj, what: str) -> ContactSet:
     if isinstance(obj, Frame):
+        if not obj.contacts_known:
+            raise MissingFieldError("contacts", what, "this frame was read from a file without contact information")
         return obj.contacts
     if isinstance(obj, ContactSet):
         return obj

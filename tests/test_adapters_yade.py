@@ -364,3 +364,15 @@ def test_mutated_real_table_raises_or_matches_independent_parse(tmp_path, row, c
     branch, force = independent_parse(pathlib.Path(path).read_text())
     np.testing.assert_array_equal(fr.contacts.branch, branch)
     np.testing.assert_array_equal(fr.contacts.force, force)
+
+
+def test_sphere_only_files_refuse_contact_quantities():
+    """A file without interactions gives 'contacts unknown', not a coordination number of zero."""
+    from granfabric import networks
+    from granfabric.errors import MissingFieldError
+    from granfabric.io import read
+
+    fr = read(DATA / "peri3d_shear.export_text.txt.gz")
+    assert not fr.contacts_known and len(fr.particles) == 600
+    with pytest.raises(MissingFieldError, match="'contacts': coordination needs it"):
+        networks.coordination(fr)
