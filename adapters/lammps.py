@@ -169,6 +169,7 @@ class _Lines:
     def __init__(self, path, fh):
         self.path, self.fh, self.lineno = path, fh, 0
         self.buf, self.pos = b"", 0
+        self.consumed = 0  # bytes read from the (decompressed) stream so far
         self._read1 = getattr(fh, "read1", fh.read)
 
     def _guard(self, fn):
@@ -178,7 +179,13 @@ class _Lines:
             raise FormatError(f"corrupt or truncated compressed data ({exc})", path=self.path, line=self.lineno + 1) from None
 
     def _read(self) -> bytes:
-        return self._guard(lambda: self._read1(_CHUNK))
+        chunk = self._guard(lambda: self._read1(_CHUNK))
+        self.consumed += len(chunk)
+        return chunk
+
+    def offset(self) -> int:
+        """Offset of the next unread byte in the (decompressed) stream."""
+        return self.consumed - (len(self.buf) - self.pos)
 
     def next(self) -> bytes | None:
         buf, pos = self.buf, self.pos
@@ -234,7 +241,7 @@ class _Lines:
         parts = []
         need = n
         while True:
-            c = buf.count(b"\n", pos)
+            c = _count_newlines(buf, pos)
             if c >= need:
                 end = _nth_newline(buf, pos, need)
                 parts.append(buf[pos:end])
@@ -252,6 +259,13 @@ class _Lines:
                 break
         self.lineno += got
         return parts, got
+
+
+def _count_newlines(buf: bytes, pos: int) -> int:
+    """Number of b"\\n" in ``buf[pos:]`` (numpy's vectorised compare: 2-3x bytes.count)."""
+    if len(buf) - pos < 4096:
+        return buf.count(b"\n", pos)
+    return int(np.count_nonzero(np.frombuffer(buf, np.uint8, offset=pos) == 10))
 
 
 def _nth_newline(buf: bytes, pos: int, k: int) -> int:
@@ -273,7 +287,12 @@ def _split_lines(data: bytes) -> list:
 
 
 class _SpanReader(io.RawIOBase):
-    """A read-only stream over spans of bytes objects, read without joining them."""
+    """A read-only stream over spans ``[bytes, start, end]`` of a list, read without joining them.
+
+    Each span is dropped from the list as soon as it has been read, so that
+    the text of a block is freed while the parser consumes it (the list must
+    hold the only references to the bytes objects).
+    """
 
     def __init__(self, spans):
         self.spans, self.i, self.pos = spans, 0, 0
@@ -282,13 +301,16 @@ class _SpanReader(io.RawIOBase):
         return True
 
     def readinto(self, b):
-        while self.i < len(self.spans):
-            mv, start, end = self.spans[self.i]
+        spans = self.spans
+        while self.i < len(spans):
+            data, start, end = spans[self.i]
             k = min(len(b), end - start - self.pos)
             if k > 0:
-                b[:k] = mv[start + self.pos:start + self.pos + k]
+                a = start + self.pos
+                b[:k] = memoryview(data)[a:a + k]
                 self.pos += k
                 return k
+            spans[self.i] = None  # consumed: free the text
             self.i, self.pos = self.i + 1, 0
         return 0
 
@@ -309,7 +331,8 @@ def _n_threads() -> int:
 
 
 def _pieces(parts, nthreads):
-    """Split the text in ``parts`` at line starts into at most ``nthreads`` lists of spans."""
+    """Split the text in ``parts`` at line starts into at most ``nthreads`` lists of spans
+    ``(bytes, start, end)``.  ``parts`` is emptied: the spans then hold the only references."""
     total = sum(len(p) for p in parts)
     cuts = []  # (part index, offset) where a piece starts
     acc, j = 0, 0
@@ -326,25 +349,46 @@ def _pieces(parts, nthreads):
                 break
             base += len(parts[k])
             k, off = k + 1, 0
-    mvs = [memoryview(p) for p in parts]
-    bounds = [(0, 0)] + [c for c in cuts] + [(len(parts) - 1, len(parts[-1]))]
+    bounds = [(0, 0)] + cuts + [(len(parts) - 1, len(parts[-1]))]
     out = []
     for (k0, o0), (k1, o1) in zip(bounds[:-1], bounds[1:]):
         if (k1, o1) <= (k0, o0):
             continue
-        spans = [(mvs[k], o0 if k == k0 else 0, o1 if k == k1 else len(parts[k])) for k in range(k0, k1 + 1)]
-        out.append([sp for sp in spans if sp[2] > sp[1]])
-    return [sp for sp in out if sp]
+        spans = [[parts[k], o0 if k == k0 else 0, o1 if k == k1 else len(parts[k])] for k in range(k0, k1 + 1)]
+        spans = [sp for sp in spans if sp[2] > sp[1]]
+        if spans:
+            out.append(spans)
+    parts.clear()
+    return out
+
+
+_ROWS = 1 << 16  # rows per pandas chunk: the parsed rows are copied into the frame's array chunk by chunk
+
+
+def _span_rows(spans, last):
+    """Rows in a list of spans: its newlines, plus an unterminated last line of the block."""
+    k = 0
+    for data, s, e in spans:
+        k += int(np.count_nonzero(np.frombuffer(data, np.uint8, count=e - s, offset=s) == 10))
+    if last:
+        data, s, e = spans[-1]
+        k += data[e - 1] != 10
+    return k
 
 
 def _fast_parse(parts, n, columns):
     """Parse rows of values separated by single spaces, as LAMMPS writes them; None if they are not.
 
+    ``parts`` (a list of bytes pieces) is consumed: the text is freed while
+    it is parsed, so a None result means the caller must read it again.
     Dump local rows end with one space: an extra column then must be empty
     on every row.  The result is returned only when every row gave exactly
     len(columns) non-NaN numbers, which is then exactly what the whitespace
     parse of :func:`_parse_rows` gives too.  Large blocks are cut at line
-    starts and parsed in threads (pandas' C parser releases the GIL).
+    starts and parsed in threads (pandas' C parser releases the GIL).  Each
+    piece is read by pandas in chunks of rows copied straight into one
+    (ncols, n) array, so memory holds that array, a chunk and the text not
+    yet parsed (no DataFrame consolidation copy, no join copy).
     """
     import pandas as pd
 
@@ -360,60 +404,70 @@ def _fast_parse(parts, n, columns):
     total = sum(len(p) for p in parts)
     nthreads = max(1, min(_n_threads(), total // _PIECE))
     pieces = _pieces(parts, nthreads)
+    rows = [_span_rows(sp, i == len(pieces) - 1) for i, sp in enumerate(pieces)]
+    if sum(rows) != n:
+        return None
+    starts = np.concatenate([[0], np.cumsum(rows)]).tolist()
+    out = np.empty((len(columns), n))
 
-    def parse(spans):
+    def parse(k):
+        spans = pieces[k]
+        pieces[k] = None
+        r, r1 = starts[k], starts[k + 1]
         try:
-            df = pd.read_csv(_SpanReader(spans), **kw)
+            with pd.read_csv(_SpanReader(spans), chunksize=_ROWS, **kw) as reader:
+                for df in reader:
+                    if not isinstance(df.index, pd.RangeIndex):
+                        return False
+                    if trailing and not df[_TRAIL].isna().all():
+                        return False
+                    m = len(df)
+                    if r + m > r1:
+                        return False
+                    for j, c in enumerate(columns):
+                        out[j, r:r + m] = df[c].to_numpy()
+                    if np.isnan(out[:, r:r + m]).any():
+                        return False
+                    r += m
         except (ValueError, pd.errors.ParserError):
-            return None
-        if not isinstance(df.index, pd.RangeIndex):
-            return None
-        if trailing:
-            if not df[_TRAIL].isna().all():
-                return None
-            df = df.drop(columns=_TRAIL)
-        return df
+            return False
+        finally:
+            spans.clear()
+        return r == r1
 
     if len(pieces) == 1:
-        got = [parse(pieces[0])]
+        ok = [parse(0)]
     else:
         from concurrent.futures import ThreadPoolExecutor
 
         with ThreadPoolExecutor(len(pieces)) as ex:
-            got = list(ex.map(parse, pieces))
-    if any(g is None for g in got) or sum(len(g) for g in got) != n:
+            ok = list(ex.map(parse, range(len(pieces))))
+    if not all(ok):
         return None
-    if len(got) == 1:
-        df = got[0]
-        out = df.to_numpy()
-    else:
-        out = np.empty((len(columns), n))
-        r = 0
-        for g in got:
-            m = len(g)
-            for j, c in enumerate(columns):
-                out[j, r:r + m] = g[c].to_numpy()
-            r += m
-        out = out.T
-        df = None
-    del got
-    if np.isnan(out).any():
-        return None
-    return df if df is not None else pd.DataFrame(out, columns=list(columns), copy=False)
+    return pd.DataFrame(out.T, columns=list(columns), copy=False)
 
 
-def _parse_rows(path, holder, n, columns, first_line):
+def _parse_rows(path, holder, n, columns, first_line, reread=None):
     """Parse the n rows held by ``holder.pop()`` (a list of bytes pieces; the caller's
-    only reference, so the text is freed as soon as it is parsed)."""
+    only reference, so the text is freed as soon as it is parsed).
+
+    ``reread()``, when given, returns the block's text again (from the file)
+    for the slow path; without it the text is kept until the fast parse is
+    done.  Returns (DataFrame, whether the fast parse failed).
+    """
     import pandas as pd
 
     parts = holder.pop()
     if n == 0:
-        return pd.DataFrame({c: np.zeros(0) for c in columns})
-    df = _fast_parse(parts, n, columns)
+        return pd.DataFrame({c: np.zeros(0) for c in columns}), False
+    if reread is None:
+        df = _fast_parse(list(parts), n, columns)
+    else:
+        df = _fast_parse(parts, n, columns)
+        parts = None
     if df is not None:
-        return df
-    data = b"".join(parts)
+        return df, False
+    data = b"".join(parts) if parts is not None else reread()
     del parts
     try:
         df = pd.read_csv(io.BytesIO(data), sep=r"\s+", header=None, names=columns,
@@ -422,7 +476,31 @@ def _parse_rows(path, holder, n, columns, first_line):
         df = None
     if df is None or len(df) != n or df.isna().to_numpy().any():
         _locate_bad_row(path, _split_lines(data), columns, first_line)
-    return df
+    return df, True
+
+
+def _reread(path, offset, size):
+    """``size`` bytes at ``offset`` of the (decompressed) file, read again."""
+    fh, raw = _open_binary(path)
+    try:
+        if fh is raw:
+            raw.seek(offset)
+        else:
+            left = offset
+            while left > 0:
+                chunk = fh.read(min(left, _CHUNK))
+                if not chunk:
+                    break
+                left -= len(chunk)
+        data = fh.read(size)
+    except (OSError, EOFError, zlib.error, gzip.BadGzipFile) as exc:
+        raise FormatError(f"corrupt or truncated compressed data ({exc})", path=path) from None
+    finally:
+        fh.close()
+        raw.close()
+    if len(data) != size:
+        raise FormatError("the file changed while it was read", path=path)
+    return data
 
 
 def _locate_bad_row(path, lines, columns, first_line):
@@ -454,6 +532,7 @@ def iter_dump(path) -> Iterator[DumpBlock]:
     path = os.fspath(path)
     fh, raw = _open_binary(path)
     rd = _Lines(path, fh)
+    keep_text = False
     try:
         while True:
             line = rd.next()
@@ -497,6 +576,7 @@ def iter_dump(path) -> Iterator[DumpBlock]:
             if len(set(columns)) != len(columns):
                 raise FormatError("repeated column names", path=path, line=rd.lineno, expected=" ".join(columns))
             first = rd.lineno + 1
+            offset = rd.offset()
             text, got = rd.block(n)
             if got < n:
                 raise FormatError(
@@ -504,9 +584,17 @@ def iter_dump(path) -> Iterator[DumpBlock]:
                     line=rd.lineno + 1,
                 )
             holder = [text]
+            size = sum(len(t) for t in text)
             del text
-            data = _parse_rows(path, holder, n, columns, first)
-            yield DumpBlock(path, step, kind, box_header, np.array(rows), columns, data, first, time, units)
+            # the text is freed while it is parsed; on a failed fast parse it is read
+            # again from the file (after one failure, kept for the rest of the file)
+            reread = None if keep_text else (lambda o=offset, s=size: _reread(path, o, s))
+            data, failed = _parse_rows(path, holder, n, columns, first, reread)
+            keep_text = keep_text or failed
+            block = DumpBlock(path, step, kind, box_header, np.array(rows), columns, data, first, time, units)
+            del data
+            yield block
+            del block  # the caller's reference is the only one while the next frame is read
     finally:
         fh.close()
         raw.close()
@@ -602,42 +690,100 @@ def _check_mapping(mapping: Mapping, path: str) -> None:
         raise FormatError("force_on must be 'id1' (force on particle id1 due to id2) or 'id2'", path=path)
 
 
-def _contacts(block: DumpBlock, particles: Particles, cell: Cell, dim: int, mapping: Mapping) -> ContactSet:
+def _index_table(particles: Particles):
+    """A function ids -> (row indices, first unknown entry or None), as ``Particles.index_of``.
+
+    Dense ids (the usual 1..P) use a direct lookup table instead of sorting
+    the particle ids and binary-searching each contact id.
+    """
+    pid = particles.ids
+    p = len(pid)
+    if p and pid.min() >= 0 and pid.max() < 4 * p + 1024:
+        top = int(pid.max())
+        lut = np.full(top + 1, -1, np.intp)
+        lut[pid] = np.arange(p)
+
+        def lookup(ids):
+            inside = (ids >= 0) & (ids <= top)
+            idx = lut[np.where(inside, ids, 0)]
+            ok = inside & (idx >= 0)
+            if not ok.all():
+                return None, int(np.argmin(ok))
+            return idx, None
+        return lookup
+
+    def lookup(ids):
+        try:
+            return particles.index_of(ids), None
+        except ContactDataError as exc:
+            return None, exc.index
+    return lookup
+
+
+def _minimum_image(cell: Cell, dx: np.ndarray) -> np.ndarray:
+    """``cell.minimum_image(dx)``, elementwise for a periodic orthogonal cell (the same numbers:
+    the off-diagonal products are exact zeros), in place on ``dx``."""
+    H = cell.matrix
+    if all(cell.periodic) and not np.count_nonzero(H - np.diag(np.diag(H))):
+        inv = np.diag(np.linalg.inv(H))
+        dx *= inv
+        dx -= np.round(dx)
+        dx *= np.diag(H)
+        return dx
+    return cell.minimum_image(dx)
+
+
+def _contacts(block: DumpBlock, particles: Particles, cell: Cell, dim: int, mapping: Mapping,
+              release: bool = False) -> ContactSet:
+    """The contact set of a dump local block; with ``release``, the block's data is dropped
+    as soon as its columns are extracted (the block must then not be used again)."""
     _check_mapping(mapping, block.path)
     id1, id2 = _ids(block, mapping["id1"]), _ids(block, mapping["id2"])
     n = len(id1)
     if n:
         a, b = np.minimum(id1, id2), np.maximum(id1, id2)
-        key = np.sort(a * (int(b.max()) + 1) + b)
-        dup = key[1:] == key[:-1]
-        if dup.any():
+        key = a * (int(b.max()) + 1) + b
+        import pandas as pd
+
+        if not pd.Index(key).is_unique:  # a hash table: O(n), no sort unless there are duplicates
+            key = np.sort(key)
+            dup = key[1:] == key[:-1]
             k = key[1:][dup][0]
             i = int(np.flatnonzero(a * (int(b.max()) + 1) + b == k)[1])
             raise FormatError(f"duplicated contact between atoms {a[i]} and {b[i]}", path=block.path,
                               line=block.first_line + i)
+        del a, b, key
+    lookup = _index_table(particles)
     idx = []
     for name, ids in ((mapping["id1"], id1), (mapping["id2"], id2)):
-        try:
-            idx.append(particles.index_of(ids))
-        except ContactDataError as exc:
-            raise FormatError(f"contact names atom id {ids[exc.index]} that the atom dump lacks",
-                              path=block.path, line=block.first_line + exc.index, column=name) from None
+        ix, bad = lookup(ids)
+        if bad is not None:
+            raise FormatError(f"contact names atom id {ids[bad]} that the atom dump lacks",
+                              path=block.path, line=block.first_line + bad, column=name) from None
+        idx.append(ix)
     i1, i2 = idx
-    x = particles.position
-    branch = cell.minimum_image(x[i2] - x[i1])
+    del idx, lookup
     if "force" in mapping:
         f = _mapped(block, mapping, "force")
     else:
         f = _mapped(block, mapping, "force_normal")
         if "force_tangential" in mapping:
-            f = f + _mapped(block, mapping, "force_tangential")
+            f += _mapped(block, mapping, "force_tangential")
     if mapping.get("force_on", "id1") == "id1":
-        f = -f  # force on 1 by 2 -> force exerted by 1 on 2
+        np.negative(f, out=f)  # force on 1 by 2 -> force exerted by 1 on 2
     if dim == 2:
         if n and np.abs(f[:, 2]).max() > 0:
             raise FormatError("read as 2D but contact forces have a z component; pass dim=3", path=block.path)
-        f = f[:, :2]
+        f = np.ascontiguousarray(f[:, :2])
     cp = _mapped(block, mapping, "contact_point")[:, :dim] if "contact_point" in mapping else None
+    if release:
+        object.__setattr__(block, "data", None)
+    x = particles.position
+    dx = x[i2]
+    dx -= x[i1]
+    del i1, i2
+    branch = _minimum_image(cell, dx)
+    del dx
     lb = np.linalg.norm(branch, axis=1) if n else np.zeros(0)
     if n and (lb == 0).any():
         i = int(np.flatnonzero(lb == 0)[0])
@@ -650,7 +796,9 @@ def _contacts(block: DumpBlock, particles: Particles, cell: Cell, dim: int, mapp
         raise FormatError(str(exc), path=block.path, line=line) from None
 
 
-def _frame(atoms: DumpBlock, contacts: DumpBlock | None, dim, mapping) -> Frame:
+def _frame(atoms: DumpBlock, contacts: DumpBlock | None, dim, mapping, release: bool = False) -> Frame:
+    """The frame of an atom block and its contact block; with ``release`` (blocks private to
+    the caller), each block's data is dropped as soon as it has been converted."""
     if atoms.kind != "ATOMS":
         raise FormatError("this is a dump local (ENTRIES); pass the atom dump first and this one as contacts=",
                           path=atoms.path)
@@ -658,6 +806,8 @@ def _frame(atoms: DumpBlock, contacts: DumpBlock | None, dim, mapping) -> Frame:
     d = _detect_dim(atoms, cell3, dim)
     cell = _cell_dim(cell3, d)
     particles = _particles(atoms, cell3, d)
+    if release:
+        object.__setattr__(atoms, "data", None)
     meta = {"source": "LAMMPS dump", "path": atoms.path, "dim_rule": "given" if dim else ("z constant" if d == 2 else "3D")}
     if atoms.units:
         meta["units"] = atoms.units
@@ -670,7 +820,7 @@ def _frame(atoms: DumpBlock, contacts: DumpBlock | None, dim, mapping) -> Frame:
         if contacts.step != atoms.step:
             raise FormatError(f"timestep {contacts.step} of the contact dump does not match timestep {atoms.step} "
                               f"of the atom dump {atoms.path}", path=contacts.path, line=None)
-        cs = _contacts(contacts, particles, cell, d, mapping or GRANULAR_PAIR_LOCAL)
+        cs = _contacts(contacts, particles, cell, d, mapping or GRANULAR_PAIR_LOCAL, release=release)
         meta["contacts_path"] = contacts.path
         meta["mapping"] = dict(mapping or GRANULAR_PAIR_LOCAL)
     return Frame(cs, particles=particles, cell=cell, step=atoms.step, time=atoms.time, metadata=meta)
@@ -709,14 +859,22 @@ def iter_frames(path, contacts=None, *, dim: int | None = None, mapping: Mapping
     if mapping_kw:
         mapping = {**(mapping or GRANULAR_PAIR_LOCAL), **mapping_kw}
     with closing(iter_dump(path)) as atoms_it, closing(iter_dump(contacts) if contacts is not None else _no_frames()) as contacts_it:
-        for atoms in atoms_it:
+        # no reference to a frame's blocks or to the frame yielded before is kept while the
+        # next one is read: memory holds the caller's frame and the one being built
+        while True:
+            atoms = next(atoms_it, None)
+            if atoms is None:
+                break
             cblock = None
             if contacts is not None:
                 cblock = next(contacts_it, None)
                 if cblock is None:
                     raise FormatError(f"the contact dump has no frame for timestep {atoms.step}",
                                       path=os.fspath(contacts))
-            yield _frame(atoms, cblock, dim, mapping)
+            fr = _frame(atoms, cblock, dim, mapping, release=True)
+            del atoms, cblock
+            yield fr
+            del fr
         if contacts is not None and next(contacts_it, None) is not None:
             raise FormatError("the contact dump has more frames than the atom dump", path=os.fspath(contacts))
 
