@@ -823,7 +823,8 @@ def _frame(atoms: DumpBlock, contacts: DumpBlock | None, dim, mapping, release: 
         cs = _contacts(contacts, particles, cell, d, mapping or GRANULAR_PAIR_LOCAL, release=release)
         meta["contacts_path"] = contacts.path
         meta["mapping"] = dict(mapping or GRANULAR_PAIR_LOCAL)
-    return Frame(cs, particles=particles, cell=cell, step=atoms.step, time=atoms.time, metadata=meta)
+    return Frame(cs, particles=particles, cell=cell, step=atoms.step, time=atoms.time, metadata=meta,
+                 contacts_known=contacts is not None)
 
 
 def _no_frames():

@@ -207,3 +207,13 @@ def test_mutated_real_dump_raises_or_matches_independent_parse(tmp_path, row, co
     cols, ref = independent_parse(path.read_text())
     assert block.columns == cols
     np.testing.assert_array_equal(block.data.to_numpy(), ref)
+
+
+def test_atom_dump_alone_has_unknown_contacts():
+    from granfabric import networks
+    from granfabric.errors import MissingFieldError
+
+    fr = read(files("biax2d", "full")[0])
+    assert not fr.contacts_known and len(fr.particles) == 900
+    with pytest.raises(MissingFieldError, match="without contact information"):
+        networks.coordination(fr)
