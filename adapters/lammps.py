@@ -25,6 +25,14 @@ equals ``compute pressure NULL virial`` with the branch index first
 (``P_ab = (1/V) sum l_a f_b``, compression positive, kinetic part excluded)
 to 3e-15 relative on full-precision dumps.
 
+Why not ASE's reader: the issue suggested ASE's ``lammps-dump-text`` reader
+"where it fits".  Measured on the fixtures (ASE 3.22-3.30), it keeps only
+positions, momenta and types: it drops ``id`` (so contacts cannot be paired
+with atoms), ``radius``, ``mass`` and ``omega``, sorts the atoms by id,
+converts velocities from ``metal`` units and wraps positions; and it parses
+2.4-4.5x slower than this reader (``benchmarks/bench_io.py``).  It fits
+none of granfabric's uses, so the native parser is the only path.
+
 2D: LAMMPS writes z columns in 2D too.  With ``dim=None`` a frame whose z
 coordinates are all equal (and whose contact forces have no z component)
 is read as 2D, and the control volume is the cell's area; pass ``dim=3``
