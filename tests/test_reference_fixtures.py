@@ -86,30 +86,29 @@ def _compare(folder, tmp_path, case, data_files):
     new = json.loads((tmp_path / f"{case}.expected.json").read_text())
     old = json.loads((REF / folder / f"{case}.expected.json").read_text())
     _numbers_close(new, old)
-    for name in data_files:
-        assert _gunzip(tmp_path / name) == _gunzip(REF / folder / name), name
+    same = [name for name in data_files if _gunzip(tmp_path / name) == _gunzip(REF / folder / name)]
+    return same
 
 
 @pytest.mark.simulator
 @pytest.mark.skipif(shutil.which("lmp") is None, reason="LAMMPS (lmp) is not installed")
 def test_lammps_regenerates_shear3d_triclinic(tmp_path):
     _regenerate("lammps", tmp_path, "shear3d_triclinic")
-    _compare("lammps", tmp_path, "shear3d_triclinic",
-             ["shear3d_triclinic.atoms_full.dump.gz", "shear3d_triclinic.contacts_full.dump.gz"])
+    files = ["shear3d_triclinic.atoms_full.dump.gz", "shear3d_triclinic.contacts_full.dump.gz"]
+    assert _compare("lammps", tmp_path, "shear3d_triclinic", files) == files  # byte-identical snapshot
 
 
 @pytest.mark.simulator
 @pytest.mark.skipif(shutil.which("liggghts") is None, reason="LIGGGHTS is not installed")
 def test_liggghts_regenerates_oedo3d_walls(tmp_path):
     _regenerate("liggghts", tmp_path)
-    _compare("liggghts", tmp_path, "oedo3d_walls",
-             ["oedo3d_walls.atoms_full.dump.gz", "oedo3d_walls.contacts_full.dump.gz",
-              "oedo3d_walls.walls_full.dump.gz"])
+    files = ["oedo3d_walls.atoms_full.dump.gz", "oedo3d_walls.contacts_full.dump.gz", "oedo3d_walls.walls_full.dump.gz"]
+    assert _compare("liggghts", tmp_path, "oedo3d_walls", files) == files  # byte-identical snapshot
 
 
 @pytest.mark.simulator
 @pytest.mark.skipif(shutil.which("yade") is None, reason="YADE is not installed")
 def test_yade_regenerates_walls3d_triax(tmp_path):
     _regenerate("yade", tmp_path, "walls3d_triax")
-    _compare("yade", tmp_path, "walls3d_triax",
-             ["walls3d_triax.interactions.txt.gz", "walls3d_triax.bodies.txt.gz"])
+    files = ["walls3d_triax.interactions.txt.gz", "walls3d_triax.bodies.txt.gz"]
+    assert _compare("yade", tmp_path, "walls3d_triax", files) == files  # byte-identical snapshot
