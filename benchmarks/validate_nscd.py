@@ -70,6 +70,7 @@ def run_route(route, args):
     print(f"[{route}] compaction: static={prep.static} steps={prep.steps} phi={prep.solid_fraction:.4f} "
           f"z0*={c0.z_nonrattler:.3f} ({t_prep:.0f} s)", flush=True)
     prep.sim.dt = args.dt
+    prep.sim.max_iter = args.max_iter
     frames = []
     t1 = time.perf_counter()
     last = [t1]
@@ -193,6 +194,9 @@ def main(argv=None):
     ap.add_argument("--dt", type=float, default=0.04, help="shear time step in units of <d> sqrt(rho/p)")
     ap.add_argument("--dt-compact", type=float, default=0.05)
     ap.add_argument("--max-compaction-steps", type=int, default=20000)
+    ap.add_argument("--max-iter", type=int, default=1000,
+                    help="Gauss-Seidel sweep cap while shearing (600 disks: 66%% of the steps reach 1000 sweeps, "
+                         "1%% reach 3000, at +40%% time)")
     ap.add_argument("--every", type=int, default=40)
     ap.add_argument("--cs-tol", type=float, default=0.05)
     ap.add_argument("--seed", type=int, default=0)
