@@ -792,13 +792,19 @@ def _contacts(block: DumpBlock, particles: Particles, cell: Cell, dim: int, mapp
     del i1, i2
     branch = _minimum_image(cell, dx)
     del dx
+    return _sphere_contacts(block, id1, id2, branch, f, cp, cell.volume, dim)
+
+
+def _sphere_contacts(block: DumpBlock, id1, id2, branch, f, cp, volume, dim) -> ContactSet:
+    """Contacts of disks/spheres (normal = l/|l|); errors name the dump line of the contact."""
+    n = len(id1)
     lb = np.linalg.norm(branch, axis=1) if n else np.zeros(0)
     if n and (lb == 0).any():
         i = int(np.flatnonzero(lb == 0)[0])
         raise FormatError("contact between coincident atoms", path=block.path, line=block.first_line + i)
     try:
         return ContactSet(id1, id2, branch, branch / lb[:, None] if n else branch, f, contact_point=cp,
-                          volume=cell.volume, dim=dim, normalize=True, copy=False)
+                          volume=volume, dim=dim, normalize=True, copy=False)
     except ContactDataError as exc:
         line = None if exc.index is None else block.first_line + exc.index
         raise FormatError(str(exc), path=block.path, line=line) from None

@@ -45,7 +45,7 @@ import numpy as np
 from granfabric.contacts import Cell, ContactSet, Frame, WallContacts
 from granfabric.errors import ContactDataError, FormatError
 
-from .lammps import DumpBlock, _cell_dim, _detect_dim, _ids, _particles, iter_dump
+from .lammps import DumpBlock, _cell_dim, _detect_dim, _ids, _particles, _sphere_contacts, iter_dump
 
 __all__ = ["PAIR_KEYWORDS", "column_layout", "read_frame", "iter_frames"]
 
@@ -149,13 +149,7 @@ def _pair_contacts(block, layout, particles, cell, dim) -> ContactSet:
         if n and np.abs(f[:, 2]).max() > 0:
             raise FormatError("read as 2D but contact forces have a z component; pass dim=3", path=block.path)
         f = f[:, :2]
-    lb = np.linalg.norm(branch, axis=1)
-    try:
-        return ContactSet(id1, id2, branch, branch / lb[:, None] if n else branch, f, contact_point=cp,
-                          volume=cell.volume, dim=dim, normalize=True, copy=False)
-    except ContactDataError as exc:
-        line = None if exc.index is None else block.first_line + exc.index
-        raise FormatError(str(exc), path=block.path, line=line) from None
+    return _sphere_contacts(block, id1, id2, branch, f, cp, cell.volume, dim)
 
 
 def _wall_contacts(block, layout, particles, dim) -> WallContacts:
