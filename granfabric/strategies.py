@@ -10,7 +10,6 @@ import numpy as np
 
 try:
     from hypothesis import strategies as st
-    from hypothesis.extra import numpy as hnp
 except ImportError as exc:  # pragma: no cover
     raise ImportError("granfabric.strategies needs hypothesis: pip install 'granfabric[test]'") from exc
 
@@ -21,17 +20,22 @@ __all__ = ["contact_sets", "rotations"]
 
 @st.composite
 def rotations(draw, dim: int):
-    """Proper rotation matrices in 2D (any angle) or 3D (QR of a Gaussian matrix)."""
+    """Proper rotation matrices in 2D (any angle) or 3D (z-y-z Euler angles).
+
+    Built from angles, so no drawn value can give a singular or improper
+    matrix (a QR of a random matrix can: an all-zero draw has no rotation).
+    """
+    def rz(t):
+        c, s = np.cos(t), np.sin(t)
+        return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+    angle = st.floats(0, 2 * np.pi)
     if dim == 2:
-        t = draw(st.floats(0, 2 * np.pi))
-        return np.array([[np.cos(t), -np.sin(t)], [np.sin(t), np.cos(t)]])
-    m = draw(hnp.arrays(np.float64, (3, 3), elements=st.floats(-1, 1)))
-    m = m + 3 * np.eye(3) * (np.abs(np.linalg.det(m)) < 1e-3)
-    q, r = np.linalg.qr(m)
-    q = q * np.where(np.diag(r) < 0, -1.0, 1.0)
-    if np.linalg.det(q) < 0:
-        q[:, 0] = -q[:, 0]
-    return q
+        return rz(draw(angle))[:2, :2]
+    a, b, c = draw(angle), draw(st.floats(0, np.pi)), draw(angle)
+    cb, sb = np.cos(b), np.sin(b)
+    ry = np.array([[cb, 0.0, sb], [0.0, 1.0, 0.0], [-sb, 0.0, cb]])
+    return rz(a) @ ry @ rz(c)
 
 
 @st.composite

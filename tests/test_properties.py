@@ -52,3 +52,11 @@ def test_stress_is_linear_in_forces(data, dim, alpha, beta):
     lhs = love_weber_stress(mk(alpha * cs.force + beta * f2))
     rhs = alpha * love_weber_stress(cs) + beta * love_weber_stress(mk(f2))
     np.testing.assert_allclose(lhs, rhs, rtol=1e-10, atol=1e-10)
+
+
+@SETTINGS
+@given(data=st.data(), dim=st.sampled_from([2, 3]))
+def test_rotation_strategy_gives_proper_rotations(data, dim):
+    R = data.draw(rotations(dim))
+    np.testing.assert_allclose(R @ R.T, np.eye(dim), atol=1e-12)
+    assert abs(np.linalg.det(R) - 1.0) < 1e-12
