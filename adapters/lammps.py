@@ -44,6 +44,7 @@ from __future__ import annotations
 import dataclasses
 import gzip
 import io
+import math
 import os
 import zlib
 from contextlib import closing
@@ -164,21 +165,30 @@ def sniff(path: str, head: bytes) -> bool:
     return head.lstrip().startswith((b"ITEM: TIMESTEP", b"ITEM: UNITS", b"ITEM: TIME"))
 
 
-_CHUNK = 1 << 22  # bytes asked of the (decompressed) stream per read
+_CHUNK = 1 << 23  # bytes of the reusable read buffer (grown only for a longer line)
 
 
 class _Lines:
     """Line reader over a binary stream that counts lines and turns I/O errors into FormatError.
 
-    It keeps its own buffer so that a frame's data block comes out as one
-    bytes object (:meth:`block`) instead of a list of line objects.
+    The stream is read with ``readinto`` into one preallocated buffer that
+    is reused for the whole file (the unread tail is moved to its front
+    before each read), so reading a frame allocates no text: the compiled
+    parser (:func:`_stream_parse`) converts rows straight out of the buffer.
+    :meth:`block` copies a frame's text out of it for the pandas path.
     """
 
-    def __init__(self, path, fh):
+    def __init__(self, path, fh, size=None):
         self.path, self.fh, self.lineno = path, fh, 0
-        self.buf, self.pos = b"", 0
+        self._alloc(size or _CHUNK)
+        self.pos = self.end = 0
+        self.eof = False
         self.consumed = 0  # bytes read from the (decompressed) stream so far
-        self._read1 = getattr(fh, "read1", fh.read)
+
+    def _alloc(self, size, keep=b""):
+        buf = bytearray(size)
+        buf[:len(keep)] = keep
+        self.buf, self.arr, self.mv = buf, np.frombuffer(buf, np.uint8), memoryview(buf)
 
     def _guard(self, fn):
         try:
@@ -186,39 +196,44 @@ class _Lines:
         except (OSError, EOFError, zlib.error, gzip.BadGzipFile) as exc:
             raise FormatError(f"corrupt or truncated compressed data ({exc})", path=self.path, line=self.lineno + 1) from None
 
-    def _read(self) -> bytes:
-        chunk = self._guard(lambda: self._read1(_CHUNK))
-        self.consumed += len(chunk)
-        return chunk
+    def fill(self) -> int:
+        """Move the unread bytes to the front of the buffer and read more after them
+        (growing the buffer only when it is full of one unfinished line); 0 at end of file."""
+        if self.eof:
+            return 0
+        k = self.end - self.pos
+        if self.pos:
+            self.arr[:k] = self.arr[self.pos:self.end]  # numpy copes with the overlap
+        self.pos, self.end = 0, k
+        if k == len(self.buf):
+            self._alloc(2 * len(self.buf), self.mv[:k])
+        mv = self.mv[k:]
+        got = self._guard(lambda: self.fh.readinto(mv)) or 0
+        mv.release()
+        self.consumed += got
+        self.end += got
+        self.eof = got == 0
+        return got
 
     def offset(self) -> int:
         """Offset of the next unread byte in the (decompressed) stream."""
-        return self.consumed - (len(self.buf) - self.pos)
+        return self.consumed - (self.end - self.pos)
 
     def next(self) -> bytes | None:
-        buf, pos = self.buf, self.pos
-        i = buf.find(b"\n", pos)
-        if i >= 0:
-            self.pos = i + 1
-            self.lineno += 1
-            return buf[pos:i + 1]
-        parts = [buf[pos:]]
         while True:
-            chunk = self._read()
-            if not chunk:
-                self.buf, self.pos = b"", 0
-                line = b"".join(parts)
-                if not line:
-                    return None
+            i = self.buf.find(b"\n", self.pos, self.end)
+            if i >= 0:
+                line = self.mv[self.pos:i + 1].tobytes()
+                self.pos = i + 1
                 self.lineno += 1
                 return line
-            i = chunk.find(b"\n")
-            if i >= 0:
-                parts.append(chunk[:i + 1])
-                self.buf, self.pos = chunk, i + 1
+            if not self.fill():
+                if self.pos == self.end:
+                    return None
+                line = self.mv[self.pos:self.end].tobytes()  # unterminated last line
+                self.pos = self.end
                 self.lineno += 1
-                return b"".join(parts)
-            parts.append(chunk)
+                return line
 
     def expect(self, prefix: bytes, what: str) -> bytes:
         line = self.next()
@@ -241,49 +256,347 @@ class _Lines:
             raise FormatError(f"cannot read the {what} from {line[:40]!r}", path=self.path, line=self.lineno) from None
 
     def block(self, n: int) -> tuple:
-        """The next ``n`` lines as a list of bytes pieces (not copied into one), and how many
-        lines they hold (fewer at end of file)."""
-        if n == 0:
-            return [], 0
-        buf, pos = self.buf, self.pos
+        """The next ``n`` lines as a list of bytes pieces (copied out of the buffer, not joined),
+        and how many lines they hold (fewer at end of file)."""
         parts = []
         need = n
-        while True:
-            c = _count_newlines(buf, pos)
+        while need:
+            if self.pos == self.end and not self.fill():
+                break  # an error names the block's first line, as before
+            c = _count_newlines(self.arr, self.pos, self.end)
             if c >= need:
-                end = _nth_newline(buf, pos, need)
-                parts.append(buf[pos:end])
-                self.buf, self.pos = buf, end
-                got = n
+                end = _nth_newline(self.buf, self.arr, self.pos, self.end, need)
+                parts.append(self.mv[self.pos:end].tobytes())
+                self.pos, need = end, 0
                 break
-            if pos < len(buf):
-                parts.append(buf[pos:])
+            parts.append(self.mv[self.pos:self.end].tobytes())
             need -= c
-            buf, pos = self._read(), 0  # an error names the block's first line, as before
-            if not buf:
-                # as iterating over the file would, count an unterminated last line
-                got = n - need + (1 if parts and not parts[-1].endswith(b"\n") else 0)
-                self.buf, self.pos = b"", 0
-                break
+            self.pos = self.end
+        # as iterating over the file would, count an unterminated last line
+        got = n - need + (1 if need and parts and not parts[-1].endswith(b"\n") else 0)
         self.lineno += got
         return parts, got
 
 
-def _count_newlines(buf: bytes, pos: int) -> int:
-    """Number of b"\\n" in ``buf[pos:]`` (numpy's vectorised compare: 2-3x bytes.count)."""
-    if len(buf) - pos < 4096:
-        return buf.count(b"\n", pos)
-    return int(np.count_nonzero(np.frombuffer(buf, np.uint8, offset=pos) == 10))
+def _count_newlines(arr, pos: int, end: int) -> int:
+    """Number of b"\\n" in ``arr[pos:end]`` (numpy's vectorised compare)."""
+    return int(np.count_nonzero(arr[pos:end] == 10))
 
 
-def _nth_newline(buf: bytes, pos: int, k: int) -> int:
-    """Offset just after the k-th newline of ``buf`` from ``pos`` (there are at least k)."""
+def _nth_newline(buf, arr, pos: int, end: int, k: int) -> int:
+    """Offset just after the k-th newline of ``buf`` from ``pos`` (there are at least k before ``end``)."""
     if k <= 64:
         for _ in range(k):
-            pos = buf.index(b"\n", pos) + 1
+            pos = buf.index(b"\n", pos, end) + 1
         return pos
-    nl = np.flatnonzero(np.frombuffer(buf, np.uint8, offset=pos) == 10)
+    nl = np.flatnonzero(arr[pos:end] == 10)
     return pos + int(nl[k - 1]) + 1
+
+
+# ---------------------------------------------------------- compiled parser
+# Decimal text -> float64, correctly rounded (the value Python's float() gives): Clinger's
+# fast path (at most 2**53 and |exponent| <= 22: one exact IEEE product or quotient), else
+# the Eisel-Lemire algorithm (D. Lemire, "Number parsing at a gigabyte per second",
+# Softw. Pract. Exp. 51, 2021; N. Mushtak & D. Lemire, "Fast number parsing without
+# fallback", ibid. 53, 2023, which proves the 128-bit product always suffices), as in the
+# fast_float library that CPython-independent parsers use.  Tokens beyond these (more than
+# 19 significant digits, subnormal, overflowing) are left to float().
+try:  # numba is a runtime dependency; without it the pandas path below is used
+    import numba as _nb
+except ImportError:  # pragma: no cover
+    _nb = None
+
+#: Blocks with fewer values than this are parsed by pandas (no compilation delay).
+NUMBA_MIN_VALUES = 1_000_000
+_SLOW = 4096  # tokens per buffer left to float(); more make the block take the pandas path
+_MIN_PIECE = 1 << 20  # bytes of text per parsing thread, at least
+
+
+def _pow5_128():
+    """5**q for q in [-342, 308] as the 128-bit truncated (q >= 0) or rounded-up reciprocal
+    (q < 0) significands of fast_float's table, split into high and low words."""
+    hi, lo = np.empty(651, np.uint64), np.empty(651, np.uint64)
+    for k, q in enumerate(range(-342, 309)):
+        if q < 0:
+            p5 = 5 ** -q
+            z = (p5 - 1).bit_length()  # smallest z with 2**z >= 5**-q
+            c = (1 << (z + 127 if q >= -27 else 2 * z + 128)) // p5 + 1
+            c >>= max(0, c.bit_length() - 128)
+        else:
+            c = 5 ** q
+            c = c << (128 - c.bit_length()) if c.bit_length() < 128 else c >> (c.bit_length() - 128)
+        hi[k], lo[k] = c >> 64, c & ((1 << 64) - 1)
+    return hi, lo
+
+
+def _jit(**kw):
+    """numba.njit (with the on-disk cache when numba can place one), or nothing without numba."""
+    if _nb is None:  # pragma: no cover
+        return lambda f: f
+    try:
+        return _nb.njit(**kw)
+    except RuntimeError:  # pragma: no cover - no writable cache location
+        kw.pop("cache", None)
+        return _nb.njit(**kw)
+
+
+_P5_HI, _P5_LO = _pow5_128()
+_P10 = np.array([10.0 ** k for k in range(23)])  # exact doubles
+_U32, _M32, _ONE, _MASK9, _TWO53 = (np.uint64(32), np.uint64(0xFFFFFFFF), np.uint64(1), np.uint64(0x1FF),
+                                    np.uint64(1 << 53))
+
+
+@_jit(inline="always")
+def _mul128(a, b):
+    a0, a1, b0, b1 = a & _M32, a >> _U32, b & _M32, b >> _U32
+    p0, p1, p2, p3 = a0 * b0, a0 * b1, a1 * b0, a1 * b1
+    mid = (p0 >> _U32) + (p1 & _M32) + (p2 & _M32)
+    return p3 + (p1 >> _U32) + (p2 >> _U32) + (mid >> _U32), (p0 & _M32) | (mid << _U32)
+
+
+@_jit(inline="always")
+def _clz(w):
+    n = 0
+    for s in (32, 16, 8, 4, 2, 1):
+        if (w >> np.uint64(64 - s)) == np.uint64(0):
+            w = w << np.uint64(s)
+            n += s
+    return n
+
+
+@_jit(inline="always")
+def _to_double(w, q):
+    """w * 10**q correctly rounded, for 0 < w < 10**19; NaN when left to float()."""
+    if q >= -22 and q <= 22 and w <= _TWO53:
+        v = float(w)
+        return v * _P10[q] if q >= 0 else v / _P10[-q]
+    if q < -342 or q > 308:
+        return np.nan
+    lz = _clz(w)
+    w = w << np.uint64(lz)
+    hi, lo = _mul128(w, _P5_HI[q + 342])
+    if (hi & _MASK9) == _MASK9:
+        h2, _ = _mul128(w, _P5_LO[q + 342])
+        lo = lo + h2
+        if h2 > lo:
+            hi = hi + _ONE
+    upper = np.int64(hi >> np.uint64(63))
+    shift = np.uint64(upper + 9)
+    mant = hi >> shift
+    power2 = (((152170 + 65536) * q) >> 16) + 63 + upper - lz + 1023
+    if power2 <= 0:
+        return np.nan  # subnormal
+    if lo <= _ONE and q >= -4 and q <= 23 and (mant & np.uint64(3)) == _ONE and (mant << shift) == hi:
+        mant = mant & ~_ONE  # exactly halfway: round to even
+    mant = (mant + (mant & _ONE)) >> _ONE
+    if mant >= np.uint64(2 << 52):
+        mant = np.uint64(1 << 52)
+        power2 += 1
+    if power2 >= 0x7FF:
+        return np.nan  # overflow
+    return math.ldexp(float(mant), power2 - 1075)
+
+
+@_jit(nogil=True, cache=True)
+def _parse_lines(buf, start, stop, final, out, row0, nrows, slow, nslow):
+    """Parse at most ``nrows`` lines of ``buf[start:stop]`` into ``out[:, row0:]``.
+
+    Fields are numbers ``[+-]digits[.digits][(e|E)[+-]digits]`` separated by runs of
+    spaces or tabs (leading and trailing ones, and a CR before the LF, ignored); a line
+    ends at b"\\n", or at ``stop`` when ``final``.  An unfinished line is left unread.
+    Tokens whose value is left to float() are listed in ``slow`` (row, column, start,
+    end) from index ``nslow``.  Returns (next offset, lines read, nslow, first bad line
+    or -1): a bad line (not exactly ``out.shape[0]`` numbers) is still consumed.
+    """
+    ncols = out.shape[0]
+    cap = slow.shape[0]
+    i = start
+    r = 0
+    bad = -1
+    while r < nrows and i < stop:
+        line, ns_line = i, nslow
+        c = 0
+        ok = True
+        eol = False
+        while True:
+            while i < stop and (buf[i] == 32 or buf[i] == 9):
+                i += 1
+            if i >= stop:
+                eol = final
+                break
+            ch = buf[i]
+            if ch == 10:
+                i += 1
+                eol = True
+                break
+            if ch == 13 and i + 1 < stop and buf[i + 1] == 10:
+                i += 2
+                eol = True
+                break
+            t0 = i
+            neg = ch == 45
+            if ch == 45 or ch == 43:
+                i += 1
+            w = np.uint64(0)
+            m0 = i
+            while i < stop and buf[i] == 48:  # leading zeros
+                i += 1
+            s = i
+            while i < stop:
+                d = np.int64(buf[i]) - 48
+                if d < 0 or d > 9:
+                    break
+                w = w * np.uint64(10) + np.uint64(d)
+                i += 1
+            nd = i - s  # significant digits (w wraps beyond 19: left to float())
+            q = 0
+            anyd = i > m0
+            if i < stop and buf[i] == 46:
+                i += 1
+                f = i
+                if nd == 0:
+                    while i < stop and buf[i] == 48:
+                        i += 1
+                s = i
+                while i < stop:
+                    d = np.int64(buf[i]) - 48
+                    if d < 0 or d > 9:
+                        break
+                    w = w * np.uint64(10) + np.uint64(d)
+                    i += 1
+                nd += i - s
+                q = f - i
+                anyd = anyd or i > f
+            good = anyd
+            if good and i < stop and (buf[i] == 101 or buf[i] == 69):
+                i += 1
+                eneg = False
+                if i < stop and (buf[i] == 45 or buf[i] == 43):
+                    eneg = buf[i] == 45
+                    i += 1
+                if i < stop and buf[i] >= 48 and buf[i] <= 57:
+                    ex = 0
+                    while i < stop and buf[i] >= 48 and buf[i] <= 57:
+                        if ex < 100000:
+                            ex = ex * 10 + (buf[i] - 48)
+                        i += 1
+                    q += -ex if eneg else ex
+                else:
+                    good = False
+            if i < stop:
+                ch = buf[i]
+                if not (ch == 32 or ch == 9 or ch == 10 or (ch == 13 and i + 1 < stop and buf[i + 1] == 10)):
+                    good = False
+            elif not final:
+                break  # the token may go on in the next read
+            if not good or c >= ncols:
+                ok = False
+                while i < stop and buf[i] != 10:
+                    i += 1
+                if i < stop:
+                    i += 1
+                    eol = True
+                else:
+                    eol = final
+                break
+            v = 0.0
+            if nd > 19:
+                v = np.nan
+            elif w != 0:
+                v = _to_double(w, q)
+            if np.isnan(v):
+                if nslow < cap:
+                    slow[nslow, 0] = row0 + r
+                    slow[nslow, 1] = c
+                    slow[nslow, 2] = t0
+                    slow[nslow, 3] = i
+                    nslow += 1
+                else:
+                    ok = False
+            elif neg:
+                v = -v
+            out[c, row0 + r] = v
+            c += 1
+        if not eol:
+            i, nslow = line, ns_line
+            break
+        if (c != ncols or not ok) and bad < 0:
+            bad = r
+        r += 1
+    return i, r, nslow, bad
+
+
+def _use_numba(n: int, ncols: int) -> bool:
+    return _nb is not None and n * ncols >= NUMBA_MIN_VALUES
+
+
+def _stream_parse(rd: _Lines, n: int, ncols: int, nthreads: int, pool, scratch: dict):
+    """Parse the next ``n`` rows straight out of ``rd``'s read buffer into an (ncols, n) array.
+
+    The buffer is refilled as rows are consumed, so the frame's text is
+    never held whole.  With ``nthreads`` > 1 each buffer is cut at line
+    starts into pieces parsed at once (the compiled parser releases the
+    GIL): the first into the array, the others into scratch arrays copied
+    in once the row counts before them are known (a piece that cannot be
+    placed is parsed again in the next round).  Returns (array, rows read,
+    whether every row gave exactly ``ncols`` numbers).
+    """
+    parse = _parse_lines  # compiled (or loaded from numba's cache) on first use
+    out = np.empty((ncols, n))
+    slow = scratch.setdefault("slow", np.empty((_SLOW, 4), np.int64))
+    row, clean = 0, True
+
+    def fix(buf, sl, ns, row_shift):
+        # tokens the compiled parser leaves to float(): rare (subnormals, > 19 digits, overflow)
+        for r, c, a, b in sl[:ns].tolist():
+            out[c, r + row_shift] = float(buf[a:b])
+
+    while row < n:
+        if rd.eof:
+            if rd.pos == rd.end:
+                break
+            stop, final = rd.end, True
+        else:
+            last = rd.buf.rfind(b"\n", rd.pos, rd.end)
+            if last < 0:
+                rd.fill()
+                continue
+            stop, final = last + 1, False
+        start, left = rd.pos, n - row
+        k = 1 if final else max(1, min(nthreads, (stop - start) // _MIN_PIECE))
+        cuts = [start]
+        for t in range(1, k):
+            c = rd.buf.find(b"\n", start + (stop - start) * t // k, stop) + 1
+            if c > cuts[-1] and c < stop:
+                cuts.append(c)
+        cuts.append(stop)
+        futures = []
+        for j in range(1, len(cuts) - 1):
+            a, b = cuts[j], cuts[j + 1]
+            cap = (b - a) // (2 * ncols) + 1  # a row of ncols numbers takes 2 * ncols bytes at least
+            tmp = scratch.get(("tmp", j, ncols))
+            if tmp is None or tmp.shape[1] < cap:
+                tmp = scratch[("tmp", j, ncols)] = np.empty((ncols, cap * 5 // 4 + 1))
+            sl = scratch.setdefault(("slow", j), np.empty((_SLOW, 4), np.int64))
+            futures.append((a, b, tmp, sl, pool.submit(parse, rd.arr, a, b, False, tmp, 0, min(left, tmp.shape[1]), sl, 0)))
+        pos, got, ns, bad = parse(rd.arr, start, cuts[1], final, out, row, left, slow, 0)
+        fix(rd.buf, slow, ns, 0)
+        clean &= bad < 0
+        row += got
+        ok = pos == cuts[1]
+        rd.pos = pos
+        for a, b, tmp, sl, fut in futures:
+            p, g, ns, bad = fut.result()
+            if ok and p == b and g <= n - row:
+                out[:, row:row + g] = tmp[:, :g]
+                fix(rd.buf, sl, ns, row)
+                clean &= bad < 0
+                row += g
+                rd.pos = p
+            else:
+                ok = False  # parsed again from rd.pos in the next round
+    rd.lineno += row
+    return out, row, clean
 
 
 def _split_lines(data: bytes) -> list:
@@ -452,6 +765,13 @@ def _fast_parse(parts, n, columns):
             ok = list(ex.map(parse, range(len(pieces))))
     if not all(ok):
         return None
+    return _frame_table(out, columns)
+
+
+def _frame_table(out, columns):
+    """The (ncols, n) array as a DataFrame of its rows' columns (no copy)."""
+    import pandas as pd
+
     return pd.DataFrame(out.T, columns=list(columns), copy=False)
 
 
@@ -541,6 +861,7 @@ def iter_dump(path) -> Iterator[DumpBlock]:
     fh, raw = _open_binary(path)
     rd = _Lines(path, fh)
     keep_text = False
+    nthreads, pool, scratch = _n_threads(), None, {}
     try:
         while True:
             line = rd.next()
@@ -585,25 +906,48 @@ def iter_dump(path) -> Iterator[DumpBlock]:
                 raise FormatError("repeated column names", path=path, line=rd.lineno, expected=" ".join(columns))
             first = rd.lineno + 1
             offset = rd.offset()
-            text, got = rd.block(n)
-            if got < n:
-                raise FormatError(
-                    f"frame at timestep {step} is truncated: {got} of {n} rows", path=path,
-                    line=rd.lineno + 1,
-                )
-            holder = [text]
-            size = sum(len(t) for t in text)
-            del text
-            # the text is freed while it is parsed; on a failed fast parse it is read
-            # again from the file (after one failure, kept for the rest of the file)
-            reread = None if keep_text else (lambda o=offset, s=size: _reread(path, o, s))
-            data, failed = _parse_rows(path, holder, n, columns, first, reread)
-            keep_text = keep_text or failed
+            if n and not keep_text and _use_numba(n, len(columns)):
+                if pool is None and nthreads > 1:
+                    from concurrent.futures import ThreadPoolExecutor
+
+                    pool = ThreadPoolExecutor(nthreads - 1)
+                arr, got, clean = _stream_parse(rd, n, len(columns), nthreads, pool, scratch)
+                if got < n:
+                    raise FormatError(f"frame at timestep {step} is truncated: {got} of {n} rows", path=path,
+                                      line=rd.lineno + 1)
+                if clean:
+                    data = _frame_table(arr, columns)
+                # no reference to the array stays here (the caller may release the block's data)
+                del arr
+                if not clean:
+                    # a row the compiled parser does not take: read the text again and
+                    # parse it with pandas, naming the bad row (then keep the text)
+                    text = _reread(path, offset, rd.offset() - offset)
+                    data, _ = _parse_rows(path, [[text]], n, columns, first, None)
+                    del text
+                    keep_text = True
+            else:
+                text, got = rd.block(n)
+                if got < n:
+                    raise FormatError(
+                        f"frame at timestep {step} is truncated: {got} of {n} rows", path=path,
+                        line=rd.lineno + 1,
+                    )
+                holder = [text]
+                size = sum(len(t) for t in text)
+                del text
+                # the text is freed while it is parsed; on a failed fast parse it is read
+                # again from the file (after one failure, kept for the rest of the file)
+                reread = None if keep_text else (lambda o=offset, s=size: _reread(path, o, s))
+                data, failed = _parse_rows(path, holder, n, columns, first, reread)
+                keep_text = keep_text or failed
             block = DumpBlock(path, step, kind, box_header, np.array(rows), columns, data, first, time, units)
             del data
             yield block
             del block  # the caller's reference is the only one while the next frame is read
     finally:
+        if pool is not None:
+            pool.shutdown()
         fh.close()
         raw.close()
 

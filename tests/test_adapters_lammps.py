@@ -97,6 +97,20 @@ def test_triclinic_branch_vectors_cross_the_boundary():
 
 
 # ------------------------------------------------------------------ bad input
+@pytest.fixture(params=["pandas", "compiled"])
+def parser(request, monkeypatch):
+    """Run a test through pandas' parser, or through the compiled one with a tiny read
+    buffer (rows split across reads) and three threads (pieces placed out of order)."""
+    if request.param == "compiled":
+        monkeypatch.setattr(lammps, "NUMBA_MIN_VALUES", 0)
+        monkeypatch.setattr(lammps, "_CHUNK", 256)
+        monkeypatch.setattr(lammps, "_MIN_PIECE", 40)
+        monkeypatch.setattr(lammps, "PARSE_THREADS", 3)
+    else:
+        monkeypatch.setattr(lammps, "NUMBA_MIN_VALUES", 1 << 62)
+    return request.param
+
+
 def unpacked(tmp_path, case="shear3d_triclinic", tag="full"):
     out = []
     for src in files(case, tag):
@@ -112,7 +126,7 @@ def edit_line(path, lineno, new):
     path.write_text("".join(lines))
 
 
-def test_truncated_frame(tmp_path):
+def test_truncated_frame(tmp_path, parser):
     a, c = unpacked(tmp_path)
     lines = c.read_text().splitlines(keepends=True)
     c.write_text("".join(lines[:100]))
@@ -120,7 +134,7 @@ def test_truncated_frame(tmp_path):
         read(a, contacts=c)
 
 
-def test_bad_value_names_line_and_column(tmp_path):
+def test_bad_value_names_line_and_column(tmp_path, parser):
     a, c = unpacked(tmp_path)
     edit_line(c, 12, "3 12 118 0.96 289.4 -140.0 nan -29.8 -53.7 -13.6 62.9\n")
     with pytest.raises(FormatError, match=r"contacts_full.dump, line 12, column 'c_pl\[4\]': non-finite value 'nan'"):
@@ -133,7 +147,7 @@ def test_bad_value_names_line_and_column(tmp_path):
         read(a, contacts=c)
 
 
-def test_unknown_atom_and_duplicate_contact(tmp_path):
+def test_unknown_atom_and_duplicate_contact(tmp_path, parser):
     a, c = unpacked(tmp_path)
     lines = c.read_text().splitlines(keepends=True)
     w = lines[10].split()
@@ -165,7 +179,7 @@ def test_mapping_errors(tmp_path):
         read(a, contacts=c, force_on="atom")
 
 
-def test_gzip_garbage_and_bad_header(tmp_path):
+def test_gzip_garbage_and_bad_header(tmp_path, parser):
     a, c = files("shear3d_triclinic", "full")
     raw = c.read_bytes()
     broken = tmp_path / "broken.dump.gz"
@@ -190,7 +204,7 @@ def independent_parse(text):
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(row=st.integers(0, 50), col=st.integers(0, 10),
        token=st.one_of(st.floats(allow_nan=True, allow_infinity=True).map(repr), st.text("0123456789.e-+x ", max_size=6)))
-def test_mutated_real_dump_raises_or_matches_independent_parse(tmp_path, row, col, token):
+def test_mutated_real_dump_raises_or_matches_independent_parse(tmp_path, parser, row, col, token):
     src = gzip.decompress(files("shear3d_triclinic", "6digit")[1].read_bytes()).decode()
     lines = src.splitlines()
     keep = lines[:9] + lines[9:60]
@@ -217,3 +231,147 @@ def test_atom_dump_alone_has_unknown_contacts():
     assert not fr.contacts_known and len(fr.particles) == 900
     with pytest.raises(MissingFieldError, match="without contact information"):
         networks.coordination(fr)
+
+
+# --------------------------------------------------------- compiled parser
+def float_tokens(rng):
+    """Decimal strings that stress correct rounding: halfway cases between doubles, 6 and 17
+    significant digits, shortest reprs of random doubles, subnormals, overflow, long mantissas."""
+    from decimal import Decimal
+
+    toks = []
+    for k in range(11):  # integers exactly halfway between doubles (round half to even)
+        for _ in range(20):
+            m = (1 << 53) + 2 * int(rng.integers(0, 1 << 40)) + 1
+            toks += [str(m << k), str((m << k) - 1), str((m << k) + 1)]
+    for sh in range(1, 6):  # fractions exactly halfway, e.g. 2**52 + 0.5
+        for _ in range(20):
+            m = (1 << 53) + 2 * int(rng.integers(0, 1 << 40)) + 1
+            toks.append(str(Decimal(m) / Decimal(1 << sh)))
+    bits = rng.integers(0, 1 << 63, 3000, dtype=np.int64).view(np.float64)
+    for x in bits[np.isfinite(bits)]:
+        toks += [repr(float(x)), "%.17g" % x, "%.16e" % x, "%.19g" % x]
+    for x in rng.normal(0, 100, 2000) * 10.0 ** rng.integers(-30, 30, 2000):
+        toks += ["%g" % x, "%.17g" % x, "%.15g" % x, "%.6e" % x]
+    for _ in range(3000):
+        digs = "".join(map(str, rng.integers(0, 10, int(rng.integers(1, 24)))))
+        e = int(rng.integers(-345, 312))
+        toks += [f"{digs}e{e}", f"-0.{digs}E+{abs(e)}", f"{digs[:1]}.{digs[1:]}e-{abs(e)}"]
+    toks += ["0", "-0", "+0.0", "0e0", "000123.4500", "+1.5", ".5", "5.", "-.5e-3", "1E+05", "4.9e-324",
+             "2.2250738585072011e-308", "2.2250738585072014e-308", "1.7976931348623157e308",
+             "1.7976931348623159e308", "1e400", "-1e400", "1e-400", "9007199254740993", "123456789012345678901234",
+             "0.000000000000000000000000000001", "1" + "0" * 30, "4503599627370496.5", "1e22", "1e23"]
+    return toks
+
+
+def test_compiled_parser_equals_python_float(tmp_path, monkeypatch):
+    rng = np.random.default_rng(7)
+    toks = float_tokens(rng)
+    k = 7
+    toks += ["1"] * (-len(toks) % k)
+    rows = [" ".join(toks[i:i + k]) for i in range(0, len(toks), k)]
+    path = tmp_path / "tokens.dump"
+    path.write_text("ITEM: TIMESTEP\n0\nITEM: NUMBER OF ENTRIES\n%d\nITEM: BOX BOUNDS pp pp pp\n0 1\n0 1\n0 1\n"
+                    "ITEM: ENTRIES %s\n%s\n" % (len(rows), " ".join(f"c{j}" for j in range(k)), "\n".join(rows)))
+    monkeypatch.setattr(lammps, "NUMBA_MIN_VALUES", 0)
+    monkeypatch.setattr(lammps, "_reread", None)  # the rows must not take the fallback
+    block = next(lammps.iter_dump(path))
+    got = block.data.to_numpy().ravel()
+    ref = np.array([float(t) for t in toks])
+    assert got.view(np.int64).tolist() == ref.view(np.int64).tolist()  # bit for bit, signed zeros too
+
+
+def dump_text(frames, trailing=False, sep=" ", eol="\n", digits=6):
+    """A multi-frame dump local of frames of the given sizes, and its frames' values."""
+    rng = np.random.default_rng(len(frames))
+    out, values = [], []
+    for step, n in enumerate(frames):
+        v = np.column_stack([np.arange(1, n + 1), rng.normal(0, 10, (n, 3)) * 10.0 ** rng.integers(-8, 8, (n, 3))])
+        rows = [sep.join(["%d" % r[0]] + [f"%.{digits}g" % x for x in r[1:]]) + (" " if trailing else "")
+                for r in v]
+        out.append(eol.join(["ITEM: TIMESTEP", str(step), "ITEM: NUMBER OF ENTRIES", str(n),
+                             "ITEM: BOX BOUNDS pp pp pp", "0 1", "0 1", "0 1", "ITEM: ENTRIES i a b c"] + rows) + eol)
+        values.append(np.array([[float(x) for x in r.split()] for r in rows]).reshape(n, 4))
+    return "".join(out), values
+
+
+@pytest.mark.parametrize("chunk, threads", [(1 << 23, 1), (300, 1), (97, 3), (4096, 2)])
+@pytest.mark.parametrize("gz", [False, True])
+@pytest.mark.parametrize("style", ["plain", "trailing", "tabs-crlf", "17digits"])
+def test_compiled_parser_across_buffers_threads_and_frame_sizes(tmp_path, monkeypatch, chunk, threads, gz, style):
+    text, values = dump_text([500, 3, 0, 1, 2000, 40], trailing=style == "trailing",
+                             sep="\t " if style == "tabs-crlf" else " ", eol="\r\n" if style == "tabs-crlf" else "\n",
+                             digits=17 if style == "17digits" else 6)
+    path = tmp_path / ("f.dump.gz" if gz else "f.dump")
+    path.write_bytes(gzip.compress(text.encode()) if gz else text.encode())
+    monkeypatch.setattr(lammps, "NUMBA_MIN_VALUES", 0)
+    monkeypatch.setattr(lammps, "_CHUNK", chunk)
+    monkeypatch.setattr(lammps, "_MIN_PIECE", 64)
+    monkeypatch.setattr(lammps, "PARSE_THREADS", threads)
+    monkeypatch.setattr(lammps, "_reread", None)  # no fallback
+    blocks = list(lammps.iter_dump(path))
+    assert [b.step for b in blocks] == list(range(6))
+    lines = text.split("\n")
+    for b, v in zip(blocks, values):
+        assert b.columns == ["i", "a", "b", "c"]
+        np.testing.assert_array_equal(b.data.to_numpy(), v)
+        assert lines[b.first_line - 2].startswith("ITEM: ENTRIES")
+
+
+def test_compiled_parser_unterminated_last_line_and_truncation(tmp_path, monkeypatch):
+    monkeypatch.setattr(lammps, "NUMBA_MIN_VALUES", 0)
+    monkeypatch.setattr(lammps, "_CHUNK", 64)
+    text, values = dump_text([30, 20])
+    path = tmp_path / "f.dump"
+    path.write_text(text.rstrip("\n"))
+    np.testing.assert_array_equal(list(lammps.iter_dump(path))[1].data.to_numpy(), values[1])
+    lines = text.splitlines()
+    path.write_text("\n".join(lines[:-3]) + "\n")
+    with pytest.raises(FormatError, match=rf"line {len(lines) - 2}: frame at timestep 1 is truncated: 17 of 20 rows"):
+        list(lammps.iter_dump(path))
+
+
+@pytest.mark.parametrize("gz", [False, True])
+def test_compiled_parser_falls_back_on_rows_it_does_not_take(tmp_path, monkeypatch, gz):
+    """'inf' and a comma are outside the compiled parser's grammar: the frame is read again and
+    parsed by pandas (inf is accepted as before, the comma names its line), later frames too."""
+    monkeypatch.setattr(lammps, "NUMBA_MIN_VALUES", 0)
+    monkeypatch.setattr(lammps, "_CHUNK", 128)
+    text, values = dump_text([30, 20, 25])
+    lines = text.split("\n")
+    lines[9 + 30 + 9 + 4] = "5 inf 1.5 -2"
+    values[1][4] = [5, np.inf, 1.5, -2]
+    raw = "\n".join(lines).encode()
+    path = tmp_path / ("f.dump.gz" if gz else "f.dump")
+    path.write_bytes(gzip.compress(raw) if gz else raw)
+    blocks = list(lammps.iter_dump(path))
+    for b, v in zip(blocks, values):
+        np.testing.assert_array_equal(b.data.to_numpy(), v)
+    lines[9 + 30 + 9 + 4] = "5 1,5 1.5 -2"
+    path.write_text("\n".join(lines))
+    with pytest.raises(FormatError, match=r"line 53, column 'a': non-numeric value '1,5'"):
+        list(lammps.iter_dump(path))
+
+
+def test_iterating_holds_two_frames_not_their_text(tmp_path, monkeypatch):
+    """The frame's text is read into one reused buffer: while a frame is parsed, traced memory
+    holds the caller's previous frame, the new frame's array and the buffer, no text copies."""
+    import tracemalloc
+
+    monkeypatch.setattr(lammps, "NUMBA_MIN_VALUES", 0)
+    monkeypatch.setattr(lammps, "_CHUNK", 1 << 16)
+    monkeypatch.setattr(lammps, "PARSE_THREADS", 1)
+    text, values = dump_text([20000] * 4)
+    path = tmp_path / "f.dump"
+    path.write_text(text)
+    parsed = values[0].nbytes
+    assert len(text) / 4 > parsed  # the text of a frame is larger than its array
+    next(lammps.iter_dump(path))  # compile outside the traced run
+    tracemalloc.start()
+    try:
+        for blk in lammps.iter_dump(path):
+            blk.data
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 2 * parsed + 3 * (1 << 16) + 200_000
