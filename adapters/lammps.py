@@ -52,7 +52,7 @@ from typing import Iterator, Mapping
 
 import numpy as np
 
-from granfabric.contacts import Cell, ContactSet, Frame, Particles
+from granfabric.contacts import Cell, ContactSet, Frame, Particles, _rowdot
 from granfabric.errors import ContactDataError, FormatError
 
 __all__ = [
@@ -398,17 +398,18 @@ def _to_double(w, q):
 
 
 @_jit(nogil=True, cache=True)
-def _parse_lines(buf, start, stop, final, out, row0, nrows, slow, nslow):
-    """Parse at most ``nrows`` lines of ``buf[start:stop]`` into ``out[:, row0:]``.
+def _parse_lines(buf, start, stop, final, colmap, out, row0, nrows, slow, nslow):
+    """Parse at most ``nrows`` lines of ``buf[start:stop]`` into ``out[:, row0:]``: the value
+    of column ``c`` goes to row ``colmap[c]`` of ``out`` (nowhere when it is negative).
 
     Fields are numbers ``[+-]digits[.digits][(e|E)[+-]digits]`` separated by runs of
     spaces or tabs (leading and trailing ones, and a CR before the LF, ignored); a line
     ends at b"\\n", or at ``stop`` when ``final``.  An unfinished line is left unread.
     Tokens whose value is left to float() are listed in ``slow`` (row, column, start,
     end) from index ``nslow``.  Returns (next offset, lines read, nslow, first bad line
-    or -1): a bad line (not exactly ``out.shape[0]`` numbers) is still consumed.
+    or -1): a bad line (not exactly ``len(colmap)`` numbers) is still consumed.
     """
-    ncols = out.shape[0]
+    ncols = colmap.shape[0]
     cap = slow.shape[0]
     i = start
     r = 0
@@ -507,7 +508,7 @@ def _parse_lines(buf, start, stop, final, out, row0, nrows, slow, nslow):
             if np.isnan(v):
                 if nslow < cap:
                     slow[nslow, 0] = row0 + r
-                    slow[nslow, 1] = c
+                    slow[nslow, 1] = colmap[c]
                     slow[nslow, 2] = t0
                     slow[nslow, 3] = i
                     nslow += 1
@@ -515,7 +516,9 @@ def _parse_lines(buf, start, stop, final, out, row0, nrows, slow, nslow):
                     ok = False
             elif neg:
                 v = -v
-            out[c, row0 + r] = v
+            k = colmap[c]
+            if k >= 0:
+                out[k, row0 + r] = v
             c += 1
         if not eol:
             i, nslow = line, ns_line
@@ -526,12 +529,20 @@ def _parse_lines(buf, start, stop, final, out, row0, nrows, slow, nslow):
     return i, r, nslow, bad
 
 
+def _compile() -> None:
+    """Compile the line parser now (or load it from numba's cache); nothing without numba."""
+    if _nb is not None:
+        buf = np.frombuffer(b"1 2\n", np.uint8)
+        _parse_lines(buf, 0, 4, False, np.arange(2), np.empty((2, 1)), 0, 1, np.empty((1, 4), np.int64), 0)
+
+
 def _use_numba(n: int, ncols: int) -> bool:
     return _nb is not None and n * ncols >= NUMBA_MIN_VALUES
 
 
-def _stream_parse(rd: _Lines, n: int, ncols: int, nthreads: int, pool, scratch: dict):
-    """Parse the next ``n`` rows straight out of ``rd``'s read buffer into an (ncols, n) array.
+def _stream_parse(rd: _Lines, n: int, colmap: np.ndarray, nthreads: int, pool, scratch: dict):
+    """Parse the next ``n`` rows straight out of ``rd``'s read buffer into a (kept columns, n)
+    array (column ``c`` of the text is row ``colmap[c]``, or dropped when it is negative).
 
     The buffer is refilled as rows are consumed, so the frame's text is
     never held whole.  With ``nthreads`` > 1 each buffer is cut at line
@@ -539,17 +550,19 @@ def _stream_parse(rd: _Lines, n: int, ncols: int, nthreads: int, pool, scratch: 
     GIL): the first into the array, the others into scratch arrays copied
     in once the row counts before them are known (a piece that cannot be
     placed is parsed again in the next round).  Returns (array, rows read,
-    whether every row gave exactly ``ncols`` numbers).
+    whether every row gave exactly ``len(colmap)`` numbers).
     """
     parse = _parse_lines  # compiled (or loaded from numba's cache) on first use
-    out = np.empty((ncols, n))
+    ncols, nkeep = len(colmap), int((colmap >= 0).sum())
+    out = np.empty((nkeep, n))
     slow = scratch.setdefault("slow", np.empty((_SLOW, 4), np.int64))
     row, clean = 0, True
 
     def fix(buf, sl, ns, row_shift):
         # tokens the compiled parser leaves to float(): rare (subnormals, > 19 digits, overflow)
         for r, c, a, b in sl[:ns].tolist():
-            out[c, r + row_shift] = float(buf[a:b])
+            if c >= 0:
+                out[c, r + row_shift] = float(buf[a:b])
 
     while row < n:
         if rd.eof:
@@ -574,12 +587,12 @@ def _stream_parse(rd: _Lines, n: int, ncols: int, nthreads: int, pool, scratch: 
         for j in range(1, len(cuts) - 1):
             a, b = cuts[j], cuts[j + 1]
             cap = (b - a) // (2 * ncols) + 1  # a row of ncols numbers takes 2 * ncols bytes at least
-            tmp = scratch.get(("tmp", j, ncols))
+            tmp = scratch.get(("tmp", j, nkeep))
             if tmp is None or tmp.shape[1] < cap:
-                tmp = scratch[("tmp", j, ncols)] = np.empty((ncols, cap * 5 // 4 + 1))
+                tmp = scratch[("tmp", j, nkeep)] = np.empty((nkeep, cap * 5 // 4 + 1))
             sl = scratch.setdefault(("slow", j), np.empty((_SLOW, 4), np.int64))
-            futures.append((a, b, tmp, sl, pool.submit(parse, rd.arr, a, b, False, tmp, 0, min(left, tmp.shape[1]), sl, 0)))
-        pos, got, ns, bad = parse(rd.arr, start, cuts[1], final, out, row, left, slow, 0)
+            futures.append((a, b, tmp, sl, pool.submit(parse, rd.arr, a, b, False, colmap, tmp, 0, min(left, tmp.shape[1]), sl, 0)))
+        pos, got, ns, bad = parse(rd.arr, start, cuts[1], final, colmap, out, row, left, slow, 0)
         fix(rd.buf, slow, ns, 0)
         clean &= bad < 0
         row += got
@@ -857,6 +870,12 @@ def iter_dump(path) -> Iterator[DumpBlock]:
     the line on a malformed header, a truncated frame, a row with the wrong
     number of values, a non-numeric or non-finite value, or corrupt gzip data.
     """
+    return _iter_dump(path)
+
+
+def _iter_dump(path, keep=None) -> Iterator[DumpBlock]:
+    """:func:`iter_dump`; with ``keep`` (column names), the blocks' data may hold only those
+    of the file's columns (every column is still checked)."""
     path = os.fspath(path)
     fh, raw = _open_binary(path)
     rd = _Lines(path, fh)
@@ -911,12 +930,15 @@ def iter_dump(path) -> Iterator[DumpBlock]:
                     from concurrent.futures import ThreadPoolExecutor
 
                     pool = ThreadPoolExecutor(nthreads - 1)
-                arr, got, clean = _stream_parse(rd, n, len(columns), nthreads, pool, scratch)
+                kept = [c for c in columns if keep is None or c in keep]
+                colmap = np.full(len(columns), -1, np.int64)
+                colmap[[columns.index(c) for c in kept]] = np.arange(len(kept))
+                arr, got, clean = _stream_parse(rd, n, colmap, nthreads, pool, scratch)
                 if got < n:
                     raise FormatError(f"frame at timestep {step} is truncated: {got} of {n} rows", path=path,
                                       line=rd.lineno + 1)
                 if clean:
-                    data = _frame_table(arr, columns)
+                    data = _frame_table(arr, kept)
                 # no reference to the array stays here (the caller may release the block's data)
                 del arr
                 if not clean:
@@ -1028,6 +1050,39 @@ def _mapped(block: DumpBlock, mapping: Mapping, key: str):
     return np.column_stack([block.column(c) for c in names])
 
 
+def _force(block: DumpBlock, mapping: Mapping) -> np.ndarray:
+    """The force columns of the mapping (``force``, or ``force_normal`` + ``force_tangential``),
+    three columns filled one by one (no temporary (n, 3) arrays)."""
+    keys = ["force"] if "force" in mapping else [k for k in ("force_normal", "force_tangential") if k in mapping]
+    if any(isinstance(mapping[k], str) or len(mapping[k]) != 3 for k in keys):
+        f = _mapped(block, mapping, keys[0])
+        for k in keys[1:]:
+            f += _mapped(block, mapping, k)
+        return f
+    cols = [[block.column(c) for c in mapping[k]] for k in keys]  # views of the block's data
+    f = np.empty((len(cols[0][0]), 3))
+    for j in range(3):
+        f[:, j] = cols[0][j]
+        for more in cols[1:]:
+            f[:, j] += more[j]
+    return f
+
+
+def _mapped_columns(mapping: Mapping) -> set:
+    """The column names a contact mapping refers to (None, all columns, for a malformed one:
+    its error is raised where it was)."""
+    out = set()
+    for key, v in mapping.items():
+        if key != "force_on":
+            if isinstance(v, str):
+                out.add(v)
+            elif isinstance(v, (tuple, list)) and all(isinstance(c, str) for c in v):
+                out.update(v)
+            else:
+                return None
+    return out
+
+
 def _check_mapping(mapping: Mapping, path: str) -> None:
     bad = set(mapping) - _MAPPING_KEYS
     if bad:
@@ -1092,6 +1147,11 @@ def _contacts(block: DumpBlock, particles: Particles, cell: Cell, dim: int, mapp
     _check_mapping(mapping, block.path)
     id1, id2 = _ids(block, mapping["id1"]), _ids(block, mapping["id2"])
     n = len(id1)
+    # every column is copied out before the checks, so that the block's data can go first
+    f = _force(block, mapping)
+    cp = _mapped(block, mapping, "contact_point")[:, :dim] if "contact_point" in mapping else None
+    if release:
+        object.__setattr__(block, "data", None)
     if n:
         a, b = np.minimum(id1, id2), np.maximum(id1, id2)
         key = a * (int(b.max()) + 1) + b
@@ -1115,21 +1175,12 @@ def _contacts(block: DumpBlock, particles: Particles, cell: Cell, dim: int, mapp
         idx.append(ix)
     i1, i2 = idx
     del idx, lookup
-    if "force" in mapping:
-        f = _mapped(block, mapping, "force")
-    else:
-        f = _mapped(block, mapping, "force_normal")
-        if "force_tangential" in mapping:
-            f += _mapped(block, mapping, "force_tangential")
     if mapping.get("force_on", "id1") == "id1":
         np.negative(f, out=f)  # force on 1 by 2 -> force exerted by 1 on 2
     if dim == 2:
         if n and np.abs(f[:, 2]).max() > 0:
             raise FormatError("read as 2D but contact forces have a z component; pass dim=3", path=block.path)
         f = np.ascontiguousarray(f[:, :2])
-    cp = _mapped(block, mapping, "contact_point")[:, :dim] if "contact_point" in mapping else None
-    if release:
-        object.__setattr__(block, "data", None)
     x = particles.position
     dx = x[i2]
     dx -= x[i1]
@@ -1139,24 +1190,46 @@ def _contacts(block: DumpBlock, particles: Particles, cell: Cell, dim: int, mapp
     return _sphere_contacts(block, id1, id2, branch, f, cp, cell.volume, dim)
 
 
+def _row_norms(a: np.ndarray, rows: int = 1 << 16) -> np.ndarray:
+    """``np.linalg.norm(a, axis=1)`` (the same numbers), by chunks of rows: no (n, d) temporary."""
+    out = np.empty(len(a))
+    for s in range(0, len(a), rows):
+        out[s:s + rows] = np.linalg.norm(a[s:s + rows], axis=1)
+    return out
+
+
 def _sphere_contacts(block: DumpBlock, id1, id2, branch, f, cp, volume, dim) -> ContactSet:
     """Contacts of disks/spheres (normal = l/|l|); errors name the dump line of the contact."""
     n = len(id1)
-    lb = np.linalg.norm(branch, axis=1) if n else np.zeros(0)
+    lb = _row_norms(branch)
     if n and (lb == 0).any():
         i = int(np.flatnonzero(lb == 0)[0])
         raise FormatError("contact between coincident atoms", path=block.path, line=block.first_line + i)
+    normal, normalize = (branch / lb[:, None], True) if n else (branch, True)
+    del lb
+    if n:
+        # what ContactSet(normalize=True) would do to l/|l|, done in place (one (n, d) array less)
+        ln = np.sqrt(_rowdot(normal, normal))
+        if np.isfinite(ln).all() and (ln > 0).all():
+            np.divide(normal, ln[:, None], out=normal)
+            normalize = False
+        del ln
     try:
-        return ContactSet(id1, id2, branch, branch / lb[:, None] if n else branch, f, contact_point=cp,
-                          volume=volume, dim=dim, normalize=True, copy=False)
+        return ContactSet(id1, id2, branch, normal, f, contact_point=cp,
+                          volume=volume, dim=dim, normalize=normalize, copy=False)
     except ContactDataError as exc:
         line = None if exc.index is None else block.first_line + exc.index
         raise FormatError(str(exc), path=block.path, line=line) from None
 
 
-def _frame(atoms: DumpBlock, contacts: DumpBlock | None, dim, mapping, release: bool = False) -> Frame:
+def _frame(atoms: DumpBlock, contacts, dim, mapping, release: bool = False) -> Frame:
     """The frame of an atom block and its contact block; with ``release`` (blocks private to
-    the caller), each block's data is dropped as soon as it has been converted."""
+    the caller), each block's data is dropped as soon as it has been converted.
+
+    ``contacts`` may be a function returning the contact block: it is then
+    read once the particles are built (and, with ``release``, the atom
+    block's data dropped), so that both blocks are never held at once.
+    """
     if atoms.kind != "ATOMS":
         raise FormatError("this is a dump local (ENTRIES); pass the atom dump first and this one as contacts=",
                           path=atoms.path)
@@ -1169,6 +1242,8 @@ def _frame(atoms: DumpBlock, contacts: DumpBlock | None, dim, mapping, release: 
     meta = {"source": "LAMMPS dump", "path": atoms.path, "dim_rule": "given" if dim else ("z constant" if d == 2 else "3D")}
     if atoms.units:
         meta["units"] = atoms.units
+    if callable(contacts):
+        contacts = contacts()
     if contacts is None:
         cs = ContactSet.empty(d, volume=cell.volume)
         meta["contacts"] = "none (no contact dump given)"
@@ -1217,20 +1292,25 @@ def iter_frames(path, contacts=None, *, dim: int | None = None, mapping: Mapping
     """
     if mapping_kw:
         mapping = {**(mapping or GRANULAR_PAIR_LOCAL), **mapping_kw}
-    with closing(iter_dump(path)) as atoms_it, closing(iter_dump(contacts) if contacts is not None else _no_frames()) as contacts_it:
+    used = _mapped_columns(mapping or GRANULAR_PAIR_LOCAL)  # the contact columns are parsed, only these kept
+    with closing(iter_dump(path)) as atoms_it, \
+            closing(_iter_dump(contacts, used) if contacts is not None else _no_frames()) as contacts_it:
         # no reference to a frame's blocks or to the frame yielded before is kept while the
         # next one is read: memory holds the caller's frame and the one being built
         while True:
             atoms = next(atoms_it, None)
             if atoms is None:
                 break
-            cblock = None
-            if contacts is not None:
-                cblock = next(contacts_it, None)
-                if cblock is None:
-                    raise FormatError(f"the contact dump has no frame for timestep {atoms.step}",
+
+            def cblock(step=atoms.step):
+                blk = next(contacts_it, None)
+                if blk is None:
+                    raise FormatError(f"the contact dump has no frame for timestep {step}",
                                       path=os.fspath(contacts))
-            fr = _frame(atoms, cblock, dim, mapping, release=True)
+                return blk
+
+            # the contact block is read after the particles are built from the atom block
+            fr = _frame(atoms, cblock if contacts is not None else None, dim, mapping, release=True)
             del atoms, cblock
             yield fr
             del fr

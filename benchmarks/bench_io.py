@@ -23,8 +23,9 @@ and prints MB/s (file bytes / wall time, best of ``--repeat``) and the
 ratios of granfabric's raw parse to each.  Then, in a fresh subprocess, it
 iterates a file of about ``--mem-gb`` GB (the same frame repeated) with
 ``iter_dump`` and with ``iter_frames`` and reports the peak resident memory
-(``resource.getrusage``) above the baseline after the imports, as a multiple
-of one frame's text and of one frame's parsed data.
+(VmHWM) above the baseline after the imports and the compiled parser's
+one-time load (numba's JIT, reported apart), as a multiple of one frame's
+text and of one frame's parsed data.
 
 Goals (issue 4): at least as fast as OVITO, 4x ASE, close to pandas' C
 parser; peak memory on a multi-GB file bounded by about two frames.
@@ -201,8 +202,11 @@ def _rss(key):
 def mem_child(mode, atoms, contacts):
     import pandas  # noqa: F401  (baseline includes the imports)
 
+    from granfabric.adapters import lammps
     from granfabric.adapters.lammps import iter_dump, iter_frames
 
+    base0 = _rss("VmRSS")
+    lammps._compile()  # the compiled parser's one-time load (numba, LLVM), reported apart
     base = _rss("VmRSS")
     parsed = 0
     frames = 0
@@ -218,15 +222,15 @@ def mem_child(mode, atoms, contacts):
             frames += 1
     dt = time.perf_counter() - t0
     peak = _rss("VmHWM")
-    print(f"{peak - base} {parsed} {frames} {dt}")
+    print(f"{peak - base} {parsed} {frames} {dt} {base - base0}")
 
 
 def run_mem(mode, atoms, contacts=None):
     env = dict(os.environ)
     out = subprocess.run([sys.executable, __file__, "--mem-child", mode, atoms, contacts or "-"],
                          capture_output=True, text=True, env=env, check=True).stdout.split()
-    peak, parsed, frames, dt = int(out[0]), int(out[1]), int(out[2]), float(out[3])
-    return peak, parsed, frames, dt
+    peak, parsed, frames, dt, jit = int(out[0]), int(out[1]), int(out[2]), float(out[3]), int(out[4])
+    return peak, parsed, frames, dt, jit
 
 
 # ---------------------------------------------------------------------- main
@@ -324,22 +328,23 @@ def main(argv=None):
             asize = write_dump(apath, ablock, na, L, "ATOMS", ATOM_COLS, nf)
             csize = write_dump(cpath, cblock, nc, L, "ENTRIES", CONTACT_COLS, nf, trailing=True)
             print(f"memory: {nf} frames, atom file {asize / 1e9:.2f} GB, contact file {csize / 1e9:.2f} GB "
-                  "(peak RSS, VmHWM, above the post-import baseline)")
+                  "(peak RSS, VmHWM, above the baseline after the imports and the parser's one-time load)")
             for mode, what, frame_text in (("dump", "iter_dump(atoms)", len(ablock)),
                                            ("dump-c", "iter_dump(contacts)", len(cblock)),
                                            ("frames", "iter_frames(atoms, contacts)", len(ablock) + len(cblock))):
                 if mode == "dump-c":
-                    peak, parsed, frames, dt = run_mem("dump", cpath)
+                    peak, parsed, frames, dt, jit = run_mem("dump", cpath)
                     total = csize
                 elif mode == "dump":
-                    peak, parsed, frames, dt = run_mem("dump", apath)
+                    peak, parsed, frames, dt, jit = run_mem("dump", apath)
                     total = asize
                 else:
-                    peak, parsed, frames, dt = run_mem("frames", apath, cpath)
+                    peak, parsed, frames, dt, jit = run_mem("frames", apath, cpath)
                     total = asize + csize
                 print(f"  {what:<30} {frames} frames, {total / 1e9:.2f} GB in {dt:.1f} s ({total / 1e6 / dt:.0f} MB/s): "
                       f"peak {peak / 1e6:.0f} MB = {peak / frame_text:.2f} x one frame's text "
-                      f"({frame_text / 1e6:.0f} MB), {peak / max(parsed, 1):.2f} x its parsed arrays ({parsed / 1e6:.0f} MB)",
+                      f"({frame_text / 1e6:.0f} MB), {peak / max(parsed, 1):.2f} x its parsed arrays ({parsed / 1e6:.0f} MB); "
+                      f"+ {jit / 1e6:.0f} MB once for the compiled parser = {(peak + jit) / frame_text:.2f} x text",
                       flush=True)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)

@@ -160,7 +160,7 @@ def test_unknown_atom_and_duplicate_contact(tmp_path, parser):
         read(a, contacts=c)
 
 
-def test_mismatched_timesteps_and_kinds(tmp_path):
+def test_mismatched_timesteps_and_kinds(tmp_path, parser):
     a, c = unpacked(tmp_path)
     edit_line(c, 2, "162001\n")
     with pytest.raises(FormatError, match="timestep 162001 of the contact dump does not match timestep 162000"):
@@ -169,7 +169,7 @@ def test_mismatched_timesteps_and_kinds(tmp_path):
         read(c)
 
 
-def test_mapping_errors(tmp_path):
+def test_mapping_errors(tmp_path, parser):
     a, c = files("shear3d_triclinic", "full")
     with pytest.raises(FormatError, match="unknown mapping key"):
         read(a, contacts=c, bogus="x")
@@ -375,3 +375,36 @@ def test_iterating_holds_two_frames_not_their_text(tmp_path, monkeypatch):
     finally:
         tracemalloc.stop()
     assert peak < 2 * parsed + 3 * (1 << 16) + 200_000
+
+
+@pytest.mark.parametrize("case", CASES)
+@pytest.mark.parametrize("tag", ["full", "frames"])
+def test_frames_are_the_same_through_both_parsers(case, tag, monkeypatch):
+    """iter_frames keeps only the mapped contact columns on the compiled path: same frames."""
+    a, c = files(case, tag)
+    monkeypatch.setattr(lammps, "NUMBA_MIN_VALUES", 1 << 62)
+    ref = list(lammps.iter_frames(a, c))
+    monkeypatch.setattr(lammps, "NUMBA_MIN_VALUES", 0)
+    monkeypatch.setattr(lammps, "_CHUNK", 4096)
+    monkeypatch.setattr(lammps, "_MIN_PIECE", 512)
+    monkeypatch.setattr(lammps, "PARSE_THREADS", 2)
+    got = list(lammps.iter_frames(a, c))
+    assert len(got) == len(ref)
+    for x, y in zip(ref, got):
+        assert x.step == y.step and x.dim == y.dim
+        for k in ("id1", "id2", "branch", "normal", "force"):
+            assert getattr(x.contacts, k).tobytes() == getattr(y.contacts, k).tobytes(), k
+        for k in ("ids", "position", "radius", "velocity", "angular_velocity"):
+            u, v = getattr(x.particles, k), getattr(y.particles, k)
+            assert (u is None and v is None) or u.tobytes() == v.tobytes(), k
+
+
+@pytest.mark.parametrize("parser_kind", ["pandas", "compiled"])
+def test_force_mapping_one_triple(parser_kind, monkeypatch):
+    a, c = files("shear3d_triclinic", "full")
+    monkeypatch.setattr(lammps, "NUMBA_MIN_VALUES", 0 if parser_kind == "compiled" else 1 << 62)
+    block = next(lammps.iter_dump(c))
+    fn = np.column_stack([block.column(f"c_pl[{k}]") for k in (2, 3, 4)])
+    mapping = {"id1": "c_pp[1]", "id2": "c_pp[2]", "force": ("c_pl[2]", "c_pl[3]", "c_pl[4]")}
+    fr = read(a, contacts=c, mapping=mapping)
+    np.testing.assert_array_equal(fr.contacts.force, -fn)
