@@ -65,3 +65,19 @@ def test_dense_route_is_denser_and_better_connected(routes):
     assert cd.z_nonrattler > cl.z_nonrattler + 0.3
     assert 3.0 < cd.z_nonrattler < 4.2
     assert 2.3 < cl.z_nonrattler < 3.4
+
+
+def test_kinetic_damping_approach_is_shorter_and_gentle():
+    """The approach (kinetic damping, adaptive step) reaches the same static
+    criterion in fewer steps than quenching every window from the start,
+    and never lets a particle jump through a contact (overlaps stay at the
+    solver's round-off level instead of the alert distance)."""
+    runs = {ap: compact(60, 2, route="dense", mu_s=0.5, rng=np.random.default_rng(4), dt=0.05,
+                        on_nonconvergence="ignore", approach=ap) for ap in (True, False)}
+    fast, slow = runs[True], runs[False]
+    assert fast.static and slow.static
+    assert 0 < fast.approach_steps < fast.steps < slow.steps
+    assert slow.approach_steps == 0
+    r_min = float(fast.sim.r.min())
+    assert max(i.max_overlap for i in fast.sim.history) < 0.05 * r_min
+    assert fast.sim.dt == 0.05 and fast.sim.tol == 1.666e-4  # solver settings restored

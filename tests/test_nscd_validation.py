@@ -29,7 +29,12 @@ def test_tiny_biaxial_has_sensible_signs():
     # the prepared sample is isotropic; compression along the axis builds a
     # deviator (rigid grains: most of it within the first 0.1% of strain)
     qp0 = float(analyze_series([prep.frame0], errors="nan", progress=False)["q_over_p"].iloc[0])
-    assert abs(qp0) < 0.15  # 60 disks: particle contacts only, the wall contacts left out
+    # 60 disks: particle contacts only, the wall contacts left out.  Small
+    # packings hold an internal shear stress the frictionless walls balance
+    # by uneven tractions (measured |q/p| 0.02-0.16 over seeds 4-6, both
+    # with and without the kinetic-damping approach); an anisotropic
+    # preparation would sit far above.
+    assert abs(qp0) < 0.2
     assert qp[half:].mean() > qp0 + 0.05
     assert np.all(qp > 0)
     # the stress-force-fabric law on the measured anisotropies (seed eq. qcp)

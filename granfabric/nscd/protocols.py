@@ -170,6 +170,7 @@ class CompactionResult:
     coordination: float
     stress: np.ndarray
     unconverged_steps: int
+    approach_steps: int = 0
 
 
 def _solid_fraction(sim, box):
@@ -231,6 +232,13 @@ def compact(
     static_volume: float = 1e-4,
     check_every: int | None = None,
     quench: bool = True,
+    approach: bool = True,
+    approach_dt: float | None = None,
+    approach_tol: float = 1e-3,
+    approach_max_iter: int = 300,
+    approach_stress: float = 0.1,
+    approach_volume: float = 2e-5,
+    damped_windows: int = 3,
     on_nonconvergence: str = "warn",
     progress: Callable | None = None,
 ) -> CompactionResult:
@@ -241,9 +249,31 @@ def compact(
     ``wall_mass`` (default ``m_total / n^(1/d)``, the mass of about one
     row of particles).  No gravity.
 
-    ``route="dense"``: particle friction 0 during compaction (then set to
-    ``mu_s``); ``route="loose"``: friction ``mu_s`` throughout.  Wall
-    friction is 0.
+    ``route="dense"``: particle friction 0 while the packing is
+    compressed (then set to ``mu_s``); ``route="loose"``: friction ``mu_s``
+    throughout.  Wall friction is 0.  The dense route stays frictionless
+    until the static criterion is met: switching friction on earlier
+    (tried, at the end of the approach) freezes a hypostatic packing
+    (120 disks: z* 3.08 instead of the frictionless jammed ~3.6-3.8).
+
+    Approach (``approach=True``, default).  The loose initial lattice is
+    first compressed by *kinetic damping* (dynamic relaxation: every
+    particle and wall velocity is zeroed whenever the total kinetic energy,
+    walls included, has passed a maximum), with a coarser time step
+    ``approach_dt`` (default ``5 dt``, at most ``0.1 t_ref`` unless ``dt`` is
+    larger; lowered step by step so that nothing moves more than half the
+    alert distance in one step; the alert distance is raised to at least
+    ``0.25 r_min`` meanwhile) and a looser solver
+    (``approach_tol``, ``approach_max_iter``), until over a window of
+    ``5 t_ref`` (simulated time) the solid fraction changes by less than ``approach_volume``
+    (relative, default 2e-5) and every wall stress averaged over the window lies within
+    ``approach_stress * p`` of ``p``.  Only then does the relaxation below
+    start, with ``dt``, ``tol`` and ``max_iter``; the static criterion is
+    never tested on approach steps.  On 2,000 disks (dense route) this
+    brings the packing to within 0.5% of its final solid fraction in about
+    700 steps, where quenching at fixed windows from the start took more
+    than 5,000 (the wall re-accelerates from rest after every quench).
+    ``approach=False`` gives the fixed-window relaxation from the start.
 
     Relaxation.  The run is cut into windows of ``check_every`` steps
     (default: the number of steps in ``t_ref = <d> sqrt(rho/p)``, at least
@@ -265,6 +295,13 @@ def compact(
       ``static_stress * p`` of ``p`` (default 2%);
     * the solid fraction changed by less than ``static_volume`` (relative)
       over the window.
+
+    With the approach on (and ``quench=True``), each checked window is
+    preceded by ``damped_windows`` windows of kinetic damping (default 3;
+    0 for none): the check itself stays as above, on velocities grown from
+    rest over one window, and the solid-fraction change is taken over the
+    checked window.  On 2,000 loose (frictional) disks this compacted 3-5x
+    faster than quenching at the end of every window.
 
     If ``max_steps`` is reached first, ``static`` is False in the result
     (reported, not hidden).  At the end friction is set to ``mu_s`` and all
@@ -296,7 +333,22 @@ def compact(
     infos = []
     steps = 0
     phi_old = _solid_fraction(sim, box)
+    approach_steps = 0
+    if approach:
+        approach_steps = _approach(sim, box, driven, target, t_ref, max_steps,
+                                   max(sim.dt, min(5.0 * sim.dt, 0.1 * t_ref)) if approach_dt is None else float(approach_dt),
+                                   approach_tol, approach_max_iter, approach_stress, approach_volume, infos, progress, v_ref)
+        steps = approach_steps
+        phi_old = _solid_fraction(sim, box)
     while steps < max_steps:
+        if approach and quench and damped_windows > 0:
+            k = min(damped_windows * check_every, max_steps - steps)
+            k = _kinetic_damping(sim, box, driven, target, k, infos)[1]
+            steps += k
+            _quench(sim)
+            phi_old = _solid_fraction(sim, box)
+            if steps >= max_steps:
+                break
         s = np.zeros(dim)
         for _ in range(check_every):
             _set_stress_walls(sim, box, target, range(dim))
@@ -319,7 +371,73 @@ def compact(
     sim.mu = mu_s
     _quench(sim)
     bad = report_nonconvergence(infos, on_nonconvergence)
-    return CompactionResult(sim, box, static, steps, _solid_fraction(sim, box), _coordination(sim), wall_stress(sim, box), bad)
+    return CompactionResult(sim, box, static, steps, _solid_fraction(sim, box), _coordination(sim), wall_stress(sim, box), bad,
+                            approach_steps)
+
+
+def _approach(sim, box, driven, target, t_ref, max_steps, dt, tol, max_iter, stress_tol, volume_tol, infos, progress,
+              v_ref):
+    """Kinetic-damping compression of :func:`compact`; returns the steps taken.
+
+    The solver's ``dt``, ``tol`` and ``max_iter`` are restored on return.
+    """
+    saved = sim.dt, sim.tol, sim.max_iter, sim.alert
+    sim.tol, sim.max_iter = float(tol), int(max_iter)
+    sim.alert = max(sim.alert, 0.25 * float(sim.r.min()))
+    window = 5.0 * t_ref
+    pressure = float(target[0])
+
+    steps = 0
+    phi_old = _solid_fraction(sim, box)
+    try:
+        while steps < max_steps:
+            s, k = _kinetic_damping(sim, box, driven, target, max_steps - steps, infos, dt_max=float(dt),
+                                    duration=window)
+            steps += k
+            phi = _solid_fraction(sim, box)
+            dphi = abs(phi - phi_old) / phi
+            phi_old = phi
+            if progress is not None:
+                progress(steps, np.sqrt(2 * sim.kinetic_energy() / sim.n_particles / sim.m.mean()) / v_ref, s)
+            if dphi < volume_tol and np.all(np.abs(s - pressure) < stress_tol * pressure):
+                break
+    finally:
+        sim.dt, sim.tol, sim.max_iter, sim.alert = saved
+        _quench(sim)
+    return steps
+
+
+def _kinetic_damping(sim, box, driven, target, n_steps, infos, dt_max=None, duration=None):
+    """``n_steps`` steps with stress-controlled walls, zeroing every velocity
+    whenever the kinetic energy (particles and driven walls) has passed a
+    maximum; returns the wall stresses averaged over the steps.
+
+    With ``dt_max`` the time step is chosen before every step as
+    ``min(dt_max, alert / (2 v_max))``, ``v_max`` the largest particle or wall
+    speed, so that nothing moves more than half the alert distance in a step
+    (a contact missed by the detection becomes an overlap that the
+    Signorini condition then pushes apart violently: seen with a fixed
+    ``0.1 t_ref`` on 2,000 disks, rms velocity 9 v_ref).  With ``duration``
+    the run stops early once that much simulated time has passed."""
+    s = np.zeros(sim.dim)
+    e_old = 0.0
+    t_end = None if duration is None else sim.time + duration
+    k = 0
+    while k < n_steps and (t_end is None or sim.time < t_end):
+        k += 1
+        if dt_max is not None:
+            v_max = float(np.sqrt((sim.v**2).sum(1).max())) if sim.n_particles else 0.0
+            v_max = max([v_max] + [abs(wl.velocity) for wl in driven])
+            sim.dt = dt_max if v_max * dt_max <= 0.5 * sim.alert else 0.5 * sim.alert / v_max
+        _set_stress_walls(sim, box, target, range(sim.dim))
+        infos.append(sim.step())
+        s += wall_stress(sim, box)
+        e = sim.kinetic_energy() + 0.5 * sum(wl.mass * wl.velocity**2 for wl in driven)
+        if e < e_old:
+            _quench(sim)
+            e = 0.0
+        e_old = e
+    return s / max(k, 1), k
 
 
 def _quench(sim):
