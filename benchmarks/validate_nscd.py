@@ -119,6 +119,7 @@ def run_route(route, args):
         "dim": args.dim,
         "static": bool(prep.static),
         "compaction_steps": int(prep.steps),
+        "approach_steps": int(getattr(prep, "approach_steps", 0)),
         "solid_fraction_0": float(prep.solid_fraction),
         "z0_nonrattler": float(c0.z_nonrattler),
         "critical_window_found": cs is not None,
