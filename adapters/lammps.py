@@ -30,8 +30,16 @@ Why not ASE's reader: the issue suggested ASE's ``lammps-dump-text`` reader
 positions, momenta and types: it drops ``id`` (so contacts cannot be paired
 with atoms), ``radius``, ``mass`` and ``omega``, sorts the atoms by id,
 converts velocities from ``metal`` units and wraps positions; and it parses
-2.4-4.5x slower than this reader (``benchmarks/bench_io.py``).  It fits
-none of granfabric's uses, so the native parser is the only path.
+6-9x slower than this reader (``benchmarks/bench_io.py``).  It fits none of
+granfabric's uses, so the native parser is the only path.
+
+Parsing: large frames are converted by a compiled (numba) parser straight
+out of one reused read buffer, in threads, into one array per frame, so
+memory holds the caller's frame and the one being read, not their text.
+Values are correctly rounded (what Python's ``float()`` gives, tested bit
+for bit).  Small frames, rows the compiled parser does not take (``inf``,
+other separators) and installations without numba go through pandas' C
+parser, and a failed parse is named by line and column by a slow path.
 
 2D: LAMMPS writes z columns in 2D too.  With ``dim=None`` a frame whose z
 coordinates are all equal (and whose contact forces have no z component)

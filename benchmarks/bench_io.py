@@ -29,6 +29,26 @@ text and of one frame's parsed data.
 
 Goals (issue 4): at least as fast as OVITO, 4x ASE, close to pandas' C
 parser; peak memory on a multi-GB file bounded by about two frames.
+
+Speed and memory, last measured (python benchmarks/bench_io.py --threads 0 1
+[--precision 17 --mem-gb 0]; 2 CPUs shared with another job, load 2-5, so
+only ratios from one run mean much):
+
+=================  ===========  ==========  =========  =========  ==========
+6 digits           granfabric   1 thread    vs pandas  vs OVITO   vs ASE
+=================  ===========  ==========  =========  =========  ==========
+atoms              610 MB/s     403 MB/s    2.55x      2.97x      9.45x
+contacts           342 MB/s     318 MB/s    2.04x      1.53x
+17 digits, atoms   232-311      268-403     1.10-1.42  1.11-1.87  5.3-9.1x
+17 d., contacts    216-223      210-236     0.83-1.07  0.99-1.10
+=================  ===========  ==========  =========  =========  ==========
+
+iter_frames 164 MB/s (6 digits).  Peak RSS over 9 frames (3.6 GB), above
+the baseline after the imports: iter_dump atoms 1.96, contacts 2.09,
+iter_frames 2.27 frames' text, plus 55 MB once for the compiled parser
+(2.36, 2.29, 2.41 with it).  In memory the compiled parser alone runs at
+2x pandas on the 17-digit files too; first-touch page faults of each new
+frame array and the shared CPUs take the rest.
 """
 
 from __future__ import annotations
