@@ -599,7 +599,8 @@ def _stream_parse(rd: _Lines, n: int, colmap: np.ndarray, nthreads: int, pool, s
             if tmp is None or tmp.shape[1] < cap:
                 tmp = scratch[("tmp", j, nkeep)] = np.empty((nkeep, cap * 5 // 4 + 1))
             sl = scratch.setdefault(("slow", j), np.empty((_SLOW, 4), np.int64))
-            futures.append((a, b, tmp, sl, pool.submit(parse, rd.arr, a, b, False, colmap, tmp, 0, min(left, tmp.shape[1]), sl, 0)))
+            fut = pool.submit(parse, rd.arr, a, b, False, colmap, tmp, 0, min(left, tmp.shape[1]), sl, 0)
+            futures.append((a, b, tmp, sl, fut))
         pos, got, ns, bad = parse(rd.arr, start, cuts[1], final, colmap, out, row, left, slow, 0)
         fix(rd.buf, slow, ns, 0)
         clean &= bad < 0

@@ -100,7 +100,7 @@ def test_triclinic_branch_vectors_cross_the_boundary():
 @pytest.fixture(params=["pandas", "compiled"])
 def parser(request, monkeypatch):
     """Run a test through pandas' parser, or through the compiled one with a tiny read
-    buffer (rows split across reads) and three threads (pieces placed out of order)."""
+    buffer (rows split across reads) and three threads (pieces parsed at once, then placed)."""
     if request.param == "compiled":
         monkeypatch.setattr(lammps, "NUMBA_MIN_VALUES", 0)
         monkeypatch.setattr(lammps, "_CHUNK", 256)
