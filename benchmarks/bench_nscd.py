@@ -1,25 +1,99 @@
-"""Benchmark of the granfabric NSCD solver: contact updates per second.
+"""Benchmark of the granfabric NSCD solver: contact updates per second, and
+Siconos' NSGS at equal residual on the same frictional contact problems.
 
-Run:  python benchmarks/bench_nscd.py [--particles 5000] [--steps 10]
+Run:  python benchmarks/bench_nscd.py [--dims 2 3] [--particles2 6000]
+                                      [--particles3 1000] [--steps 5] [--repeat 2]
 
-A 2D polydisperse packing (disks on a jittered lattice, pitch 2 r_max,
-alert distance 0.25 <d>, so ~2 candidate contacts per disk) settles under
-gravity in a box (g = 50 <d>/time^2, 60 warm-up steps, so that the
-contacts are loaded).  For each step we count Gauss-Seidel sweeps x candidate
-contacts; "updates/s" divides their sum by the wall time of the full steps
-(detection, warm start and bookkeeping included) and by the kernel time
-alone.
+Problems.  Polydisperse disks (2D) or spheres (3D) on a jittered lattice
+(pitch 2 r_max, size ratio 1.5, alert distance 0.25 <d>) settle under
+gravity (g = 50 <d>/time^2) in a box of walls, mu = 0.5 (walls too):
+``--warmup`` steps with a loose solver tolerance (1e-2) to get the packing
+into loaded contact, then ``--steps`` steps at the solver's default
+tolerance (LMGC90 "Quad", 1.666e-4), warm-started as in any run.  For these
+steps "updates/s" is Gauss-Seidel sweeps x candidate contacts divided by the
+wall time of the whole steps (detection, warm start, bookkeeping included)
+and by the kernel time alone.
 
-If the *system* python has Siconos (Debian ``python3-siconos``), the last
-step's problem (W, q, mu; see ``granfabric.nscd.solver.delassus_problem``)
-is written to a temporary file and solved with ``fc2d_nsgs``; the time and
-the natural-map residual of both solutions are printed.  Otherwise the
-comparison is skipped with a message.
+Equal-residual comparison.  The last step's Gauss-Seidel call is captured
+(``granfabric.nscd._kernels.gauss_seidel`` wrapped, its arguments copied).
+The same problem is exported with ``granfabric.nscd.solver.delassus_problem``
+as ``u = W r + q`` in local contact coordinates (W, q, mu).  Both solvers
+start cold (r = 0): ours from P = 0 and the free velocities (the warm start
+``apply_all`` undone; checked bit for bit), Siconos from r = 0.  Each solves
+at a ladder of its own tolerances; after every solve the natural-map
+residual of the solution is measured in the same way for both
+(:func:`natural_residual`: ``|r - proj_K(r - u - mu |u_T| e_N)| / |q|``, the
+De Saxce-Feng map of Siconos' ``fc2d_compute_error``/``fc3d_compute_error``,
+always normalised by ``|q|``).  For each target residual the time of the
+first ladder rung at or below it is reported, so each solver's time is
+over-estimated by at most one rung (ours: tolerance steps of 10^(1/4);
+Siconos: its tolerance is set to the target and, while the natural residual
+is above it, tightened by the ratio of its own error to the natural
+residual, times 0.95).  Updates/s: sweeps (our kernel) or
+iterations (Siconos) x contacts / solve time, the time being the best of
+``--repeat`` identical solves.  Siconos runs in the *system*
+python (Debian ``python3-siconos``, 4.4) in a subprocess; only the solver
+call is timed (not the problem's conversion to sparse-block storage):
+``fc2d_driver`` -> ``fc2d_nsgs_sbm`` (2x2 sparse blocks) and ``fc3d_nsgs``
+(3x3 sparse blocks, default local solver ONECONTACT_NSN_GP_HYBRID), both
+with their default error evaluation (light incremental error, then the full
+natural-map error checked at the end) and no shuffling.  Where Siconos is
+absent the comparison is skipped with a message.
+
+Solution difference at each target: relative 2-norm differences of
+``u = W r + q`` and of ``r``, and of the contact moment tensor
+``Sigma = sum_c l_c (x) f_c`` (branch ``l`` from the centre of body 1 to the
+centre of body 2, or to the contact point for a wall; ``f = P / h``), which
+is ``V`` times the Love-Weber stress.  Frictional solutions of hyperstatic
+packings need not be unique in r; Sigma (a resultant) is the quantity to
+compare.
+
+Recorded run, ``python benchmarks/bench_nscd.py`` (defaults; 3.5 min), on a
+2-core machine that was loaded (another process ran long simulations the
+whole time, load average about 4): the comparison is made in one run, read
+it as ratios.  Siconos 4.4.0 (Debian).  ratio = Siconos time / our time;
+resid = natural residual / |q| of the rung used, (own) = Siconos' error::
+
+    2D, 6000 particles, 9520 contacts (5520 active); warm-started steps: 646 sweeps/step, 2.31e+07 updates/s whole step, 2.39e+07 kernel; last step's warm-started solution: residual 7.0e-05
+     target |   ours s sweeps    upd/s   resid | Siconos s  iters    upd/s   resid     (own) |  ratio |      du      dr  dSigma
+    ---------------------------------------------------------------------------------------------------------------------------
+      1e-03 |    0.083    248 2.83e+07 5.2e-04 |     0.316    218 6.58e+06 9.5e-04 (7.5e-04) |    3.8 | 4.8e-02 4.2e-02 2.9e-03
+      1e-04 |    0.185    573 2.94e+07 7.7e-05 |     0.885    623 6.70e+06 1.0e-04 (7.7e-05) |    4.8 | 1.1e-03 1.3e-03 1.7e-04
+      1e-05 |    0.249    774 2.96e+07 8.2e-06 |     1.101    758 6.56e+06 9.5e-06 (7.3e-06) |    4.4 | 6.3e-04 7.2e-04 3.0e-05
+
+    3D, 1000 particles, 4527 contacts (2080 active); warm-started steps: 7171 sweeps/step, 1.77e+07 updates/s whole step, 1.77e+07 kernel; last step's warm-started solution: residual 1.1e-04
+     target |   ours s sweeps    upd/s   resid | Siconos s  iters    upd/s   resid     (own) |  ratio |      du      dr  dSigma
+    ---------------------------------------------------------------------------------------------------------------------------
+      1e-03 |    0.233    735 1.43e+07 6.9e-04 |     0.885    556 2.84e+06 9.8e-04 (9.8e-04) |    3.8 | 1.9e-02 1.6e-01 4.2e-02
+      1e-04 |    0.743   3403 2.07e+07 8.8e-05 |     9.750   5797 2.69e+06 9.0e-05 (9.0e-05) |   13.1 | 2.1e-02 2.1e-01 1.2e-02
+      1e-05 |   17.950  56752 1.43e+07 5.0e-06 |    21.839  13474 2.79e+06 1.0e-05 (1.0e-05) |    1.2 | 2.7e-02 2.5e-01 7.7e-03
+
+Notes on that run.  2D: at equal residual both need about the same number
+of sweeps/iterations (774 vs 758 at 1e-5), so the ratio (3.8-4.8x) is the
+cost of one contact update, 2.8-3.0e7/s against 6.6e6/s; the two solutions
+converge to each other (Sigma within 3e-5 at 1e-5).  3D: one update is
+5-8x cheaper than Siconos' (3x3 blocks, Newton local solver), but on this
+settled (static, fully loaded) packing our random-order sweeps converge
+irregularly: 3,403 sweeps reach 8.8e-5 (Siconos: 5,797 iterations for
+9.0e-5, hence 13x), while reaching 1e-5 takes 56,752 sweeps against
+Siconos' 13,474 iterations (1.2x).  Continuing one cold solve in chunks of
+2,000 sweeps (outside this benchmark) the residual hovers at 1-2e-5
+between 30,000 and 50,000 sweeps, then falls to 1.3e-7 by 80,000.  The 3D solutions
+stay 2-3 % apart in u and 25 % in r, and 0.8-1.2 % in Sigma, however far
+either is converged (ours to 1.3e-7 against Siconos at 1e-6: du still
+2.7e-2): the frictional problem has distinct solutions.  With mu = 0 (a
+convex problem, unique u) the same W, q give du = 2.4e-6 and
+dSigma = 7.7e-6 between the two solvers (a check made outside this
+benchmark).  Siconos' error equals the
+natural residual / |q| in 3D here; in 2D it is 0.77 of it, because it is
+scaled by max(|q|, |r|, |u|) = 1.27 |q| (hence the tightened
+Siconos tolerances 7.5e-4 and 7.4e-6).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import subprocess
 import sys
@@ -37,44 +111,67 @@ from granfabric.nscd.solver import delassus_problem
 # first on PATH (pyenv, a virtualenv) usually cannot import it
 SYSTEM_PYTHON = "/usr/bin/python3" if os.path.exists("/usr/bin/python3") else "python3"
 
+SKIP_MESSAGE = ("Siconos comparison skipped: the system python3 cannot import siconos.numerics "
+                "(apt install python3-siconos)")
+
 SICONOS_SCRIPT = r"""
-import sys, time, numpy as np, scipy.sparse as sp
+import json, sys, time, numpy as np, scipy.sparse as sp
 import siconos.numerics as sn
 z = np.load(sys.argv[1])
+d = int(z["dim"])
 W = sp.csr_matrix((z["data"], z["indices"], z["indptr"]), shape=tuple(z["shape"]))
-q, mu = z["q"], z["mu"]
+q, mu = z["q"].copy(), z["mu"].copy()
 n = mu.size
 Wc = W.tocsc()
+Wc.sort_indices()
 Wc.indices = Wc.indices.astype(np.int64)
 Wc.indptr = Wc.indptr.astype(np.int64)
-prob = sn.FrictionContactProblem(2, n, Wc, q, mu)
-if not hasattr(sn, "fc2d_nsgs"):
-    # Siconos 4.4: fc2d_driver only accepts dense or sparse-block storage;
-    # convert the sparse matrix into 2x2 blocks (the fc2d_nsgs_sbm path)
-    info_, sbm = sn.SBM_from_csparse(2, sn.NM_csc(prob.M))
-    M2 = sn.NM_create(sn.NM_SPARSE_BLOCK, 2 * n, 2 * n)
-    M2.matrix1 = sbm
-    prob.M = M2
-opts = sn.SolverOptions(sn.SICONOS_FRICTION_2D_NSGS)
-opts.iparam[sn.SICONOS_IPARAM_MAX_ITER] = 100000
-opts.dparam[sn.SICONOS_DPARAM_TOL] = float(sys.argv[2])
-r = np.zeros(2 * n); u = np.zeros(2 * n)
-t = time.perf_counter()
-solve = getattr(sn, "fc2d_nsgs", None) or sn.fc2d_driver  # Siconos 4.4 exposes only the driver
-info = solve(prob, r, u, opts)
-dt = time.perf_counter() - t
-np.save(sys.argv[3], r)
-print(dt, info, opts.iparam[sn.SICONOS_IPARAM_ITER_DONE], opts.dparam[sn.SICONOS_DPARAM_RESIDU])
+prob = sn.FrictionContactProblem(d, n, Wc, q, mu)
+# NSGS works on sparse-block storage (d x d blocks): convert once, untimed
+info_, sbm = sn.SBM_from_csparse(d, sn.NM_csc(prob.M))
+M2 = sn.NM_create(sn.NM_SPARSE_BLOCK, d * n, d * n)
+M2.matrix1 = sbm
+prob.M = M2
+tol = float(sys.argv[2])
+if d == 2:
+    opts = sn.SolverOptions(sn.SICONOS_FRICTION_2D_NSGS)
+    solve = getattr(sn, "fc2d_nsgs", None) or sn.fc2d_driver  # 4.4 exposes the driver only
+else:
+    opts = sn.SolverOptions(sn.SICONOS_FRICTION_3D_NSGS)
+    solve = sn.fc3d_nsgs if hasattr(sn, "fc3d_nsgs") else sn.fc3d_driver
+opts.iparam[sn.SICONOS_IPARAM_MAX_ITER] = int(sys.argv[3])
+opts.dparam[sn.SICONOS_DPARAM_TOL] = tol
+dt = np.inf
+for _ in range(int(sys.argv[5])):  # best of repeats, each from r = 0
+    r = np.zeros(d * n); u = np.zeros(d * n)
+    t = time.perf_counter()
+    info = solve(prob, r, u, opts)
+    dt = min(dt, time.perf_counter() - t)
+np.save(sys.argv[4], r)
+print(json.dumps(dict(time=dt, info=info if isinstance(info, int) else None,
+                      iterations=int(opts.iparam[sn.SICONOS_IPARAM_ITER_DONE]),
+                      error=float(opts.dparam[sn.SICONOS_DPARAM_RESIDU]))))
 """
 
 
+# ----------------------------------------------------------------- measures
 def natural_residual(W, q, mu, r, d=2):
-    """``|r - proj_C(r - u)| / |q|`` with ``u = W r + q`` and, per contact,
-    the De Saxce-modified velocity ``u + mu |u_T| e_N`` (the quantity that
-    Siconos' fc2d/fc3d error measures, up to its exact normalisation)."""
+    """Natural-map residual of a frictional contact problem ``u = W r + q``.
+
+    ``|r - proj_K(r - u - mu |u_T| e_N)| / |q|`` summed (2-norm) over
+    contacts, with ``K = {|r_T| <= mu r_N}`` the Coulomb cone and the
+    De Saxce-modified velocity ``u + mu |u_T| e_N``; zero exactly at a
+    solution of Signorini-Coulomb.  The same map as Siconos'
+    ``fc2d_compute_error``/``fc3d_compute_error``, which (4.4) divide by
+    ``max(|q|, |r|, |u|)`` instead: a solution-dependent scale, at most the
+    same as this one's.
+    Blocks are ordered ``[n, t]`` (2D) or ``[n, t1, t2]`` (3D), ``d`` per
+    contact.
+    """
     u = W @ r + q
-    r = r.reshape(-1, d)
+    r = np.asarray(r, dtype=np.float64).reshape(-1, d)
     u = u.reshape(-1, d)
+    mu = np.asarray(mu, dtype=np.float64)
     ut = np.linalg.norm(u[:, 1:], axis=1)
     y = r - u
     y[:, 0] -= mu * ut
@@ -92,26 +189,67 @@ def natural_residual(W, q, mu, r, d=2):
     return float(np.linalg.norm(r - p) / max(np.linalg.norm(q), 1e-300))
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--particles", type=int, default=5000)
-    ap.add_argument("--steps", type=int, default=10)
-    ap.add_argument("--warmup", type=int, default=60)
-    ap.add_argument("--tol", type=float, default=1.666e-4)
-    args = ap.parse_args(argv)
-    rng = np.random.default_rng(0)
-    x, r, lo, hi = random_packing(args.particles, 2, rng, spacing=1.0, size_ratio=1.5)
-    sim = ContactDynamics(x, r, dt=0.02, walls=box_walls(lo, hi, mu_wall=0.5), gravity=[0.0, -50.0], mu=0.5,
-                          alert=0.25, tol=args.tol, max_iter=5000, rng=rng)
-    for _ in range(args.warmup):  # compile, then let the packing settle into contact under strong gravity
+def local_basis(nrm):
+    """Local contact frames, shape (N, d, d), rows ``[n, t]`` / ``[n, t1, t2]``:
+    the frames of :func:`granfabric.nscd.solver.delassus_problem` (checked
+    against it in :func:`run_problem`)."""
+    nrm = np.asarray(nrm, dtype=np.float64)
+    if nrm.shape[1] == 2:
+        return np.stack([nrm, np.column_stack((-nrm[:, 1], nrm[:, 0]))], axis=1)
+    a = np.where(np.abs(nrm[:, 0:1]) < 0.9, np.array([[1.0, 0, 0]]), np.array([[0, 1.0, 0]]))
+    t1 = np.cross(nrm, a)
+    t1 /= np.linalg.norm(t1, axis=1)[:, None]
+    return np.stack([nrm, t1, np.cross(nrm, t1)], axis=1)
+
+
+def moment_tensor(nrm, gap, r1, r2, c2, basis, r, dt):
+    """``sum_c l_c (x) f_c`` for local impulses ``r`` (flat, d per contact):
+    ``l = (R1 + R2 + g) n`` between centres, ``R1 n`` to a wall's contact
+    point; ``f = P / h`` with the global impulse ``P = basis^T r``."""
+    d = nrm.shape[1]
+    P = np.einsum("kij,ki->kj", basis, np.asarray(r).reshape(-1, d))
+    length = np.where(c2 >= 0, r1 + r2 + gap, r1)
+    return np.einsum("k,ki,kj->ij", length, nrm, P) / dt
+
+
+def rel(a, b):
+    """``|a - b| / |b|`` (2-norm, Frobenius)."""
+    return float(np.linalg.norm(np.asarray(a) - np.asarray(b)) / max(np.linalg.norm(b), 1e-300))
+
+
+def first_at_or_below(rows, target):
+    """The first ladder rung (in ladder order) whose residual is <= target."""
+    for row in rows:
+        if row["residual"] <= target:
+            return row
+    return None
+
+
+# ----------------------------------------------------------------- problems
+def build(dim, particles, warmup, rng):
+    x, r, lo, hi = random_packing(particles, dim, rng, spacing=1.0, size_ratio=1.5)
+    g = np.zeros(dim)
+    g[-1] = -50.0
+    sim = ContactDynamics(x, r, dt=0.02, walls=box_walls(lo, hi, mu_wall=0.5), gravity=g, mu=0.5,
+                          alert=0.25, tol=1e-2, max_iter=1000, rng=rng)
+    for _ in range(warmup):  # compile, then let the packing settle into contact under strong gravity
         sim.step()
+    sim.tol, sim.max_iter = 1.666e-4, 20000
+    return sim
+
+
+def timed_steps(sim, steps):
+    """Run warm-started steps; returns (updates, total time, kernel time, the
+    copied arguments of the last kernel call)."""
     upd = 0
     t_total = 0.0
     t_kernel = 0.0
+    captured = {}
     orig = K.gauss_seidel
 
     def timed(*a):
         nonlocal t_kernel
+        captured["args"] = tuple(x.copy() if isinstance(x, np.ndarray) else x for x in a)
         t = time.perf_counter()
         out = orig(*a)
         t_kernel += time.perf_counter() - t
@@ -119,49 +257,179 @@ def main(argv=None):
 
     K.gauss_seidel = timed
     try:
-        for _ in range(args.steps):
+        for _ in range(steps):
             t = time.perf_counter()
             info = sim.step()
             t_total += time.perf_counter() - t
             upd += info.iterations * info.n_candidates
     finally:
         K.gauss_seidel = orig
-    print(f"particles {args.particles}, candidate contacts {sim.last.n_candidates}, active {sim.last.n_active}")
-    print(f"mean iterations/step {upd / args.steps / sim.last.n_candidates:.0f}")
-    print(f"contact updates/s, whole step : {upd / t_total:.3e}")
-    print(f"contact updates/s, NLGS kernel: {upd / t_kernel:.3e}")
+    return upd, t_total, t_kernel, captured["args"]
 
-    # --- Siconos comparison on the last step's problem
+
+def cold_args(sim, args):
+    """The captured kernel arguments with the warm start undone: P = 0 and
+    the free velocities of the step (``sim._free``, saved before
+    ``apply_all``).  Checks that applying the captured warm-start impulses
+    to those free velocities gives back the captured velocities."""
+    (d, order, c1, c2, nrm, goff, r1, r2, wnn, wtt, mu, P, v, w, vw, im, ii, imw, nm, *rest) = args
+    v0, w0, vw0 = (np.array(a, copy=True) for a in sim._free[:3])
+    vv, ww, vvw = v0.copy(), w0.copy(), vw0.copy()
+    K.apply_all(d, c1, c2, nrm, r1, r2, vv, ww, vvw, im, ii, imw, nm, P)
+    if not (np.array_equal(vv, v) and np.array_equal(ww, w) and np.array_equal(vvw, vw)):
+        raise RuntimeError("captured kernel velocities are not the free velocities plus the warm start")
+    return (d, order, c1, c2, nrm, goff, r1, r2, wnn, wtt, mu, np.zeros_like(P), v0, w0, vw0, im, ii, imw, nm, *rest)
+
+
+def our_solve(args, tol, max_iter, repeat=1):
+    """Our kernel from the (cold) arguments ``args`` at tolerance ``tol``;
+    returns (P, stats, best time of ``repeat`` identical solves)."""
+    best = np.inf
+    for _ in range(repeat):
+        a = list(args)
+        for i in (11, 12, 13, 14):  # P, v, w, vw are updated in place
+            a[i] = a[i].copy()
+        a[20], a[22] = float(tol), int(max_iter)  # tol, max_iter
+        t = time.perf_counter()
+        stats = K.gauss_seidel(*a)
+        best = min(best, time.perf_counter() - t)
+    return a[11], stats, best
+
+
+def siconos_available():
     try:
-        ok = subprocess.run([SYSTEM_PYTHON, "-c", "import siconos.numerics"], capture_output=True).returncode == 0
+        return subprocess.run([SYSTEM_PYTHON, "-c", "import siconos.numerics"], capture_output=True).returncode == 0
     except OSError:
-        ok = False
-    if not ok:
-        print("Siconos comparison skipped: the system python3 cannot import siconos.numerics (apt install python3-siconos)")
-        return
-    W, q, mu, rr = delassus_problem(sim)
-    res_ours = natural_residual(W, q, mu, rr)
+        return False
+
+
+def run_problem(dim, particles, args):
+    rng = np.random.default_rng(0)
+    t0 = time.perf_counter()
+    sim = build(dim, particles, args.warmup, rng)
+    upd, t_total, t_kernel, kargs = timed_steps(sim, args.steps)
+    nc = sim.last.n_candidates
+    out = dict(dim=dim, particles=particles, contacts=nc, active=sim.last.n_active, steps=args.steps,
+               sweeps_per_step=upd / args.steps / nc, ups_step=upd / t_total, ups_kernel=upd / t_kernel,
+               last_step_sweeps=sim.last.iterations)
+    print(f"\n=== {dim}D: {particles} particles, candidate contacts {nc}, active {sim.last.n_active} "
+          f"(built in {time.perf_counter() - t0:.0f} s)")
+    print(f"warm-started steps: mean sweeps/step {out['sweeps_per_step']:.0f}; contact updates/s "
+          f"whole step {out['ups_step']:.3e}, kernel {out['ups_kernel']:.3e}")
+
+    W, q, mu, r_warm = delassus_problem(sim)
+    basis = local_basis(sim.normal)
+    if not np.allclose(np.einsum("kij,kj->ki", basis, sim.P).ravel(), r_warm, rtol=0, atol=1e-12 * np.abs(r_warm).max()):
+        raise RuntimeError("local_basis disagrees with delassus_problem")
+    out["residual_warm"] = natural_residual(W, q, mu, r_warm, dim)
+    geo = (sim.normal, sim.gap, sim._r1, sim._r2, sim.c2, basis)
+    cargs = cold_args(sim, kargs)
+
+    # --- our kernel, cold, at a ladder of tolerances
+    targets = args.targets
+    ours = []
+    for k in range(4, 41):
+        tol = 10.0 ** (-k / 4)
+        P, stats, dt = our_solve(cargs, tol, args.max_sweeps, args.repeat)
+        r = np.einsum("kij,kj->ki", basis, P).ravel()
+        row = dict(tol=tol, time=dt, sweeps=int(stats[K.STAT_ITER]), converged=bool(stats[K.STAT_CONVERGED]),
+                   residual=natural_residual(W, q, mu, r, dim), r=r)
+        ours.append(row)
+        print(f"  ours    tol {tol:8.2e}: {row['sweeps']:6d} sweeps {dt:8.3f} s  residual {row['residual']:.2e}"
+              + ("" if row["converged"] else "  (sweep cap)"), flush=True)
+        if row["residual"] <= min(targets) or not row["converged"]:
+            break
+    out["ours"] = ours
+
+    # --- Siconos, cold, tolerance = target, tightened while the residual is above it
+    if not siconos_available():
+        print(SKIP_MESSAGE)
+        out["siconos"] = None
+        return out, W, q, mu, geo, sim.dt
+    sic = {}
     with tempfile.TemporaryDirectory() as tmp:
         f = os.path.join(tmp, "prob.npz")
-        np.savez(f, data=W.data, indices=W.indices, indptr=W.indptr, shape=np.array(W.shape), q=q, mu=mu)
+        np.savez(f, data=W.data, indices=W.indices, indptr=W.indptr, shape=np.array(W.shape), q=q, mu=mu,
+                 dim=np.array(dim))
         sol = os.path.join(tmp, "r.npy")
         script = os.path.join(tmp, "solve.py")
         with open(script, "w") as fh:
             fh.write(SICONOS_SCRIPT)
-        # tighten Siconos until its residual matches ours (equal residual)
-        for tol in (1e-3, 1e-4, 1e-5, 1e-6, 1e-7):
-            out = subprocess.run([SYSTEM_PYTHON, script, f, str(tol), sol], capture_output=True, text=True)
-            if out.returncode != 0:
-                print("Siconos run failed:", out.stderr.strip().splitlines()[-1:] or out.stderr)
-                return
-            t_sic, info, its, resid = out.stdout.split()[:4]
-            res_sic = natural_residual(W, q, mu, np.load(sol))
-            if res_sic <= res_ours:
-                break
-    t_ours = t_kernel / args.steps
-    print(f"residual (ours, last step) {res_ours:.2e}; Siconos fc2d_nsgs tol {tol:g}: residual {res_sic:.2e}, "
-          f"{its} iterations, {float(t_sic):.3f} s")
-    print(f"time ours (mean kernel time per step) {t_ours:.3f} s; ratio Siconos/ours {float(t_sic) / t_ours:.2f}")
+        for target in sorted(targets, reverse=True):
+            tol = target
+            for _ in range(6):
+                key = f"{tol:.3e}"
+                if key not in sic:
+                    res = subprocess.run([SYSTEM_PYTHON, script, f, repr(float(tol)), str(args.max_sweeps), sol,
+                                          str(args.repeat)],
+                                         capture_output=True, text=True)
+                    if res.returncode != 0:
+                        print("Siconos run failed:", res.stderr.strip().splitlines()[-3:] or res.stderr)
+                        out["siconos"] = None
+                        return out, W, q, mu, geo, sim.dt
+                    row = json.loads(res.stdout.strip().splitlines()[-1])
+                    row["tol"] = tol
+                    row["r"] = np.load(sol)
+                    row["residual"] = natural_residual(W, q, mu, row["r"], dim)
+                    sic[key] = row
+                    print(f"  Siconos tol {tol:8.2e}: {row['iterations']:6d} iters  {row['time']:8.3f} s  residual "
+                          f"{row['residual']:.2e} (its own error {row['error']:.2e}, info {row['info']})", flush=True)
+                row = sic[key]
+                if row["residual"] <= target or row["iterations"] >= args.max_sweeps:
+                    break
+                # Siconos stopped on its own error (scaled by max(|q|, |r|, |u|)): tighten by the
+                # ratio of the two measures (a little more), by sqrt(10) if that is not a tightening
+                f_ = row["error"] / row["residual"] if row["error"] > 0 else 1.0
+                tol *= 0.95 * f_ if f_ < 0.95 else 10.0 ** -0.5
+    out["siconos"] = sorted(sic.values(), key=lambda z: -z["tol"])
+    return out, W, q, mu, geo, sim.dt
+
+
+def table(out, W, q, mu, geo, dt):
+    nc = out["contacts"]
+    lines = [f"{out['dim']}D, {out['particles']} particles, {nc} contacts ({out['active']} active); warm-started steps: "
+             f"{out['sweeps_per_step']:.0f} sweeps/step, {out['ups_step']:.2e} updates/s whole step, "
+             f"{out['ups_kernel']:.2e} kernel; last step's warm-started solution: residual {out['residual_warm']:.1e}"]
+    hdr = (f"{'target':>7} | {'ours s':>8} {'sweeps':>6} {'upd/s':>8} {'resid':>7} | {'Siconos s':>9} {'iters':>6} "
+           f"{'upd/s':>8} {'resid':>7} {'(own)':>9} | {'ratio':>6} | {'du':>7} {'dr':>7} {'dSigma':>7}")
+    lines += [hdr, "-" * len(hdr)]
+    for target in sorted(out["targets"], reverse=True):
+        a = first_at_or_below(out["ours"], target)
+        b = first_at_or_below(out["siconos"] or [], target)
+        sa = (f"{a['time']:8.3f} {a['sweeps']:6d} {a['sweeps'] * nc / a['time']:8.2e} {a['residual']:7.1e}" if a
+              else f"{'not reached':>32}")
+        sb = (f"{b['time']:9.3f} {b['iterations']:6d} {b['iterations'] * nc / b['time']:8.2e} {b['residual']:7.1e} "
+              f"({b['error']:7.1e})" if b else f"{'not reached' if out['siconos'] is not None else 'skipped':>43}")
+        if a and b:
+            ua, ub = W @ a["r"] + q, W @ b["r"] + q
+            sig_a, sig_b = moment_tensor(*geo, a["r"], dt), moment_tensor(*geo, b["r"], dt)
+            sc = f"{b['time'] / a['time']:6.1f} | {rel(ua, ub):7.1e} {rel(a['r'], b['r']):7.1e} {rel(sig_a, sig_b):7.1e}"
+        else:
+            sc = f"{'':>6} | {'':>7} {'':>7} {'':>7}"
+        lines.append(f"{target:7.0e} | {sa} | {sb} | {sc}")
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--dims", type=int, nargs="+", default=[2, 3], choices=[2, 3])
+    ap.add_argument("--particles2", type=int, default=6000)
+    ap.add_argument("--particles3", type=int, default=1000)
+    ap.add_argument("--steps", type=int, default=5)
+    ap.add_argument("--warmup", type=int, default=80)
+    ap.add_argument("--targets", type=float, nargs="+", default=[1e-3, 1e-4, 1e-5])
+    ap.add_argument("--max-sweeps", type=int, default=100000, help="sweep / iteration cap of one solve")
+    ap.add_argument("--repeat", type=int, default=2, help="time each solve as the best of this many")
+    args = ap.parse_args(argv)
+    tables = []
+    for dim in args.dims:
+        out, W, q, mu, geo, dt = run_problem(dim, args.particles2 if dim == 2 else args.particles3, args)
+        out["targets"] = args.targets
+        tables.append(table(out, W, q, mu, geo, dt))
+    print("\n" + "\n\n".join(tables))
+    print("\nratio = Siconos time / our time to reach the target (cold starts); resid: natural-map residual / |q| of "
+          "the solution used, (own): Siconos' error (scaled by max(|q|, |r|, |u|)); du, dr, dSigma: relative "
+          "differences of u = W r + q, r and sum l (x) f between the two solutions")
 
 
 if __name__ == "__main__":
