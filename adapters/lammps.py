@@ -60,6 +60,7 @@ from typing import Iterator, Mapping
 
 import numpy as np
 
+from granfabric._pandas import EXACT_FLOATS
 from granfabric.contacts import Cell, ContactSet, Frame, Particles, _rowdot
 from granfabric.errors import ContactDataError, FormatError
 
@@ -738,7 +739,7 @@ def _fast_parse(parts, n, columns):
     head = parts[0][:parts[0].find(b"\n")]
     trailing = head.endswith(b" ")
     names = list(columns) + [_TRAIL] if trailing else list(columns)
-    kw = {"sep": " ", "header": None, "names": names, "engine": "c"}
+    kw = {"sep": " ", "header": None, "names": names, "engine": "c", **EXACT_FLOATS}
     if trailing:
         kw.update(dtype={**{c: np.float64 for c in columns}, _TRAIL: object}, keep_default_na=False,
                   na_values={_TRAIL: [""]})
@@ -821,7 +822,7 @@ def _parse_rows(path, holder, n, columns, first_line, reread=None):
     del parts
     try:
         df = pd.read_csv(io.BytesIO(data), sep=r"\s+", header=None, names=columns,
-                         dtype=np.float64, engine="c")
+                         dtype=np.float64, engine="c", **EXACT_FLOATS)
     except (ValueError, pd.errors.ParserError):
         df = None
     if df is None or len(df) != n or df.isna().to_numpy().any():

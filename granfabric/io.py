@@ -25,6 +25,7 @@ from typing import Iterator
 
 import numpy as np
 
+from ._pandas import EXACT_FLOATS
 from .contacts import ContactSet, Frame
 from .errors import ContactDataError, FormatError
 
@@ -106,7 +107,7 @@ def read_contacts_csv(path, *, dim: int | None = None, volume: float | None = No
             raise FormatError(f"volume={volume:g} given but the file says volume: {file_vol:g}", path=path)
         volume = file_vol
     try:
-        df = pd.read_csv(path, skiprows=nhead, skipinitialspace=True)
+        df = pd.read_csv(path, skiprows=nhead, skipinitialspace=True, **EXACT_FLOATS)
     except pd.errors.EmptyDataError:
         raise FormatError("no header line with column names", path=path, line=nhead + 1, expected="id1,id2,lx,ly,...") from None
     except (pd.errors.ParserError, UnicodeDecodeError) as exc:
