@@ -81,3 +81,12 @@ def test_kinetic_damping_approach_is_shorter_and_gentle():
     r_min = float(fast.sim.r.min())
     assert max(i.max_overlap for i in fast.sim.history) < 0.05 * r_min
     assert fast.sim.dt == 0.05 and fast.sim.tol == 1.666e-4  # solver settings restored
+
+
+def test_approach_leaves_room_for_the_static_check():
+    """By default the approach takes at most half of ``max_steps``, so the
+    static criterion is always tested; a run that is cut short says so."""
+    res = compact(60, 2, route="loose", mu_s=0.5, rng=np.random.default_rng(4), dt=0.05, max_steps=60,
+                  on_nonconvergence="ignore")
+    assert res.approach_steps <= 30 and res.steps <= 60
+    assert not res.static

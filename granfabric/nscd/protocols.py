@@ -238,6 +238,7 @@ def compact(
     approach_max_iter: int = 300,
     approach_stress: float = 0.1,
     approach_volume: float = 2e-5,
+    approach_max_steps: int | None = None,
     damped_windows: int = 3,
     on_nonconvergence: str = "warn",
     progress: Callable | None = None,
@@ -267,7 +268,11 @@ def compact(
     (``approach_tol``, ``approach_max_iter``), until over a window of
     ``5 t_ref`` (simulated time) the solid fraction changes by less than ``approach_volume``
     (relative, default 2e-5) and every wall stress averaged over the window lies within
-    ``approach_stress * p`` of ``p``.  Only then does the relaxation below
+    ``approach_stress * p`` of ``p``, or for at most ``approach_max_steps``
+    steps (default half of ``max_steps``: a loose frictional packing of
+    2,000 disks still crept faster than ``approach_volume`` after 4,000
+    steps, and the static criterion is never tested during the approach).
+    Only then does the relaxation below
     start, with ``dt``, ``tol`` and ``max_iter``; the static criterion is
     never tested on approach steps.  On 2,000 disks (dense route) this
     brings the packing to within 0.5% of its final solid fraction in about
@@ -335,7 +340,8 @@ def compact(
     phi_old = _solid_fraction(sim, box)
     approach_steps = 0
     if approach:
-        approach_steps = _approach(sim, box, driven, target, t_ref, max_steps,
+        approach_steps = _approach(sim, box, driven, target, t_ref,
+                                   max_steps // 2 if approach_max_steps is None else min(int(approach_max_steps), max_steps),
                                    max(sim.dt, min(5.0 * sim.dt, 0.1 * t_ref)) if approach_dt is None else float(approach_dt),
                                    approach_tol, approach_max_iter, approach_stress, approach_volume, infos, progress, v_ref)
         steps = approach_steps
