@@ -487,7 +487,7 @@ def _parse_lines(buf, start, stop, final, colmap, out, row0, nrows, slow, nslow)
                 if i < stop and buf[i] >= 48 and buf[i] <= 57:
                     ex = 0
                     while i < stop and buf[i] >= 48 and buf[i] <= 57:
-                        if ex < 100000:
+                        if ex < 100000000:  # saturates far beyond any |q| a line can offset
                             ex = ex * 10 + (buf[i] - 48)
                         i += 1
                     q += -ex if eneg else ex

@@ -90,3 +90,35 @@ def test_approach_leaves_room_for_the_static_check():
                   on_nonconvergence="ignore")
     assert res.approach_steps <= 30 and res.steps <= 60
     assert not res.static
+
+
+@pytest.mark.parametrize("max_steps", [80, 101, 130])
+def test_step_cap_is_kept_and_a_window_is_checked(max_steps):
+    """Found in review: the run could overshoot max_steps, and damped
+    windows could eat the whole remainder so that no window was checked."""
+    res = compact(60, 2, route="dense", mu_s=0.5, rng=np.random.default_rng(4), dt=0.05, max_steps=max_steps,
+                  on_nonconvergence="ignore")
+    check_every = 20  # t_ref / dt
+    assert res.steps <= max_steps and res.sim.step_count == res.steps
+    assert res.approach_steps <= max_steps // 2
+    assert res.steps - res.approach_steps >= check_every  # at least one checked window
+    assert res.sim.dt == 0.05
+
+
+def test_changing_dt_keeps_the_last_forces():
+    """Impulses are forces times dt: a new dt rescales the stored impulses
+    (found in review: the compaction's stress was off by the approach's
+    step ratio)."""
+    from granfabric.nscd import ContactDynamics
+
+    from granfabric.nscd.protocols import box_walls
+
+    sim = ContactDynamics([[0.0, 0.5]], [0.5], dt=0.01, gravity=[0, -1.0], walls=box_walls([-1, 0], [1, 2]))
+    for _ in range(3):
+        sim.step()
+    f0 = sim.wall_forces().copy()
+    np.testing.assert_allclose(np.abs(f0).sum(), sim.m[0] * 1.0, rtol=1e-9)  # the weight
+    sim.dt = 0.04
+    np.testing.assert_allclose(sim.wall_forces(), f0, rtol=1e-12)
+    sim.step()
+    np.testing.assert_allclose(np.abs(sim.wall_forces()).sum(), sim.m[0], rtol=1e-9)

@@ -309,7 +309,8 @@ def compact(
     faster than quenching at the end of every window.
 
     If ``max_steps`` is reached first, ``static`` is False in the result
-    (reported, not hidden).  At the end friction is set to ``mu_s`` and all
+    (reported, not hidden); the run never takes more than ``max_steps``
+    steps, and the criterion is only tested on whole windows.  At the end friction is set to ``mu_s`` and all
     velocities are zeroed.
 
     Returns
@@ -346,15 +347,14 @@ def compact(
                                    approach_tol, approach_max_iter, approach_stress, approach_volume, infos, progress, v_ref)
         steps = approach_steps
         phi_old = _solid_fraction(sim, box)
-    while steps < max_steps:
+    while steps + check_every <= max_steps:  # only whole windows are checked
         if approach and quench and damped_windows > 0:
-            k = min(damped_windows * check_every, max_steps - steps)
-            k = _kinetic_damping(sim, box, driven, target, k, infos)[1]
-            steps += k
-            _quench(sim)
-            phi_old = _solid_fraction(sim, box)
-            if steps >= max_steps:
-                break
+            # damped windows, leaving room for the checked one
+            k = min(damped_windows * check_every, max_steps - steps - check_every)
+            if k > 0:
+                steps += _kinetic_damping(sim, box, driven, target, k, infos)[1]
+                _quench(sim)
+                phi_old = _solid_fraction(sim, box)
         s = np.zeros(dim)
         for _ in range(check_every):
             _set_stress_walls(sim, box, target, range(dim))

@@ -331,6 +331,24 @@ class ContactDynamics:
 
     # ------------------------------------------------------------ helpers
     @property
+    def dt(self) -> float:
+        """Time step ``h``.  Changing it rescales the stored impulses of the
+        last step by ``h_new / h_old``, so that :meth:`contact_forces`,
+        :meth:`wall_forces` and the next warm start keep the last step's
+        forces (the impulses are forces times ``h``)."""
+        return self._dt
+
+    @dt.setter
+    def dt(self, value: float) -> None:
+        value = float(value)
+        if not value > 0:
+            raise NSCDError(f"dt must be positive, got {value!r}")
+        old = getattr(self, "_dt", None)
+        if old is not None and value != old and getattr(self, "P", None) is not None:
+            self.P = self.P * (value / old)
+        self._dt = value
+
+    @property
     def n_particles(self) -> int:
         return self.x.shape[0]
 
