@@ -864,6 +864,8 @@ def _locate_bad_row(path, lines, columns, first_line):
                               path=path, line=first_line + i, expected=" ".join(columns))
         for c, w in zip(columns, words):
             try:
+                if b"_" in w:  # float() takes "1_000"; no parser of dump text does
+                    raise ValueError(w)
                 v = float(w)
             except ValueError:
                 raise FormatError(f"non-numeric value {w.decode(errors='replace')!r}", path=path,
@@ -871,6 +873,16 @@ def _locate_bad_row(path, lines, columns, first_line):
             if not np.isfinite(v):
                 raise FormatError(f"non-finite value {w.decode()!r}", path=path, line=first_line + i, column=c)
     raise FormatError("cannot parse the rows of this frame", path=path, line=first_line)  # pragma: no cover
+
+
+def _check_finite(data, path, first_line) -> None:
+    """Raise FormatError at the first NaN or infinite value of a parsed frame
+    (both parsers take "nan" and "inf" tokens; a dump holding one is broken)."""
+    for c in data.columns:
+        col = data[c].to_numpy()
+        if col.dtype.kind == "f" and not np.isfinite(col).all():
+            r = int(np.flatnonzero(~np.isfinite(col))[0])
+            raise FormatError(f"non-finite value {float(col[r])!r}", path=path, line=first_line + r, column=c)
 
 
 def iter_dump(path) -> Iterator[DumpBlock]:
@@ -973,6 +985,7 @@ def _iter_dump(path, keep=None) -> Iterator[DumpBlock]:
                 reread = None if keep_text else (lambda o=offset, s=size: _reread(path, o, s))
                 data, failed = _parse_rows(path, holder, n, columns, first, reread)
                 keep_text = keep_text or failed
+            _check_finite(data, path, first)
             block = DumpBlock(path, step, kind, box_header, np.array(rows), columns, data, first, time, units)
             del data
             yield block

@@ -277,6 +277,7 @@ def test_compiled_parser_equals_python_float(tmp_path, monkeypatch):
                     "ITEM: ENTRIES %s\n%s\n" % (len(rows), " ".join(f"c{j}" for j in range(k)), "\n".join(rows)))
     monkeypatch.setattr(lammps, "NUMBA_MIN_VALUES", 0)
     monkeypatch.setattr(lammps, "_reread", None)  # the rows must not take the fallback
+    monkeypatch.setattr(lammps, "_check_finite", lambda *a: None)  # overflowing tokens are inf here
     block = next(lammps.iter_dump(path))
     got = block.data.to_numpy().ravel()
     ref = np.array([float(t) for t in toks])
@@ -336,8 +337,11 @@ def test_compiled_parser_unterminated_last_line_and_truncation(tmp_path, monkeyp
 @pytest.mark.parametrize("gz", [False, True])
 def test_compiled_parser_falls_back_on_rows_it_does_not_take(tmp_path, monkeypatch, gz):
     """'inf' and a comma are outside the compiled parser's grammar: the frame is read again and
-    parsed by pandas (inf is accepted as before, the comma names its line), later frames too."""
+    parsed by pandas, later frames too; the comma names its line, and so does the inf once the
+    frame is checked for finite values (switched off for the first part)."""
     monkeypatch.setattr(lammps, "NUMBA_MIN_VALUES", 0)
+    check = lammps._check_finite
+    monkeypatch.setattr(lammps, "_check_finite", lambda *a: None)
     monkeypatch.setattr(lammps, "_CHUNK", 128)
     text, values = dump_text([30, 20, 25])
     lines = text.split("\n")
@@ -349,6 +353,9 @@ def test_compiled_parser_falls_back_on_rows_it_does_not_take(tmp_path, monkeypat
     blocks = list(lammps.iter_dump(path))
     for b, v in zip(blocks, values):
         np.testing.assert_array_equal(b.data.to_numpy(), v)
+    monkeypatch.setattr(lammps, "_check_finite", check)
+    with pytest.raises(FormatError, match=r"line 53, column 'a': non-finite value inf"):
+        list(lammps.iter_dump(path))
     lines[9 + 30 + 9 + 4] = "5 1,5 1.5 -2"
     path.write_text("\n".join(lines))
     with pytest.raises(FormatError, match=r"line 53, column 'a': non-numeric value '1,5'"):
@@ -410,3 +417,21 @@ def test_force_mapping_one_triple(parser_kind, monkeypatch):
     mapping = {"id1": "c_pp[1]", "id2": "c_pp[2]", "force": ("c_pl[2]", "c_pl[3]", "c_pl[4]")}
     fr = read(a, contacts=c, mapping=mapping)
     np.testing.assert_array_equal(fr.contacts.force, -fn)
+
+
+@pytest.mark.parametrize("compiled", [False, True])
+@pytest.mark.parametrize("token, what", [("inf", "non-finite"), ("-inf", "non-finite"), ("nan", "non-finite"),
+                                         ("1_000", "non-numeric")])
+def test_bad_token_is_named_by_line_and_column(tmp_path, monkeypatch, compiled, token, what):
+    """Found in review: both parsers took 'inf'/'nan' into the raw block, and
+    '1_000' (which float() takes) ended in an error naming only the frame."""
+    rows = ["%d 1 %g %g 0.5 0.25" % (i + 1, 0.1 * i, 0.2 * i) for i in range(40)]
+    rows[23] = "24 1 %s 4.6 0.5 0.25" % token
+    path = tmp_path / "bad.dump"
+    path.write_text("ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n40\nITEM: BOX BOUNDS pp pp pp\n0 10\n0 10\n0 10\n"
+                    "ITEM: ATOMS id type x y z radius\n" + "\n".join(rows) + "\n")
+    if compiled:
+        monkeypatch.setattr(lammps, "NUMBA_MIN_VALUES", 0)
+    with pytest.raises(FormatError, match=what) as exc:
+        next(lammps.iter_dump(path))
+    assert exc.value.line == 10 + 23 and exc.value.column == "x"
