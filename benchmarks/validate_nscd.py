@@ -169,7 +169,7 @@ SEED = [
     ("q_t/q", "q_t_over_q", "< 0.10"),
     ("z_0 (prepared, non-rattler)", "z0_nonrattler", "3.7 dense / 3.1 loose"),
     ("solid fraction prepared", "solid_fraction_0", "-"),
-    ("critical window start strain", "critical_window_start_strain", "-"),
+    ("critical window start, cumulative shear strain eps_q", "critical_window_start_strain", "-"),
 ]
 
 
