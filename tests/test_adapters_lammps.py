@@ -3,7 +3,6 @@
 import gzip
 import json
 import pathlib
-import shutil
 
 import numpy as np
 import pytest

@@ -1,7 +1,6 @@
 """The data model: validation, derived quantities, empty sets, tables."""
 
 import numpy as np
-import pandas as pd
 import pytest
 
 from granfabric import ContactDataError, ContactSet, MissingFieldError, Particles, Cell, Frame
