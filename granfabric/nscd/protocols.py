@@ -274,10 +274,11 @@ def compact(
     steps, and the static criterion is never tested during the approach).
     Only then does the relaxation below
     start, with ``dt``, ``tol`` and ``max_iter``; the static criterion is
-    never tested on approach steps.  On 2,000 disks (dense route) this
-    brings the packing to within 0.5% of its final solid fraction in about
-    700 steps, where quenching at fixed windows from the start took more
-    than 5,000 (the wall re-accelerates from rest after every quench).
+    never tested on approach steps.  On 2,000 disks (dense route, default
+    settings, ``dt = 0.05 t_ref``) the packing met the static criterion
+    after 3,982 steps (243 s on 2 cores), where quenching at fixed windows
+    from the start had not after 20,000 steps (36 min): the wall
+    re-accelerates from rest after every quench.
     ``approach=False`` gives the fixed-window relaxation from the start.
 
     Relaxation.  The run is cut into windows of ``check_every`` steps
@@ -305,7 +306,7 @@ def compact(
     preceded by ``damped_windows`` windows of kinetic damping (default 3;
     0 for none): the check itself stays as above, on velocities grown from
     rest over one window, and the solid-fraction change is taken over the
-    checked window.  On 2,000 loose (frictional) disks this compacted 3-5x
+    checked window.  On 2,000 loose (frictional) disks the solid fraction rose 3-5x
     faster than quenching at the end of every window.
 
     If ``max_steps`` is reached first, ``static`` is False in the result
