@@ -356,11 +356,7 @@ def compact(
                 steps += _kinetic_damping(sim, box, driven, target, k, infos)[1]
                 _quench(sim)
                 phi_old = _solid_fraction(sim, box)
-        s = np.zeros(dim)
-        for _ in range(check_every):
-            _set_stress_walls(sim, box, target, range(dim))
-            infos.append(sim.step())
-            s += wall_stress(sim, box) / check_every
+        s = sum(_stress_controlled_step(sim, box, target, infos) for _ in range(check_every)) / check_every
         steps += check_every
         ke = sim.kinetic_energy() / n
         vwall = max(abs(wl.velocity) for wl in driven)
@@ -368,7 +364,7 @@ def compact(
         dphi = abs(phi - phi_old) / phi
         phi_old = phi
         if progress is not None:
-            progress(steps, np.sqrt(2 * ke / sim.m.mean()) / v_ref, s)
+            progress(steps, _rms_velocity(sim) / v_ref, s)
         if (ke < ke_max and vwall < static_velocity * v_ref and dphi < static_volume
                 and np.all(np.abs(s - pressure) < static_stress * pressure)):
             static = True
@@ -405,7 +401,7 @@ def _approach(sim, box, driven, target, t_ref, max_steps, dt, tol, max_iter, str
             dphi = abs(phi - phi_old) / phi
             phi_old = phi
             if progress is not None:
-                progress(steps, np.sqrt(2 * sim.kinetic_energy() / sim.n_particles / sim.m.mean()) / v_ref, s)
+                progress(steps, _rms_velocity(sim) / v_ref, s)
             if dphi < volume_tol and np.all(np.abs(s - pressure) < stress_tol * pressure):
                 break
     finally:
@@ -436,15 +432,26 @@ def _kinetic_damping(sim, box, driven, target, n_steps, infos, dt_max=None, dura
             v_max = float(np.sqrt((sim.v**2).sum(1).max())) if sim.n_particles else 0.0
             v_max = max([v_max] + [abs(wl.velocity) for wl in driven])
             sim.dt = dt_max if v_max * dt_max <= 0.5 * sim.alert else 0.5 * sim.alert / v_max
-        _set_stress_walls(sim, box, target, range(sim.dim))
-        infos.append(sim.step())
-        s += wall_stress(sim, box)
+        s += _stress_controlled_step(sim, box, target, infos)
         e = sim.kinetic_energy() + 0.5 * sum(wl.mass * wl.velocity**2 for wl in driven)
         if e < e_old:
             _quench(sim)
             e = 0.0
         e_old = e
     return s / max(k, 1), k
+
+
+def _stress_controlled_step(sim, box, target, infos) -> np.ndarray:
+    """One step with every driven wall carrying ``target * A``; returns the
+    wall stresses after it."""
+    _set_stress_walls(sim, box, target, range(sim.dim))
+    infos.append(sim.step())
+    return wall_stress(sim, box)
+
+
+def _rms_velocity(sim) -> float:
+    """``sqrt(2 KE / (P <m>))``: the particles' rms velocity, rotation included."""
+    return float(np.sqrt(2 * sim.kinetic_energy() / sim.n_particles / sim.m.mean()))
 
 
 def _quench(sim):
