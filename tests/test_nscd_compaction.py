@@ -122,3 +122,14 @@ def test_changing_dt_keeps_the_last_forces():
     np.testing.assert_allclose(sim.wall_forces(), f0, rtol=1e-12)
     sim.step()
     np.testing.assert_allclose(np.abs(sim.wall_forces()).sum(), sim.m[0], rtol=1e-9)
+
+
+def test_non_positive_dt_is_refused():
+    from granfabric.nscd import ContactDynamics, NSCDError
+
+    with pytest.raises(NSCDError, match="dt must be positive"):
+        ContactDynamics([[0.0, 0.5]], [0.5], dt=0.0)
+    sim = ContactDynamics([[0.0, 0.5]], [0.5], dt=0.01)
+    with pytest.raises(NSCDError, match="dt must be positive"):
+        sim.dt = -1.0
+    assert sim.dt == 0.01

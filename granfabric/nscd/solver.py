@@ -269,8 +269,6 @@ class ContactDynamics:
             raise NSCDError(f"radius: expected {p} positive radii, got shape {r.shape}")
         if not 0.5 <= theta <= 1.0:
             raise NSCDError(f"theta must lie in [0.5, 1], got {theta!r}")
-        if not dt > 0:
-            raise NSCDError(f"dt must be positive, got {dt!r}")
         if norm not in ("Quad", "Maxm"):
             raise NSCDError(f"norm must be 'Quad' or 'Maxm', got {norm!r}")
         if not 0 < relax <= 1:
