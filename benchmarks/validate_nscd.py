@@ -146,6 +146,8 @@ def run_route(route, args):
         "q_t_over_q": mean("q_t_over_q"),
         "mean_gs_iterations": float(np.mean([f.metadata["solver_mean_iterations"] for f in frames])),
         "unconverged_steps": int(sum(f.metadata["solver_unconverged_steps"] for f in frames)),
+        "signorini": prep.sim.signorini,
+        "max_overlap_shear_over_d": max(f.metadata["max_overlap"] for f in frames) / float(2 * prep.sim.r.mean()),
         "seconds_compaction": t_prep,
         "seconds_shear": t_shear,
     }

@@ -67,20 +67,25 @@ def test_dense_route_is_denser_and_better_connected(routes):
     assert 2.3 < cl.z_nonrattler < 3.4
 
 
-def test_kinetic_damping_approach_is_shorter_and_gentle():
-    """The approach (kinetic damping, adaptive step) reaches the same static
-    criterion in fewer steps than quenching every window from the start,
-    and never lets a particle jump through a contact (overlaps stay at the
-    solver's round-off level instead of the alert distance)."""
-    runs = {ap: compact(60, 2, route="dense", mu_s=0.5, rng=np.random.default_rng(4), dt=0.05,
-                        on_nonconvergence="ignore", approach=ap) for ap in (True, False)}
-    fast, slow = runs[True], runs[False]
-    assert fast.static and slow.static
-    assert 0 < fast.approach_steps < fast.steps < slow.steps
-    assert slow.approach_steps == 0
-    r_min = float(fast.sim.r.min())
-    assert max(i.max_overlap for i in fast.sim.history) < 0.05 * r_min
-    assert fast.sim.dt == 0.05 and fast.sim.tol == 1.666e-4  # solver settings restored
+def test_kinetic_damping_approach_is_gentle():
+    """The approach (kinetic damping, adaptive step) reaches the static
+    criterion and never lets a particle jump through a contact (overlaps
+    stay near the solver's tolerance instead of the alert distance).
+
+    It is there for large samples: 2,000 disks, dense route, with the IQS
+    law got static in 2,943 steps (42 s) with it and were still at solid
+    fraction 0.67 after 6,000 quenched windowed steps without it; on 60
+    disks both routes are short (1,422 / 600 steps)."""
+    res = compact(60, 2, route="dense", mu_s=0.5, rng=np.random.default_rng(4), dt=0.05,
+                  on_nonconvergence="ignore", approach=True)
+    assert res.static
+    assert 0 < res.approach_steps < res.steps
+    r_min = float(res.sim.r.min())
+    assert max(i.max_overlap for i in res.sim.history) < 0.05 * r_min
+    assert res.sim.dt == 0.05 and res.sim.tol == 1.666e-4  # solver settings restored
+    plain = compact(60, 2, route="dense", mu_s=0.5, rng=np.random.default_rng(4), dt=0.05,
+                    on_nonconvergence="ignore", approach=False)
+    assert plain.static and plain.approach_steps == 0
 
 
 def test_approach_leaves_room_for_the_static_check():

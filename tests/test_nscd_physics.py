@@ -133,3 +133,52 @@ def test_vertical_stack_carries_cumulative_weight(d):
     np.testing.assert_allclose(fn[-200:].mean(0), expected, rtol=1e-2)
     assert np.abs(fn[-200:] - expected).max() < 0.1 * n
     assert sim.max_overlap() < 1e-4
+
+
+@pytest.mark.parametrize("signorini", ["IQS", "gap"])
+@pytest.mark.parametrize("d", [2, 3])
+@pytest.mark.parametrize("speed", [0.1, 1.0])
+def test_impact_on_a_wall_is_perfectly_inelastic(d, speed, signorini):
+    """A rigid particle thrown at a wall stops on it (restitution 0), for
+    any phase of the impact within the step: the velocity Signorini law of
+    contact dynamics (LMGC90's IQS_CLB / GAP_SGR_CLB: the gap enters as
+    ``g/h``).  A ``g/(h theta)`` offset with theta = 1/2 once made it rebound
+    at up to the impact speed."""
+    n = np.zeros(d)
+    n[-1] = 1.0
+    h = 0.01
+    for phase in np.linspace(0.05, 0.95, 7):
+        x = np.zeros((1, d))
+        x[0, -1] = 1.0 + (3 + phase) * speed * h
+        v = np.zeros((1, d))
+        v[0, -1] = -speed
+        sim = ContactDynamics(x, [1.0], dt=h, walls=[Wall("bottom", np.zeros(d), n)], velocity=v, mu=0.0,
+                              signorini=signorini, tol=1e-10)
+        sim.run(12)
+        assert sim.v[0, -1] == pytest.approx(0.0, abs=1e-12), phase
+        assert sim.x[0, -1] == pytest.approx(1.0, abs=1e-12), phase
+
+
+@pytest.mark.parametrize("d", [2, 3])
+def test_overlap_correction_of_the_gap_law(d):
+    """An initial overlap delta: the ``gap`` law (GAP_SGR_CLB) halves it in
+    one step (theta = 1/2) and closes it in the next, leaving the particle
+    receding at delta/h; the ``IQS`` law leaves it in place."""
+    n = np.zeros(d)
+    n[-1] = 1.0
+    h, delta = 0.01, 1e-3
+    x = np.zeros((1, d))
+    x[0, -1] = 1.0 - delta
+    runs = {}
+    for law in ("IQS", "gap"):
+        sim = ContactDynamics(x, [1.0], dt=h, walls=[Wall("bottom", np.zeros(d), n)], mu=0.0, signorini=law, tol=1e-12)
+        sim.step()
+        runs[law] = (sim.x[0, -1], sim.v[0, -1])
+    assert runs["IQS"] == pytest.approx((1.0 - delta, 0.0), abs=1e-15)
+    assert runs["gap"][0] == pytest.approx(1.0 - delta / 2, abs=1e-14)
+    assert runs["gap"][1] == pytest.approx(delta / h, rel=1e-12)
+
+
+def test_signorini_law_is_validated():
+    with pytest.raises(ValueError, match="signorini"):
+        ContactDynamics(np.zeros((1, 2)), [1.0], dt=0.1, signorini="GAP_SGR")

@@ -7,10 +7,11 @@ I = 1e-2) is analysed frame by frame by :func:`granfabric.analysis.analyze`
 direction) and checked against the seed's 2/5 law (eq. qcp3D),
 ``q/p ~ 2/5 (a + a_n + a_t)``.
 
-Measured here (seed 1, the 11 frames after 2% axial strain): mean
-q/p = 0.1885, mean 2/5 (a + a_n + a_t) = 0.1624, i.e. the first-order law
-falls 14% short (frame by frame 0.61-0.98 of q/p; the exact coaxial form
-of ``granfabric.laws`` is no closer).  So few spheres make noisy 3D
+Measured here (seed 1, the 11 frames after 2% axial strain, IQS
+Signorini law): mean q/p = 0.2218, mean 2/5 (a + a_n + a_t) = 0.2041, i.e.
+the first-order law falls 8% short (frame by frame 0.86-0.98 of q/p; with
+the earlier, rebounding g/(h theta) law: 0.1885 and 0.1624, 14% short).
+So few spheres make noisy 3D
 harmonic fits and the sample is bounded by walls; the tolerance is 25% on
 the mean.  The 2,000-sphere run is ``benchmarks/validate_nscd.py --dim 3``.
 """

@@ -129,6 +129,7 @@ def frame_from_state(sim, *, box=None, metadata: Mapping | None = None) -> Frame
         "source": "granfabric.nscd",
         "dt": h,
         "theta": sim.theta,
+        "signorini": sim.signorini,
         "mu_s": sim.mu,
         "tol": sim.tol,
         "norm": sim.norm,

@@ -348,12 +348,24 @@ def compact(
                                    approach_tol, approach_max_iter, approach_stress, approach_volume, infos, progress, v_ref)
         steps = approach_steps
         phi_old = _solid_fraction(sim, box)
+    corrected = False
     while steps + check_every <= max_steps:  # only whole windows are checked
         if approach and quench and damped_windows > 0:
             # damped windows, leaving room for the checked one
             k = min(damped_windows * check_every, max_steps - steps - check_every)
             if k > 0:
-                steps += _kinetic_damping(sim, box, driven, target, k, infos)[1]
+                # the overlaps left by the approach's loose solves are pushed
+                # apart in the first damped windows (gap law), the receding
+                # velocities drained by the kinetic damping; every later
+                # window uses sim's own law (the gap law in all of them kept
+                # 2,000 frictionless disks creeping at rms v ~ 2e-3 v_ref)
+                law = sim.signorini
+                if not corrected:
+                    sim.signorini, corrected = "gap", True
+                try:
+                    steps += _kinetic_damping(sim, box, driven, target, k, infos)[1]
+                finally:
+                    sim.signorini = law
                 _quench(sim)
                 phi_old = _solid_fraction(sim, box)
         s = sum(_stress_controlled_step(sim, box, target, infos) for _ in range(check_every)) / check_every

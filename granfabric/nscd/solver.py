@@ -16,15 +16,29 @@ The contact problem is posed in the intermediate configuration
 Contacts are detected on ``q_m`` (all pairs closer than an alert distance).
 For each candidate contact the local relative velocity is
 ``U = U_free + W P`` (``W = H^T M^-1 H``, the Delassus operator) and the
-impulses satisfy Signorini's condition on the predicted gap and Coulomb's
+impulses satisfy Signorini's condition in velocity, with the gap ``g_m`` of
+``q_m`` entering as an offset ``g/h`` (LMGC90's ``covfreen``), and Coulomb's
 law:
 
 .. math::
 
-    g_m + h\\theta U_N \\ge 0,\\quad P_N \\ge 0,\\quad
-    (g_m + h\\theta U_N) P_N = 0;\\qquad
+    U_N + \\tilde g/h \\ge 0,\\quad P_N \\ge 0,\\quad
+    (U_N + \\tilde g/h) P_N = 0;\\qquad
     |P_T| \\le \\mu P_N,\\ U_T = -\\lambda P_T,\\ \\lambda \\ge 0,\\
-    \\lambda (\\mu P_N - |P_T|) = 0.
+    \\lambda (\\mu P_N - |P_T|) = 0,
+
+with ``g~ = max(g_m, 0)`` (``signorini="IQS"``, LMGC90's IQS_CLB, the
+"inelastic quasi-shock": an open contact may close by its gap within the
+step, an overlap is never pushed apart; the default) or ``g~ = g_m``
+(``signorini="gap"``, LMGC90's GAP_SGR_CLB: the same for open contacts, and an
+overlap ``delta`` is halved in one step (theta = 1/2) by a receding velocity
+``delta/h``).  Both make impacts perfectly inelastic: with
+``q_{i+1} = q_m + h theta v_{i+1}`` a contact that closes in a step ends it
+with a gap ``(1 - theta) g_m`` and a predicted gap of zero at the next, where
+``U_N >= 0`` stops it.  (An offset ``g_m/(h theta)``, which this solver
+used at first, lands the contact on ``g = 0`` still approaching
+and makes it rebound at up to the impact speed when theta = 1/2, which
+agitated the sheared packings.)
 
 The problem is solved by non-linear Gauss–Seidel (NLGS) over contacts in a
 random order (drawn once per step from the caller's ``numpy`` Generator).
@@ -38,7 +52,7 @@ block ``W_kk`` is diagonal with
 
 (a wall contributes ``1/M_w`` to ``W_NN`` only, as it translates along its
 normal), and the local solve is exact: with ``b = U - W_kk P_k`` (the
-velocity without the contact's own impulse, plus ``g_m/(h theta)`` on the
+velocity without the contact's own impulse, plus ``g~/h`` on the
 normal), ``P_N = max(0, -b_N/W_NN)``, ``P_T = -b_T/W_TT`` projected on the
 disk ``|P_T| <= mu P_N``.  Only body velocities (i.e. the resultants
 ``M^-1 H P``) are stored, never ``W`` itself.  Impulses are warm-started
@@ -230,6 +244,14 @@ class ContactDynamics:
         integrated implicitly (free velocity ``(v + h F/m) / (1 + h c)``).
         Used to drain kinetic energy during sample preparation only; keep 0
         for the physics.
+    signorini : {"IQS", "gap"}, default "IQS"
+        How the gap enters Signorini's condition (see the module docstring):
+        ``"IQS"`` (LMGC90 IQS_CLB, its usual law for granular media) never
+        pushes overlaps apart; ``"gap"`` (GAP_SGR_CLB) also corrects the
+        overlaps left by unconverged solves, at the price of receding
+        velocities ``delta/h`` that keep a packing creeping (2,000 disks,
+        frictionless compaction: not static after 6,000 steps, against
+        2,943 steps with IQS).  Both make impacts perfectly inelastic.
     """
 
     def __init__(
@@ -257,6 +279,7 @@ class ContactDynamics:
         angular_velocity=None,
         ids=None,
         damping: float = 0.0,
+        signorini: str = "IQS",
     ):
         x = np.array(position, dtype=np.float64, order="C")
         if x.ndim != 2 or x.shape[1] not in (2, 3):
@@ -273,6 +296,9 @@ class ContactDynamics:
             raise NSCDError(f"norm must be 'Quad' or 'Maxm', got {norm!r}")
         if not 0 < relax <= 1:
             raise NSCDError(f"relax must lie in (0, 1], got {relax!r}")
+        if signorini not in ("IQS", "gap"):
+            raise NSCDError(f"signorini must be 'IQS' or 'gap', got {signorini!r}")
+        self.signorini = signorini
         self.x = x
         self.r = r
         if mass is None:
@@ -427,7 +453,10 @@ class ContactDynamics:
         wtt = self.im[c1] + np.where(isw, 0.0, self.im[j]) + r1**2 * self.ii[c1] + r2**2 * ii2
         wall_mu = np.array([wl.mu for wl in self.walls] or [0.0])
         mu = np.where(isw, wall_mu[np.where(isw, -c2 - 1, 0)], self.mu)
-        goff = gap / (h * th)
+        # Signorini offset on the normal velocity (LMGC90's covfreen): IQS_CLB
+        # lets an open contact close by its gap over one step but never
+        # pushes an overlap apart; GAP_SGR_CLB also corrects overlaps.
+        goff = (np.maximum(gap, 0.0) if self.signorini == "IQS" else gap) / h
         # warm start: previous impulses matched by pair key
         P = np.zeros((nc, d))
         if self._keys.size and nc:
@@ -525,7 +554,7 @@ def delassus_problem(sim: ContactDynamics):
 
     Returns ``(W, q, mu, r)``: ``W`` a ``scipy.sparse.csr_matrix`` of shape
     ``(dN, dN)`` (``W = H^T M^-1 H``, blocks ordered ``[n, t]`` in 2D and
-    ``[n, t1, t2]`` in 3D), ``q = H^T v_free`` plus ``g_m/(h theta)`` on the
+    ``[n, t1, t2]`` in 3D), ``q = H^T v_free`` plus the Signorini offset ``g~/h`` on the
     normal rows, the friction coefficients and the solver's impulses ``r``
     in the same local coordinates.  Signorini: ``u_N >= 0, r_N >= 0,
     u_N r_N = 0``; Coulomb ``|r_T| <= mu r_N`` (Siconos' convention).
