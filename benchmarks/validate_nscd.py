@@ -132,6 +132,8 @@ def run_route(route, args):
         "q_over_p_predicted_c": mean("q_over_p_predicted"),
         "q_over_p_exact_c": mean("q_over_p_exact"),
         "rel_err_half_sum": abs(pred - qp) / abs(qp),
+        "q_over_p_axisymmetric_c": mean("q_over_p_axisymmetric"),
+        "rel_err_axisymmetric": abs(pred - mean("q_over_p_axisymmetric")) / abs(mean("q_over_p_axisymmetric")),
         "z_c": mean("z_nonrattler"),
         "a_c": mean("a"),
         "a_nc": mean("a_n"),
@@ -180,6 +182,8 @@ SEED_3D = [
     ("q/p (critical)", "q_over_p_c", "-"),
     ("2/5(a+a_n+a_t) (critical)", "half_sum_anisotropies_c", "= q/p"),
     ("exact coaxial law (critical)", "q_over_p_exact_c", "= q/p"),
+    ("q/p with s3 = (s2+s3)/2 (critical)", "q_over_p_axisymmetric_c", "= q/p (s2 = s3)"),
+    ("that q/p vs 2/5(a+a_n+a_t): relative difference", "rel_err_axisymmetric", "< 0.05"),
 ] + [(label + " [2D seed value]", key, seed) for label, key, seed in SEED[3:]]
 
 

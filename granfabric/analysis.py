@@ -34,6 +34,10 @@ class Analysis:
         ``2/5 (a + a_n + a_t)`` (eq. qcp3D).
     q_over_p_exact : float
         The exact harmonic forms (2D vector form; 3D coaxial form).
+    q_over_p_axisymmetric : float
+        3D: ``(s1 - (s2 + s3)/2) / 3p``, the deviator the harmonic laws
+        describe (see :class:`granfabric.stress.StressInvariants`); 2D:
+        ``q_over_p``.
     """
 
     split: StressSplit
@@ -42,6 +46,7 @@ class Analysis:
     q_over_p: float
     q_over_p_predicted: float
     q_over_p_exact: float
+    q_over_p_axisymmetric: float
 
     def to_dict(self) -> dict:
         """Flat dict with stable keys (the CLI's JSON output).
@@ -59,6 +64,7 @@ class Analysis:
             "q_over_p": self.q_over_p,
             "q_over_p_predicted": self.q_over_p_predicted,
             "q_over_p_exact": self.q_over_p_exact,
+            "q_over_p_axisymmetric": self.q_over_p_axisymmetric,
             "a": an.a,
             "a_n": an.a_n,
             "a_t": an.a_t,
@@ -79,6 +85,7 @@ class Analysis:
             out["mu"] = inv.mu
         if an.dim == 3:
             out["deviator_triaxial"] = inv.deviator_triaxial
+            out["b"] = inv.b if inv.principal_values[0] > inv.principal_values[2] else None
         return out
 
 
@@ -114,4 +121,5 @@ def analyze(contacts: ContactSet, *, method: str = "exact", volume: float | None
         q_over_p=inv.q_over_p,
         q_over_p_predicted=predicted_q_over_p(an, law="first-order"),
         q_over_p_exact=predicted_q_over_p(an, law="exact"),
+        q_over_p_axisymmetric=inv.q_over_p_axisymmetric,
     )

@@ -40,7 +40,7 @@ __all__ = ["frame_row", "analyze_series", "critical_state", "CriticalState", "SE
 #: Columns of :func:`analyze_series`, in order.
 SERIES_COLUMNS = (
     "frame", "step", "time", "strain_q", "strain_v", "solid_fraction", "n_particles", "n_contacts",
-    "p", "q", "q_over_p", "q_over_p_predicted", "q_over_p_exact", "z", "z_nonrattler", "rattler_fraction",
+    "p", "q", "q_over_p", "q_over_p_predicted", "q_over_p_exact", "q_over_p_axisymmetric", "z", "z_nonrattler", "rattler_fraction",
     "a", "a_n", "a_t", "a_l", "q_t_over_q", "weak_fraction", "weak_p_share", "sliding_fraction",
 )
 
@@ -97,7 +97,9 @@ def frame_row(
 
     ``p, q, q_over_p`` from the Love-Weber stress (seed eq. sig),
     ``q_over_p_predicted`` (seed eq. qcp / qcp3D, components along the
-    principal stress direction) and ``q_over_p_exact``, the anisotropies
+    principal stress direction), ``q_over_p_exact``,
+    ``q_over_p_axisymmetric`` (3D: the two minor stresses averaged; 2D:
+    ``q_over_p``), the anisotropies
     ``a, a_n, a_t, a_l`` along the major principal stress direction, the
     tangential share ``q_t/q``, ``z`` (force-bearing contacts, all particles)
     and ``z_nonrattler`` after iterative rattler removal
@@ -146,6 +148,7 @@ def frame_row(
         A = an.anisotropies
         row.update(p=an.invariants.p, q=an.invariants.q, q_over_p=an.q_over_p,
                    q_over_p_predicted=an.q_over_p_predicted, q_over_p_exact=an.q_over_p_exact,
+                   q_over_p_axisymmetric=an.q_over_p_axisymmetric,
                    a=A.a_signed, a_n=A.a_n_signed, a_t=A.a_t_signed, a_l=A.a_l_signed)
         if an.split.q != 0:
             row["q_t_over_q"] = an.split.q_t_over_q
@@ -252,7 +255,8 @@ def analyze_series(
     ``step``, ``time``, ``strain_q``, ``strain_v`` (module docstring; None
     without a cell or walls), ``solid_fraction`` (particle radii and a volume
     needed), ``n_particles``, ``n_contacts``, ``p``, ``q``, ``q_over_p``,
-    ``q_over_p_predicted`` (seed eq. qcp / qcp3D), ``q_over_p_exact``, ``z``,
+    ``q_over_p_predicted`` (seed eq. qcp / qcp3D), ``q_over_p_exact``,
+    ``q_over_p_axisymmetric``, ``z``,
     ``z_nonrattler``, ``rattler_fraction``, ``a``, ``a_n``, ``a_t``, ``a_l``
     (signed along the major principal stress direction), ``q_t_over_q``,
     ``weak_fraction``, ``weak_p_share``, ``sliding_fraction``, and ``notes``

@@ -223,6 +223,16 @@ class StressInvariants:
         3D only: ``sqrt(3/2 s:s)`` with ``s`` the deviatoric tensor.
     theta_sigma : float or None
         2D only: angle of the major principal direction in ``[0, pi)``.
+    q_axisymmetric : float
+        3D: ``(s1 - (s2 + s3)/2)/3``, the seed's deviator with the two minor
+        stresses averaged.  The seed defines ``q = (s1 - s3)/3`` "under
+        axisymmetric conditions (s2 = s3)"; a triaxial sample's two lateral
+        stresses differ by fluctuations, and taking the smaller as ``s3``
+        biases ``q`` upwards by ``(s2 - s3)/6`` (2,000 spheres at the
+        critical state: ``(s2 - s3)/p`` ~ 0.05, 5% of ``q/p``).  The
+        harmonic laws compare with this one: the anisotropies are
+        projections on the major direction, ``m.dev(chi).m``, which see
+        ``s1 - (s2 + s3)/2``.  2D: equal to ``q``.
     """
 
     dim: int
@@ -233,6 +243,7 @@ class StressInvariants:
     deviator_triaxial: float | None
     q_von_mises: float | None
     theta_sigma: float | None
+    q_axisymmetric: float
 
     @property
     def q_over_p(self) -> float:
@@ -240,6 +251,26 @@ class StressInvariants:
         if not self.p > 0:
             raise InsufficientDataError(f"q/p undefined: mean stress p = {self.p!r} is not positive")
         return self.q / self.p
+
+    @property
+    def q_over_p_axisymmetric(self) -> float:
+        """``q_axisymmetric / p``; raises if ``p <= 0``."""
+        if not self.p > 0:
+            raise InsufficientDataError(f"q/p undefined: mean stress p = {self.p!r} is not positive")
+        return self.q_axisymmetric / self.p
+
+    @property
+    def b(self) -> float:
+        """3D intermediate principal stress ratio ``b = (s2 - s3)/(s1 - s3)``
+        (0 in axisymmetric compression, 1 in extension).
+
+        Raises :class:`InsufficientDataError` in 2D or when ``s1 = s3``."""
+        if self.dim != 3:
+            raise InsufficientDataError("b = (s2 - s3)/(s1 - s3) is defined in 3D only")
+        s1, s2, s3 = self.principal_values
+        if not s1 > s3:
+            raise InsufficientDataError("b undefined: the stress is isotropic (s1 = s3)")
+        return float((s2 - s3) / (s1 - s3))
 
     @property
     def sin_phi(self) -> float:
@@ -291,11 +322,11 @@ def invariants(sigma: np.ndarray) -> StressInvariants:
         q = float((vals[0] - vals[1]) / 2)
         m = vecs[:, 0]
         theta = float(np.mod(np.arctan2(m[1], m[0]), np.pi))
-        return StressInvariants(2, vals, vecs, p, q, None, None, theta)
+        return StressInvariants(2, vals, vecs, p, q, None, None, theta, q)
     s = 0.5 * (sigma + np.transpose(sigma)) - p * np.eye(3)
     return StressInvariants(
         3, vals, vecs, p, float((vals[0] - vals[2]) / 3), float(vals[0] - vals[2]),
-        float(np.sqrt(1.5 * np.sum(s * s))), None,
+        float(np.sqrt(1.5 * np.sum(s * s))), None, float((vals[0] - 0.5 * (vals[1] + vals[2])) / 3),
     )
 
 

@@ -11,6 +11,11 @@ Measured here (seed 1, the 11 frames after 2% axial strain, IQS
 Signorini law): mean q/p = 0.2218, mean 2/5 (a + a_n + a_t) = 0.2041, i.e.
 the first-order law falls 8% short (frame by frame 0.86-0.98 of q/p; with
 the earlier, rebounding g/(h theta) law: 0.1885 and 0.1624, 14% short).
+Most of the gap is the deviator's definition, not the law: the seed's
+``q = (s1 - s3)/3`` assumes s2 = s3, and taking the smaller lateral stress
+as s3 biases it upwards; with s3 = (s2 + s3)/2
+(``q_over_p_axisymmetric``) q/p = 0.2079 and the law is 2% short
+(tolerance 8%).
 So few spheres make noisy 3D
 harmonic fits and the sample is bounded by walls; the tolerance is 25% on
 the mean.  The 2,000-sphere run is ``benchmarks/validate_nscd.py --dim 3``.
@@ -27,6 +32,7 @@ from granfabric.nscd.protocols import compact, triaxial  # noqa: E402
 
 N, STRAIN, INERTIAL = 150, 0.10, 1e-2
 TOL = 0.25
+TOL_AXI = 0.08
 
 
 @pytest.fixture(scope="module")
@@ -51,7 +57,7 @@ def test_triaxial_sample_is_prepared_and_sheared(run):
 
 def test_two_fifths_law(run):
     _, frames = run
-    qp, pred, mz = [], [], []
+    qp, pred, mz, qax = [], [], [], []
     for f in frames:
         if f.metadata["axial_strain"] < 0.02:
             continue
@@ -67,7 +73,10 @@ def test_two_fifths_law(run):
         assert an.q_over_p_predicted == pytest.approx(qp_two_fifths(a.a, a.a_n, a.a_t), rel=1e-12)
         qp.append(an.q_over_p)
         pred.append(an.q_over_p_predicted)
-    qp, pred = np.array(qp), np.array(pred)
+        assert an.q_over_p_axisymmetric == pytest.approx((s[0] - 0.5 * (s[1] + s[2])) / s.sum(), rel=1e-9)
+        qax.append(an.q_over_p_axisymmetric)
+    qp, pred, qax = np.array(qp), np.array(pred), np.array(qax)
+    assert np.all(qax <= qp)
     # 150 spheres at I = 1e-2: the major direction wobbles while q is still
     # small (measured |m_z| 0.84-1.00 per frame, mean 0.96)
     assert min(mz) > 0.75 and np.mean(mz) > 0.9
@@ -75,5 +84,8 @@ def test_two_fifths_law(run):
     assert np.all(qp > 0) and np.all(pred > 0)
     r = pred / qp
     print(f"q/p = {qp.mean():.4f}, 2/5 (a + a_n + a_t) = {pred.mean():.4f}, ratio {pred.mean() / qp.mean():.3f} "
-          f"(frames {r.min():.2f}..{r.max():.2f}, {len(r)} frames)")
+          f"(frames {r.min():.2f}..{r.max():.2f}, {len(r)} frames); with s3 = (s2 + s3)/2: q/p = {qax.mean():.4f}, "
+          f"ratio {pred.mean() / qax.mean():.3f}")
     assert abs(pred.mean() - qp.mean()) < TOL * qp.mean()
+    # the law describes s1 - (s2 + s3)/2 (measured: 2% short of it)
+    assert abs(pred.mean() - qax.mean()) < TOL_AXI * qax.mean()

@@ -56,6 +56,26 @@ def test_invariants_2d_and_3d():
     np.testing.assert_allclose(abs(inv3.principal_directions[:, 0]), [0, 1, 0])
 
 
+def test_axisymmetric_deviator_and_b():
+    """q_axisymmetric averages the two minor stresses; it equals q when
+    s2 = s3; b = (s2 - s3)/(s1 - s3)."""
+    inv = invariants(np.diag([1.0, 3.0, 1.0]))
+    assert inv.q_axisymmetric == pytest.approx(inv.q) and inv.b == 0.0
+    inv = invariants(np.diag([0.9, 4.0, 1.1]))
+    assert inv.q == pytest.approx((4.0 - 0.9) / 3)
+    assert inv.q_axisymmetric == pytest.approx((4.0 - 1.0) / 3)
+    assert inv.q_over_p_axisymmetric == pytest.approx(1.0 / 2.0)
+    assert inv.b == pytest.approx(0.2 / 3.1)
+    inv2 = invariants(np.diag([3.0, 1.0]))
+    assert inv2.q_axisymmetric == inv2.q
+    with pytest.raises(InsufficientDataError, match="3D only"):
+        inv2.b
+    with pytest.raises(InsufficientDataError, match="isotropic"):
+        invariants(np.eye(3)).b
+    with pytest.raises(InsufficientDataError, match="not positive"):
+        invariants(-np.diag([1.0, 2.0, 3.0])).q_over_p_axisymmetric
+
+
 def test_no_friction_angle_under_tension():
     inv = invariants(np.diag([3.0, -1.0]))
     with pytest.raises(InsufficientDataError, match="a principal stress is tensile"):
