@@ -63,7 +63,7 @@ def run_route(route, args):
             print(f"[{route}] compaction step {steps}: v/v_ref={v:.2e} wall stress={np.round(s, 3).tolist()} "
                   f"({tick[0] - t0:.0f} s)", flush=True)
 
-    prep = compact(args.n, args.dim, route=route, mu_s=args.mu_s, rng=rng, dt=args.dt_compact,
+    prep = compact(args.n, args.dim, route=route, mu_s=args.mu_s, rng=rng, dt=args.dt_compact, size_ratio=args.size_ratio,
                    max_steps=args.max_compaction_steps, on_nonconvergence="ignore", progress=report)
     t_prep = time.perf_counter() - t0
     c0 = coordination(frame_from_state(prep.sim, box=prep.box))
@@ -149,6 +149,10 @@ def run_route(route, args):
         "mean_gs_iterations": float(np.mean([f.metadata["solver_mean_iterations"] for f in frames])),
         "unconverged_steps": int(sum(f.metadata["solver_unconverged_steps"] for f in frames)),
         "signorini": prep.sim.signorini,
+        "inertial": args.inertial,
+        "dt": args.dt,
+        "size_ratio": args.size_ratio,
+        "max_iter": args.max_iter,
         "max_overlap_shear_over_d": max(f.metadata["max_overlap"] for f in frames) / float(2 * prep.sim.r.mean()),
         "seconds_compaction": t_prep,
         "seconds_shear": t_shear,
@@ -207,6 +211,7 @@ def main(argv=None):
     ap.add_argument("--every", type=int, default=40)
     ap.add_argument("--cs-tol", type=float, default=0.05)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--size-ratio", type=float, default=2.0, help="largest/smallest radius (uniform in between)")
     ap.add_argument("--routes", default="dense,loose")
     ap.add_argument("-o", "--output", default="reference_data/nscd")
     args = ap.parse_args(argv)
