@@ -269,16 +269,18 @@ def compact(
     ``5 t_ref`` (simulated time) the solid fraction changes by less than ``approach_volume``
     (relative, default 2e-5) and every wall stress averaged over the window lies within
     ``approach_stress * p`` of ``p``, or for at most ``approach_max_steps``
-    steps (default half of ``max_steps``: a loose frictional packing of
-    2,000 disks still crept faster than ``approach_volume`` after 4,000
-    steps, and the static criterion is never tested during the approach).
-    Only then does the relaxation below
-    start, with ``dt``, ``tol`` and ``max_iter``; the static criterion is
-    never tested on approach steps.  On 2,000 disks (dense route, default
-    settings, ``dt = 0.05 t_ref``) the packing met the static criterion
-    after 3,982 steps (243 s on 2 cores), where quenching at fixed windows
-    from the start had not after 20,000 steps (36 min): the wall
-    re-accelerates from rest after every quench.
+    steps (default half of ``max_steps``, so that the static criterion,
+    never tested during the approach, always is afterwards).  Only then does
+    the relaxation below start, with ``dt``, ``tol`` and ``max_iter``; its
+    first ``damped_windows`` windows are run with kinetic damping and the
+    ``"gap"`` Signorini law, which pushes apart the overlaps left by the
+    approach's loose solves (up to a few 1e-3 <d>; the default IQS law never
+    would), the later windows with the solver's own law.  On 2,000 disks
+    (default settings, ``dt = 0.05 t_ref``, IQS law) the dense route met the
+    static criterion after 4,383 steps (103 s on 2 cores, another run
+    beside it) and the loose route after 2,294 steps (51 s); without the
+    approach the dense packing was still at solid fraction 0.67 after 6,000
+    steps (the wall re-accelerates from rest after every quench).
     ``approach=False`` gives the fixed-window relaxation from the start.
 
     Relaxation.  The run is cut into windows of ``check_every`` steps
