@@ -228,7 +228,7 @@ class StressInvariants:
         stresses averaged.  The seed defines ``q = (s1 - s3)/3`` "under
         axisymmetric conditions (s2 = s3)"; a triaxial sample's two lateral
         stresses differ by fluctuations, and taking the smaller as ``s3``
-        biases ``q`` upwards by ``(s2 - s3)/6`` (2,000 spheres at the
+        biases ``q`` upwards by ``(s2 - s3)/6`` (500 spheres at the
         critical state: ``(s2 - s3)/p`` ~ 0.05, 5% of ``q/p``).  The
         harmonic laws compare with this one: the anisotropies are
         projections on the major direction, ``m.dev(chi).m``, which see
