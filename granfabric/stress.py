@@ -225,7 +225,8 @@ class StressInvariants:
         2D only: angle of the major principal direction in ``[0, pi)``.
     q_axisymmetric : float
         3D: ``(s1 - (s2 + s3)/2)/3``, the seed's deviator with the two minor
-        stresses averaged.  The seed defines ``q = (s1 - s3)/3`` "under
+        stresses averaged (meant for compression, s1 the axial stress; in
+        triaxial extension, s1 = s2, it is half of ``q``).  The seed defines ``q = (s1 - s3)/3`` "under
         axisymmetric conditions (s2 = s3)"; a triaxial sample's two lateral
         stresses differ by fluctuations, and taking the smaller as ``s3``
         biases ``q`` upwards by ``(s2 - s3)/6`` (500 spheres at the

@@ -73,7 +73,8 @@ def test_kinetic_damping_approach_is_gentle():
     stay near the solver's tolerance instead of the alert distance).
 
     It is there for large samples: 2,000 disks, dense route, with the IQS
-    law got static in 2,943 steps (42 s) with it and were still at solid
+    law throughout got static in 2,943 steps (42 s) with it (4,383 steps /
+    103 s with the overlap-correcting damped windows) and were still at solid
     fraction 0.67 after 6,000 quenched windowed steps without it; on 60
     disks both routes are short (1,422 / 600 steps)."""
     res = compact(60, 2, route="dense", mu_s=0.5, rng=np.random.default_rng(4), dt=0.05,

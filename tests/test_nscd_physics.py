@@ -135,15 +135,16 @@ def test_vertical_stack_carries_cumulative_weight(d):
     assert sim.max_overlap() < 1e-4
 
 
+@pytest.mark.parametrize("theta", [0.5, 0.75, 1.0])
 @pytest.mark.parametrize("signorini", ["IQS", "gap"])
 @pytest.mark.parametrize("d", [2, 3])
 @pytest.mark.parametrize("speed", [0.1, 1.0])
-def test_impact_on_a_wall_is_perfectly_inelastic(d, speed, signorini):
+def test_impact_on_a_wall_is_perfectly_inelastic(d, speed, signorini, theta):
     """A rigid particle thrown at a wall stops on it (restitution 0), for
-    any phase of the impact within the step: the velocity Signorini law of
-    contact dynamics (LMGC90's IQS_CLB / GAP_SGR_CLB: the gap enters as
-    ``g/h``).  A ``g/(h theta)`` offset with theta = 1/2 once made it rebound
-    at up to the impact speed."""
+    any phase of the impact within the step and any theta: the velocity
+    Signorini law of contact dynamics (LMGC90's IQS_CLB / GAP_SGR_CLB: the
+    gap enters as ``g/h``).  A ``g/(h theta)`` offset once made it rebound at
+    up to (1 - theta)/theta of the impact speed (all of it at theta = 1/2)."""
     n = np.zeros(d)
     n[-1] = 1.0
     h = 0.01
@@ -153,7 +154,7 @@ def test_impact_on_a_wall_is_perfectly_inelastic(d, speed, signorini):
         v = np.zeros((1, d))
         v[0, -1] = -speed
         sim = ContactDynamics(x, [1.0], dt=h, walls=[Wall("bottom", np.zeros(d), n)], velocity=v, mu=0.0,
-                              signorini=signorini, tol=1e-10)
+                              signorini=signorini, tol=1e-10, theta=theta)
         sim.run(12)
         assert sim.v[0, -1] == pytest.approx(0.0, abs=1e-12), phase
         assert sim.x[0, -1] == pytest.approx(1.0, abs=1e-12), phase
@@ -162,8 +163,8 @@ def test_impact_on_a_wall_is_perfectly_inelastic(d, speed, signorini):
 @pytest.mark.parametrize("d", [2, 3])
 def test_overlap_correction_of_the_gap_law(d):
     """An initial overlap delta: the ``gap`` law (GAP_SGR_CLB) halves it in
-    one step (theta = 1/2) and closes it in the next, leaving the particle
-    receding at delta/h; the ``IQS`` law leaves it in place."""
+    one step (theta = 1/2), leaving the particle receding at delta/h (the
+    next step's predicted gap is zero); the ``IQS`` law leaves it in place."""
     n = np.zeros(d)
     n[-1] = 1.0
     h, delta = 0.01, 1e-3

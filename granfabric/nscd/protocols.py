@@ -432,9 +432,10 @@ def _kinetic_damping(sim, box, driven, target, n_steps, infos, dt_max=None, dura
     With ``dt_max`` the time step is chosen before every step as
     ``min(dt_max, alert / (2 v_max))``, ``v_max`` the largest particle or wall
     speed, so that nothing moves more than half the alert distance in a step
-    (a contact missed by the detection becomes an overlap that the
-    Signorini condition then pushes apart violently: seen with a fixed
-    ``0.1 t_ref`` on 2,000 disks, rms velocity 9 v_ref).  With ``duration``
+    (a contact missed by the detection becomes an overlap, which the IQS
+    law keeps and the gap law pushes apart violently: seen with a fixed
+    ``0.1 t_ref`` on 2,000 disks and the earlier g/(h theta) law, rms
+    velocity 9 v_ref).  With ``duration``
     the run stops early once that much simulated time has passed."""
     s = np.zeros(sim.dim)
     e_old = 0.0

@@ -220,6 +220,12 @@ class ContactDynamics:
     theta : float, default 0.5
     alert : float, optional
         Alert distance for detection; default 0.1 of the smallest radius.
+        It must exceed the largest relative approach in one step,
+        ``h |U_N|``: a pair closer than that is not a candidate, and the
+        overlap it then makes stays with the IQS law (the gap law pushes it
+        apart at ``delta/h``).  :func:`granfabric.nscd.protocols.compact`
+        chooses its approach steps so that nothing moves more than half of
+        it.
     tol : float, default 1.666e-4
     norm : {"Quad", "Maxm"}, default "Quad"
     max_iter : int, default 2000
@@ -250,8 +256,9 @@ class ContactDynamics:
         pushes overlaps apart; ``"gap"`` (GAP_SGR_CLB) also corrects the
         overlaps left by unconverged solves, at the price of receding
         velocities ``delta/h`` that keep a packing creeping (2,000 disks,
-        frictionless compaction: not static after 6,000 steps, against
-        2,943 steps with IQS).  Both make impacts perfectly inelastic.
+        frictionless compaction with the gap law throughout: not static
+        after 6,000 steps; with IQS throughout: static in 2,943 steps).
+        Both make impacts perfectly inelastic, for any theta.
     """
 
     def __init__(
