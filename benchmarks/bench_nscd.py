@@ -48,7 +48,34 @@ is ``V`` times the Love-Weber stress.  Frictional solutions of hyperstatic
 packings need not be unique in r; Sigma (a resultant) is the quantity to
 compare.
 
-Recorded run, ``python benchmarks/bench_nscd.py`` (defaults; 3.5 min), on a
+Recorded run with the IQS Signorini law (the solver's default since the
+rebound fix), ``python benchmarks/bench_nscd.py`` (defaults; about 8 min),
+on the 2-core machine with a review job beside it::
+
+    2D, 6000 particles, 17269 contacts (10113 active); warm-started steps: 1549 sweeps/step, 2.00e+07 updates/s whole step, 2.02e+07 kernel; last step's warm-started solution: residual 9.9e-04
+     target |   ours s sweeps    upd/s   resid | Siconos s  iters    upd/s   resid     (own) |  ratio |      du      dr  dSigma
+    ---------------------------------------------------------------------------------------------------------------------------
+      1e-03 |    0.650    921 2.45e+07 8.4e-04 |     3.480    916 4.55e+06 6.7e-04 (4.1e-04) |    5.4 | 2.9e-03 2.5e-01 3.4e-03
+      1e-04 |    1.876   2764 2.54e+07 8.4e-05 |     9.741   2550 4.52e+06 9.4e-05 (5.3e-05) |    5.2 | 1.2e-03 2.5e-01 2.9e-03
+      1e-05 |   27.022  41805 2.67e+07 2.7e-06 |    47.255  12570 4.59e+06 9.0e-06 (5.0e-06) |    1.7 | 2.9e-03 2.5e-01 3.8e-03
+
+    3D, 1000 particles, 4345 contacts (2270 active); warm-started steps: 13756 sweeps/step, 2.23e+07 updates/s whole step, 2.23e+07 kernel; last step's warm-started solution: residual 2.0e-04
+     target |   ours s sweeps    upd/s   resid | Siconos s  iters    upd/s   resid     (own) |  ratio |      du      dr  dSigma
+    ---------------------------------------------------------------------------------------------------------------------------
+      1e-03 |    0.219   1117 2.22e+07 9.3e-04 |     0.788    719 3.96e+06 9.9e-04 (9.9e-04) |    3.6 | 2.0e-02 1.9e-01 4.6e-02
+      1e-04 |                      not reached |    24.220  23699 4.25e+06 1.0e-04 (1.0e-04) |        |
+      1e-05 |                      not reached |                                 not reached |        |
+
+2D: 5.4x / 5.2x at 1e-3 / 1e-4 with equal sweep counts (the cost of one
+update, 2.5e7/s against 4.5e6/s); at 1e-5 the tolerance ladder jumps from
+a residual of 1.1e-5 (13,486 sweeps, 8.9 s) to 2.7e-6, hence 1.7x.  r
+differs by 25% while u and Sigma agree to 3e-3 (distinct frictional
+solutions).  3D: 3.6x at 1e-3; our sweeps stall near 1.3e-4 on this
+packing (100,000 sweeps end at 2.3e-4) where Siconos reaches 1e-4 in
+23,699 iterations.
+
+Earlier recorded run (the rebounding g/(h theta) law, so other settled
+packings), ``python benchmarks/bench_nscd.py`` (defaults; 3.5 min), on a
 2-core machine that was loaded (another process ran long simulations the
 whole time, load average about 4): the comparison is made in one run, read
 it as ratios.  Siconos 4.4.0 (Debian).  ratio = Siconos time / our time;
