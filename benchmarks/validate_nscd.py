@@ -113,6 +113,7 @@ def run_route(route, args):
 
     qp = mean("q_over_p")
     pred = (0.5 if args.dim == 2 else 0.4) * (mean("a") + mean("a_n") + mean("a_t"))
+    qax = mean("q_over_p_axisymmetric")
     out = {
         "route": route,
         "n": args.n,
@@ -132,8 +133,8 @@ def run_route(route, args):
         "q_over_p_predicted_c": mean("q_over_p_predicted"),
         "q_over_p_exact_c": mean("q_over_p_exact"),
         "rel_err_half_sum": abs(pred - qp) / abs(qp),
-        "q_over_p_axisymmetric_c": mean("q_over_p_axisymmetric"),
-        "rel_err_axisymmetric": abs(pred - mean("q_over_p_axisymmetric")) / abs(mean("q_over_p_axisymmetric")),
+        "q_over_p_axisymmetric_c": qax,
+        "rel_err_axisymmetric": abs(pred - qax) / abs(qax),
         "z_c": mean("z_nonrattler"),
         "a_c": mean("a"),
         "a_nc": mean("a_n"),

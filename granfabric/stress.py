@@ -249,16 +249,17 @@ class StressInvariants:
     @property
     def q_over_p(self) -> float:
         """Normalised deviator ``q/p``; raises if ``p <= 0``."""
-        if not self.p > 0:
-            raise InsufficientDataError(f"q/p undefined: mean stress p = {self.p!r} is not positive")
-        return self.q / self.p
+        return self.q / self._positive_p()
 
     @property
     def q_over_p_axisymmetric(self) -> float:
         """``q_axisymmetric / p``; raises if ``p <= 0``."""
+        return self.q_axisymmetric / self._positive_p()
+
+    def _positive_p(self) -> float:
         if not self.p > 0:
             raise InsufficientDataError(f"q/p undefined: mean stress p = {self.p!r} is not positive")
-        return self.q_axisymmetric / self.p
+        return self.p
 
     @property
     def b(self) -> float:
