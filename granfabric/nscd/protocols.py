@@ -21,6 +21,7 @@ wall at the lower end of each axis is fixed; the upper one is driven.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 from typing import Callable, Iterator
 
@@ -361,13 +362,9 @@ def compact(
                 # velocities drained by the kinetic damping; every later
                 # window uses sim's own law (the gap law in all of them kept
                 # 2,000 frictionless disks creeping at rms v ~ 2e-3 v_ref)
-                law = sim.signorini
-                if not corrected:
-                    sim.signorini, corrected = "gap", True
-                try:
+                with _signorini_law(sim, sim.signorini if corrected else "gap"):
                     steps += _kinetic_damping(sim, box, driven, target, k, infos)[1]
-                finally:
-                    sim.signorini = law
+                corrected = True
                 _quench(sim)
                 phi_old = _solid_fraction(sim, box)
         s = sum(_stress_controlled_step(sim, box, target, infos) for _ in range(check_every)) / check_every
@@ -454,6 +451,16 @@ def _kinetic_damping(sim, box, driven, target, n_steps, infos, dt_max=None, dura
             e = 0.0
         e_old = e
     return s / max(k, 1), k
+
+
+@contextlib.contextmanager
+def _signorini_law(sim, law: str):
+    """Run the enclosed steps with Signorini law ``law``; restore sim's own after."""
+    saved, sim.signorini = sim.signorini, law
+    try:
+        yield
+    finally:
+        sim.signorini = saved
 
 
 def _stress_controlled_step(sim, box, target, infos) -> np.ndarray:
