@@ -145,7 +145,8 @@ class DumpBlock:
         if name not in self.data.columns:
             raise FormatError(
                 f"no column {name!r} in this dump; it has {' '.join(self.columns)}",
-                path=self.path, line=self.first_line - 1,
+                path=self.path,
+                line=self.first_line - 1,
             )
         return self.data[name].to_numpy()
 
@@ -196,14 +197,16 @@ class _Lines:
 
     def _alloc(self, size, keep=b""):
         buf = bytearray(size)
-        buf[:len(keep)] = keep
+        buf[: len(keep)] = keep
         self.buf, self.arr, self.mv = buf, np.frombuffer(buf, np.uint8), memoryview(buf)
 
     def _guard(self, fn):
         try:
             return fn()
         except (OSError, EOFError, zlib.error, gzip.BadGzipFile) as exc:
-            raise FormatError(f"corrupt or truncated compressed data ({exc})", path=self.path, line=self.lineno + 1) from None
+            raise FormatError(
+                f"corrupt or truncated compressed data ({exc})", path=self.path, line=self.lineno + 1
+            ) from None
 
     def fill(self) -> int:
         """Move the unread bytes to the front of the buffer and read more after them
@@ -212,7 +215,7 @@ class _Lines:
             return 0
         k = self.end - self.pos
         if self.pos:
-            self.arr[:k] = self.arr[self.pos:self.end]  # numpy copes with the overlap
+            self.arr[:k] = self.arr[self.pos : self.end]  # numpy copes with the overlap
         self.pos, self.end = 0, k
         if k == len(self.buf):
             self._alloc(2 * len(self.buf), self.mv[:k])
@@ -232,14 +235,14 @@ class _Lines:
         while True:
             i = self.buf.find(b"\n", self.pos, self.end)
             if i >= 0:
-                line = self.mv[self.pos:i + 1].tobytes()
+                line = self.mv[self.pos : i + 1].tobytes()
                 self.pos = i + 1
                 self.lineno += 1
                 return line
             if not self.fill():
                 if self.pos == self.end:
                     return None
-                line = self.mv[self.pos:self.end].tobytes()  # unterminated last line
+                line = self.mv[self.pos : self.end].tobytes()  # unterminated last line
                 self.pos = self.end
                 self.lineno += 1
                 return line
@@ -247,10 +250,14 @@ class _Lines:
     def expect(self, prefix: bytes, what: str) -> bytes:
         line = self.next()
         if line is None:
-            raise FormatError(f"file ends inside a frame header (expected {what})", path=self.path, line=self.lineno + 1)
+            raise FormatError(
+                f"file ends inside a frame header (expected {what})", path=self.path, line=self.lineno + 1
+            )
         if not line.startswith(prefix):
             raise FormatError(
-                f"unexpected line {line[:60].decode(errors='replace').strip()!r}", path=self.path, line=self.lineno,
+                f"unexpected line {line[:60].decode(errors='replace').strip()!r}",
+                path=self.path,
+                line=self.lineno,
                 expected=what,
             )
         return line
@@ -275,10 +282,10 @@ class _Lines:
             c = _count_newlines(self.arr, self.pos, self.end)
             if c >= need:
                 end = _nth_newline(self.buf, self.arr, self.pos, self.end, need)
-                parts.append(self.mv[self.pos:end].tobytes())
+                parts.append(self.mv[self.pos : end].tobytes())
                 self.pos, need = end, 0
                 break
-            parts.append(self.mv[self.pos:self.end].tobytes())
+            parts.append(self.mv[self.pos : self.end].tobytes())
             need -= c
             self.pos = self.end
         # as iterating over the file would, count an unterminated last line
@@ -327,12 +334,12 @@ def _pow5_128():
     hi, lo = np.empty(651, np.uint64), np.empty(651, np.uint64)
     for k, q in enumerate(range(-342, 309)):
         if q < 0:
-            p5 = 5 ** -q
+            p5 = 5**-q
             z = (p5 - 1).bit_length()  # smallest z with 2**z >= 5**-q
             c = (1 << (z + 127 if q >= -27 else 2 * z + 128)) // p5 + 1
             c >>= max(0, c.bit_length() - 128)
         else:
-            c = 5 ** q
+            c = 5**q
             c = c << (128 - c.bit_length()) if c.bit_length() < 128 else c >> (c.bit_length() - 128)
         hi[k], lo[k] = c >> 64, c & ((1 << 64) - 1)
     return hi, lo
@@ -350,9 +357,14 @@ def _jit(**kw):
 
 
 _P5_HI, _P5_LO = _pow5_128()
-_P10 = np.array([10.0 ** k for k in range(23)])  # exact doubles
-_U32, _M32, _ONE, _MASK9, _TWO53 = (np.uint64(32), np.uint64(0xFFFFFFFF), np.uint64(1), np.uint64(0x1FF),
-                                    np.uint64(1 << 53))
+_P10 = np.array([10.0**k for k in range(23)])  # exact doubles
+_U32, _M32, _ONE, _MASK9, _TWO53 = (
+    np.uint64(32),
+    np.uint64(0xFFFFFFFF),
+    np.uint64(1),
+    np.uint64(0x1FF),
+    np.uint64(1 << 53),
+)
 
 
 @_jit(inline="always")
@@ -611,7 +623,7 @@ def _stream_parse(rd: _Lines, n: int, colmap: np.ndarray, nthreads: int, pool, s
         for a, b, tmp, sl, fut in futures:
             p, g, ns, bad = fut.result()
             if ok and p == b and g <= n - row:
-                out[:, row:row + g] = tmp[:, :g]
+                out[:, row : row + g] = tmp[:, :g]
                 fix(rd.buf, sl, ns, row)
                 clean &= bad < 0
                 row += g
@@ -651,7 +663,7 @@ class _SpanReader(io.RawIOBase):
             k = min(len(b), end - start - self.pos)
             if k > 0:
                 a = start + self.pos
-                b[:k] = memoryview(data)[a:a + k]
+                b[:k] = memoryview(data)[a : a + k]
                 self.pos += k
                 return k
             spans[self.i] = None  # consumed: free the text
@@ -736,13 +748,14 @@ def _fast_parse(parts, n, columns):
     """
     import pandas as pd
 
-    head = parts[0][:parts[0].find(b"\n")]
+    head = parts[0][: parts[0].find(b"\n")]
     trailing = head.endswith(b" ")
     names = list(columns) + [_TRAIL] if trailing else list(columns)
     kw = {"sep": " ", "header": None, "names": names, "engine": "c", **EXACT_FLOATS}
     if trailing:
-        kw.update(dtype={**{c: np.float64 for c in columns}, _TRAIL: object}, keep_default_na=False,
-                  na_values={_TRAIL: [""]})
+        kw.update(
+            dtype={**{c: np.float64 for c in columns}, _TRAIL: object}, keep_default_na=False, na_values={_TRAIL: [""]}
+        )
     else:
         kw["dtype"] = np.float64
     total = sum(len(p) for p in parts)
@@ -769,8 +782,8 @@ def _fast_parse(parts, n, columns):
                     if r + m > r1:
                         return False
                     for j, c in enumerate(columns):
-                        out[j, r:r + m] = df[c].to_numpy()
-                    if np.isnan(out[:, r:r + m]).any():
+                        out[j, r : r + m] = df[c].to_numpy()
+                    if np.isnan(out[:, r : r + m]).any():
                         return False
                     r += m
         except (ValueError, pd.errors.ParserError):
@@ -821,8 +834,9 @@ def _parse_rows(path, holder, n, columns, first_line, reread=None):
     data = b"".join(parts) if parts is not None else reread()
     del parts
     try:
-        df = pd.read_csv(io.BytesIO(data), sep=r"\s+", header=None, names=columns,
-                         dtype=np.float64, engine="c", **EXACT_FLOATS)
+        df = pd.read_csv(
+            io.BytesIO(data), sep=r"\s+", header=None, names=columns, dtype=np.float64, engine="c", **EXACT_FLOATS
+        )
     except (ValueError, pd.errors.ParserError):
         df = None
     if df is None or len(df) != n or df.isna().to_numpy().any():
@@ -860,16 +874,21 @@ def _locate_bad_row(path, lines, columns, first_line):
     for i, raw in enumerate(lines):
         words = raw.split()
         if len(words) != k:
-            raise FormatError(f"row has {len(words)} values, the header names {k} columns",
-                              path=path, line=first_line + i, expected=" ".join(columns))
+            raise FormatError(
+                f"row has {len(words)} values, the header names {k} columns",
+                path=path,
+                line=first_line + i,
+                expected=" ".join(columns),
+            )
         for c, w in zip(columns, words):
             try:
                 if b"_" in w:  # float() takes "1_000"; no parser of dump text does
                     raise ValueError(w)
                 v = float(w)
             except ValueError:
-                raise FormatError(f"non-numeric value {w.decode(errors='replace')!r}", path=path,
-                                  line=first_line + i, column=c) from None
+                raise FormatError(
+                    f"non-numeric value {w.decode(errors='replace')!r}", path=path, line=first_line + i, column=c
+                ) from None
             if not np.isfinite(v):
                 raise FormatError(f"non-finite value {w.decode()!r}", path=path, line=first_line + i, column=c)
     raise FormatError("cannot parse the rows of this frame", path=path, line=first_line)  # pragma: no cover
@@ -920,8 +939,12 @@ def _iter_dump(path, keep=None) -> Iterator[DumpBlock]:
                 if line is None:
                     raise FormatError("file ends inside a frame header", path=path, line=rd.lineno + 1)
             if not line.startswith(b"ITEM: TIMESTEP"):
-                raise FormatError(f"unexpected line {line[:60].decode(errors='replace').strip()!r}",
-                                  path=path, line=rd.lineno, expected="ITEM: TIMESTEP")
+                raise FormatError(
+                    f"unexpected line {line[:60].decode(errors='replace').strip()!r}",
+                    path=path,
+                    line=rd.lineno,
+                    expected="ITEM: TIMESTEP",
+                )
             step = rd.value(int, "timestep")
             hdr = rd.expect(b"ITEM: NUMBER OF ", "ITEM: NUMBER OF ATOMS or ENTRIES")
             n = rd.value(int, "number of rows")
@@ -934,8 +957,12 @@ def _iter_dump(path, keep=None) -> Iterator[DumpBlock]:
             for _ in range(3):
                 vals = rd.value(lambda s: [float(v) for v in s.split()], "box bounds")
                 if len(vals) != ncol:
-                    raise FormatError(f"box line has {len(vals)} numbers", path=path, line=rd.lineno,
-                                      expected=f"{ncol} numbers for BOX BOUNDS {box_header}")
+                    raise FormatError(
+                        f"box line has {len(vals)} numbers",
+                        path=path,
+                        line=rd.lineno,
+                        expected=f"{ncol} numbers for BOX BOUNDS {box_header}",
+                    )
                 rows.append(vals)
             item = rd.expect(b"ITEM: ", "ITEM: ATOMS ... or ITEM: ENTRIES ...").decode().split()
             kind = item[1]
@@ -957,8 +984,9 @@ def _iter_dump(path, keep=None) -> Iterator[DumpBlock]:
                 colmap[[columns.index(c) for c in kept]] = np.arange(len(kept))
                 arr, got, clean = _stream_parse(rd, n, colmap, nthreads, pool, scratch)
                 if got < n:
-                    raise FormatError(f"frame at timestep {step} is truncated: {got} of {n} rows", path=path,
-                                      line=rd.lineno + 1)
+                    raise FormatError(
+                        f"frame at timestep {step} is truncated: {got} of {n} rows", path=path, line=rd.lineno + 1
+                    )
                 if clean:
                     data = _frame_table(arr, kept)
                 # no reference to the array stays here (the caller may release the block's data)
@@ -974,7 +1002,8 @@ def _iter_dump(path, keep=None) -> Iterator[DumpBlock]:
                 text, got = rd.block(n)
                 if got < n:
                     raise FormatError(
-                        f"frame at timestep {step} is truncated: {got} of {n} rows", path=path,
+                        f"frame at timestep {step} is truncated: {got} of {n} rows",
+                        path=path,
                         line=rd.lineno + 1,
                     )
                 holder = [text]
@@ -1007,23 +1036,32 @@ def _ids(block: DumpBlock, name: str) -> np.ndarray:
     bad = (v != np.round(v)) | (np.abs(v) > MAX_ID)
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
-        raise FormatError(f"id {float(v[i])!r} is not an integer below 2**53", path=block.path,
-                          line=block.first_line + i, column=name)
+        raise FormatError(
+            f"id {float(v[i])!r} is not an integer below 2**53", path=block.path, line=block.first_line + i, column=name
+        )
     return v.astype(np.int64)
 
 
 def _positions(block: DumpBlock, cell: Cell) -> np.ndarray:
     cols = set(block.columns)
     H = cell.matrix
-    for names, scaled in ((("x", "y", "z"), False), (("xu", "yu", "zu"), False),
-                          (("xs", "ys", "zs"), True), (("xsu", "ysu", "zsu"), True)):
+    for names, scaled in (
+        (("x", "y", "z"), False),
+        (("xu", "yu", "zu"), False),
+        (("xs", "ys", "zs"), True),
+        (("xsu", "ysu", "zsu"), True),
+    ):
         if set(names) <= cols:
             r = np.column_stack([block.column(c) for c in names])
             if scaled:
                 r = cell.origin + r @ H
             return r
-    raise FormatError("no atom positions (x y z, xu yu zu, xs ys zs or xsu ysu zsu)",
-                      path=block.path, line=block.first_line - 1, expected="position columns")
+    raise FormatError(
+        "no atom positions (x y z, xu yu zu, xs ys zs or xsu ysu zsu)",
+        path=block.path,
+        line=block.first_line - 1,
+        expected="position columns",
+    )
 
 
 def _particles(block: DumpBlock, cell: Cell, dim: int) -> Particles:
@@ -1034,7 +1072,9 @@ def _particles(block: DumpBlock, cell: Cell, dim: int) -> Particles:
         radius = block.column("radius")
     elif "diameter" in cols:
         radius = 0.5 * block.column("diameter")
-    vel = np.column_stack([block.column(c) for c in ("vx", "vy", "vz")])[:, :dim] if {"vx", "vy", "vz"} <= cols else None
+    vel = (
+        np.column_stack([block.column(c) for c in ("vx", "vy", "vz")])[:, :dim] if {"vx", "vy", "vz"} <= cols else None
+    )
     om = None
     if {"omegax", "omegay", "omegaz"} <= cols:
         om = np.column_stack([block.column(c) for c in ("omegax", "omegay", "omegaz")])
@@ -1109,8 +1149,10 @@ def _mapped_columns(mapping: Mapping) -> set:
 def _check_mapping(mapping: Mapping, path: str) -> None:
     bad = set(mapping) - _MAPPING_KEYS
     if bad:
-        raise FormatError(f"unknown mapping key(s) {', '.join(sorted(bad))}; valid keys: {', '.join(sorted(_MAPPING_KEYS))}",
-                          path=path)
+        raise FormatError(
+            f"unknown mapping key(s) {', '.join(sorted(bad))}; valid keys: {', '.join(sorted(_MAPPING_KEYS))}",
+            path=path,
+        )
     for k in ("id1", "id2"):
         if k not in mapping:
             raise FormatError(f"the column mapping needs {k!r} (e.g. GRANULAR_PAIR_LOCAL)", path=path)
@@ -1140,6 +1182,7 @@ def _index_table(particles: Particles):
             if not ok.all():
                 return None, int(np.argmin(ok))
             return idx, None
+
         return lookup
 
     def lookup(ids):
@@ -1147,6 +1190,7 @@ def _index_table(particles: Particles):
             return particles.index_of(ids), None
         except ContactDataError as exc:
             return None, exc.index
+
     return lookup
 
 
@@ -1163,8 +1207,9 @@ def _minimum_image(cell: Cell, dx: np.ndarray) -> np.ndarray:
     return cell.minimum_image(dx)
 
 
-def _contacts(block: DumpBlock, particles: Particles, cell: Cell, dim: int, mapping: Mapping,
-              release: bool = False) -> ContactSet:
+def _contacts(
+    block: DumpBlock, particles: Particles, cell: Cell, dim: int, mapping: Mapping, release: bool = False
+) -> ContactSet:
     """The contact set of a dump local block; with ``release``, the block's data is dropped
     as soon as its columns are extracted (the block must then not be used again)."""
     _check_mapping(mapping, block.path)
@@ -1185,16 +1230,21 @@ def _contacts(block: DumpBlock, particles: Particles, cell: Cell, dim: int, mapp
             dup = key[1:] == key[:-1]
             k = key[1:][dup][0]
             i = int(np.flatnonzero(a * (int(b.max()) + 1) + b == k)[1])
-            raise FormatError(f"duplicated contact between atoms {a[i]} and {b[i]}", path=block.path,
-                              line=block.first_line + i)
+            raise FormatError(
+                f"duplicated contact between atoms {a[i]} and {b[i]}", path=block.path, line=block.first_line + i
+            )
         del a, b, key
     lookup = _index_table(particles)
     idx = []
     for name, ids in ((mapping["id1"], id1), (mapping["id2"], id2)):
         ix, bad = lookup(ids)
         if bad is not None:
-            raise FormatError(f"contact names atom id {ids[bad]} that the atom dump lacks",
-                              path=block.path, line=block.first_line + bad, column=name) from None
+            raise FormatError(
+                f"contact names atom id {ids[bad]} that the atom dump lacks",
+                path=block.path,
+                line=block.first_line + bad,
+                column=name,
+            ) from None
         idx.append(ix)
     i1, i2 = idx
     del idx, lookup
@@ -1217,7 +1267,7 @@ def _row_norms(a: np.ndarray, rows: int = 1 << 16) -> np.ndarray:
     """``np.linalg.norm(a, axis=1)`` (the same numbers), by chunks of rows: no (n, d) temporary."""
     out = np.empty(len(a))
     for s in range(0, len(a), rows):
-        out[s:s + rows] = np.linalg.norm(a[s:s + rows], axis=1)
+        out[s : s + rows] = np.linalg.norm(a[s : s + rows], axis=1)
     return out
 
 
@@ -1238,8 +1288,9 @@ def _sphere_contacts(block: DumpBlock, id1, id2, branch, f, cp, volume, dim) -> 
             normalize = False
         del ln
     try:
-        return ContactSet(id1, id2, branch, normal, f, contact_point=cp,
-                          volume=volume, dim=dim, normalize=normalize, copy=False)
+        return ContactSet(
+            id1, id2, branch, normal, f, contact_point=cp, volume=volume, dim=dim, normalize=normalize, copy=False
+        )
     except ContactDataError as exc:
         line = None if exc.index is None else block.first_line + exc.index
         raise FormatError(str(exc), path=block.path, line=line) from None
@@ -1254,15 +1305,20 @@ def _frame(atoms: DumpBlock, contacts, dim, mapping, release: bool = False) -> F
     block's data dropped), so that both blocks are never held at once.
     """
     if atoms.kind != "ATOMS":
-        raise FormatError("this is a dump local (ENTRIES); pass the atom dump first and this one as contacts=",
-                          path=atoms.path)
+        raise FormatError(
+            "this is a dump local (ENTRIES); pass the atom dump first and this one as contacts=", path=atoms.path
+        )
     cell3 = atoms.cell()
     d = _detect_dim(atoms, cell3, dim)
     cell = _cell_dim(cell3, d)
     particles = _particles(atoms, cell3, d)
     if release:
         object.__setattr__(atoms, "data", None)
-    meta = {"source": "LAMMPS dump", "path": atoms.path, "dim_rule": "given" if dim else ("z constant" if d == 2 else "3D")}
+    meta = {
+        "source": "LAMMPS dump",
+        "path": atoms.path,
+        "dim_rule": "given" if dim else ("z constant" if d == 2 else "3D"),
+    }
     if atoms.units:
         meta["units"] = atoms.units
     if callable(contacts):
@@ -1274,21 +1330,33 @@ def _frame(atoms: DumpBlock, contacts, dim, mapping, release: bool = False) -> F
         if contacts.kind != "ENTRIES":
             raise FormatError("contacts= must be a dump local file (ITEM: ENTRIES)", path=contacts.path)
         if contacts.step != atoms.step:
-            raise FormatError(f"timestep {contacts.step} of the contact dump does not match timestep {atoms.step} "
-                              f"of the atom dump {atoms.path}", path=contacts.path, line=None)
+            raise FormatError(
+                f"timestep {contacts.step} of the contact dump does not match timestep {atoms.step} "
+                f"of the atom dump {atoms.path}",
+                path=contacts.path,
+                line=None,
+            )
         cs = _contacts(contacts, particles, cell, d, mapping or GRANULAR_PAIR_LOCAL, release=release)
         meta["contacts_path"] = contacts.path
         meta["mapping"] = dict(mapping or GRANULAR_PAIR_LOCAL)
-    return Frame(cs, particles=particles, cell=cell, step=atoms.step, time=atoms.time, metadata=meta,
-                 contacts_known=contacts is not None)
+    return Frame(
+        cs,
+        particles=particles,
+        cell=cell,
+        step=atoms.step,
+        time=atoms.time,
+        metadata=meta,
+        contacts_known=contacts is not None,
+    )
 
 
 def _no_frames():
     yield from ()
 
 
-def iter_frames(path, contacts=None, *, dim: int | None = None, mapping: Mapping | None = None,
-                **mapping_kw) -> Iterator[Frame]:
+def iter_frames(
+    path, contacts=None, *, dim: int | None = None, mapping: Mapping | None = None, **mapping_kw
+) -> Iterator[Frame]:
     """Iterate over the frames of an atom dump, paired by timestep with a contact dump.
 
     Parameters
@@ -1316,8 +1384,10 @@ def iter_frames(path, contacts=None, *, dim: int | None = None, mapping: Mapping
     if mapping_kw:
         mapping = {**(mapping or GRANULAR_PAIR_LOCAL), **mapping_kw}
     used = _mapped_columns(mapping or GRANULAR_PAIR_LOCAL)  # the contact columns are parsed, only these kept
-    with closing(iter_dump(path)) as atoms_it, \
-            closing(_iter_dump(contacts, used) if contacts is not None else _no_frames()) as contacts_it:
+    with (
+        closing(iter_dump(path)) as atoms_it,
+        closing(_iter_dump(contacts, used) if contacts is not None else _no_frames()) as contacts_it,
+    ):
         # no reference to a frame's blocks or to the frame yielded before is kept while the
         # next one is read: memory holds the caller's frame and the one being built
         while True:
@@ -1328,8 +1398,7 @@ def iter_frames(path, contacts=None, *, dim: int | None = None, mapping: Mapping
             def cblock(step=atoms.step):
                 blk = next(contacts_it, None)
                 if blk is None:
-                    raise FormatError(f"the contact dump has no frame for timestep {step}",
-                                      path=os.fspath(contacts))
+                    raise FormatError(f"the contact dump has no frame for timestep {step}", path=os.fspath(contacts))
                 return blk
 
             # the contact block is read after the particles are built from the atom block
@@ -1341,12 +1410,20 @@ def iter_frames(path, contacts=None, *, dim: int | None = None, mapping: Mapping
             raise FormatError("the contact dump has more frames than the atom dump", path=os.fspath(contacts))
 
 
-def read_frame(path, contacts=None, *, dim: int | None = None, step: int | None = None,
-               mapping: Mapping | None = None, **mapping_kw) -> Frame:
+def read_frame(
+    path,
+    contacts=None,
+    *,
+    dim: int | None = None,
+    step: int | None = None,
+    mapping: Mapping | None = None,
+    **mapping_kw,
+) -> Frame:
     """Read one frame (the first, or the one at ``step``); see :func:`iter_frames`."""
     with closing(iter_frames(path, contacts, dim=dim, mapping=mapping, **mapping_kw)) as frames:
         for fr in frames:
             if step is None or fr.step == step:
                 return fr
-    raise FormatError(f"no frame at timestep {step}" if step is not None else "no frame in this file",
-                      path=os.fspath(path))
+    raise FormatError(
+        f"no frame at timestep {step}" if step is not None else "no frame in this file", path=os.fspath(path)
+    )

@@ -55,8 +55,18 @@ PAIR_KEYWORDS = ("pos", "id", "force", "force_normal", "force_tangential", "delt
 
 # (keyword, width) in the order LIGGGHTS writes them; None = variable width (history)
 _ORDER = (
-    ("pos", 6), ("vel", 6), ("id", 3), ("force", 3), ("force_normal", 3), ("force_tangential", 3),
-    ("torque", 3), ("history", None), ("contactArea", 1), ("delta", 1), ("contactPoint", 3), ("heatFlux", 1),
+    ("pos", 6),
+    ("vel", 6),
+    ("id", 3),
+    ("force", 3),
+    ("force_normal", 3),
+    ("force_tangential", 3),
+    ("torque", 3),
+    ("history", None),
+    ("contactArea", 1),
+    ("delta", 1),
+    ("contactPoint", 3),
+    ("heatFlux", 1),
 )
 
 
@@ -83,14 +93,16 @@ def column_layout(keywords: Sequence[str], n_columns: int, *, path: str | None =
     known = {k for k, _ in _ORDER}
     bad = [k for k in keywords if k not in known]
     if bad:
-        raise FormatError(f"unknown pair/gran/local keyword(s) {', '.join(bad)}; known: {', '.join(k for k, _ in _ORDER)}",
-                          path=path)
+        raise FormatError(
+            f"unknown pair/gran/local keyword(s) {', '.join(bad)}; known: {', '.join(k for k, _ in _ORDER)}", path=path
+        )
     fixed = sum(w for k, w in _ORDER if k in keywords and w is not None)
     hist = n_columns - fixed if "history" in keywords else 0
     if hist < 0 or ("history" not in keywords and fixed != n_columns):
         raise FormatError(
             f"the keywords {' '.join(keywords)} make {fixed} columns but the dump has {n_columns}",
-            path=path, expected="the keywords given to compute pair/gran/local (keywords=...)",
+            path=path,
+            expected="the keywords given to compute pair/gran/local (keywords=...)",
         )
     out, k = {}, 0
     for name, width in _ORDER:
@@ -112,8 +124,11 @@ def _int_col(block: DumpBlock, pos: int) -> np.ndarray:
 
 def _pair_contacts(block, layout, particles, cell, dim) -> ContactSet:
     if "id" not in layout:
-        raise FormatError("pair/gran/local without the 'id' keyword: contacts cannot be matched to particles",
-                          path=block.path, expected="keyword id")
+        raise FormatError(
+            "pair/gran/local without the 'id' keyword: contacts cannot be matched to particles",
+            path=block.path,
+            expected="keyword id",
+        )
     ids = layout["id"]
     id1, id2 = _int_col(block, ids.start), _int_col(block, ids.start + 1)
     flag = _cols(block, slice(ids.start + 2, ids.start + 3))[:, 0]
@@ -129,8 +144,12 @@ def _pair_contacts(block, layout, particles, cell, dim) -> ContactSet:
         try:
             idx.append(particles.index_of(ids_))
         except ContactDataError as exc:
-            raise FormatError(f"contact names atom id {ids_[exc.index]} that the atom dump lacks", path=block.path,
-                              line=block.first_line + exc.index, column=block.columns[ids.start + k]) from None
+            raise FormatError(
+                f"contact names atom id {ids_[exc.index]} that the atom dump lacks",
+                path=block.path,
+                line=block.first_line + exc.index,
+                column=block.columns[ids.start + k],
+            ) from None
     x = particles.position
     raw = x[idx[1]] - x[idx[0]]
     branch = cell.minimum_image(raw)
@@ -141,7 +160,9 @@ def _pair_contacts(block, layout, particles, cell, dim) -> ContactSet:
         raise FormatError(
             f"periodic flag {int(flag[i])} but the minimum image {'does' if shifted[i] else 'does not'} cross the "
             "boundary: the cell (dump header, 6 digits) or the atom positions do not match the contacts",
-            path=block.path, line=block.first_line + i, column=block.columns[ids.start + 2],
+            path=block.path,
+            line=block.first_line + i,
+            column=block.columns[ids.start + 2],
         )
     f = -f_on_1  # force by particle 1 on particle 2
     cp = _cols(block, layout["contactPoint"])[:, :dim] if "contactPoint" in layout else None
@@ -155,8 +176,9 @@ def _pair_contacts(block, layout, particles, cell, dim) -> ContactSet:
 def _wall_contacts(block, layout, particles, dim) -> WallContacts:
     for need in ("pos", "id", "force"):
         if need not in layout:
-            raise FormatError(f"wall/gran/local needs the keyword {need!r}", path=block.path,
-                              expected="keywords pos id force")
+            raise FormatError(
+                f"wall/gran/local needs the keyword {need!r}", path=block.path, expected="keywords pos id force"
+            )
     pos = _cols(block, layout["pos"])
     contact_point, centre = pos[:, 0:3], pos[:, 3:6]
     ids = layout["id"]
@@ -165,21 +187,32 @@ def _wall_contacts(block, layout, particles, dim) -> WallContacts:
     try:
         particles.index_of(pid)
     except ContactDataError as exc:
-        raise FormatError(f"wall contact names atom id {pid[exc.index]} that the atom dump lacks", path=block.path,
-                          line=block.first_line + exc.index) from None
+        raise FormatError(
+            f"wall contact names atom id {pid[exc.index]} that the atom dump lacks",
+            path=block.path,
+            line=block.first_line + exc.index,
+        ) from None
     b = contact_point - centre
     lb = np.linalg.norm(b, axis=1)
     if len(lb) and (lb == 0).any():
         i = int(np.flatnonzero(lb == 0)[0])
         raise FormatError("wall contact point at the particle centre", path=block.path, line=block.first_line + i)
     f_on_particle = _cols(block, layout["force"])
-    return WallContacts(particle=pid, wall=mesh, normal=(b / lb[:, None])[:, :dim],
-                        force=(-f_on_particle)[:, :dim], branch=b[:, :dim])
+    return WallContacts(
+        particle=pid, wall=mesh, normal=(b / lb[:, None])[:, :dim], force=(-f_on_particle)[:, :dim], branch=b[:, :dim]
+    )
 
 
-def iter_frames(path, contacts=None, *, walls=None, keywords: Sequence[str] = PAIR_KEYWORDS,
-                wall_keywords: Sequence[str] | None = None, dim: int | None = None,
-                cell: Cell | None = None) -> Iterator[Frame]:
+def iter_frames(
+    path,
+    contacts=None,
+    *,
+    walls=None,
+    keywords: Sequence[str] = PAIR_KEYWORDS,
+    wall_keywords: Sequence[str] | None = None,
+    dim: int | None = None,
+    cell: Cell | None = None,
+) -> Iterator[Frame]:
     """Frames of a LIGGGHTS atom dump paired by timestep with its contact (and wall) dumps.
 
     Parameters
@@ -200,16 +233,19 @@ def iter_frames(path, contacts=None, *, walls=None, keywords: Sequence[str] = PA
         Replaces the cell of the dump header (printed with 6 digits).
     """
     wall_keywords = tuple(keywords) if wall_keywords is None else tuple(wall_keywords)
-    with closing(iter_dump(path)) as a_it, \
-            closing(iter_dump(contacts) if contacts is not None else _nothing()) as c_it, \
-            closing(iter_dump(walls) if walls is not None else _nothing()) as w_it:
+    with (
+        closing(iter_dump(path)) as a_it,
+        closing(iter_dump(contacts) if contacts is not None else _nothing()) as c_it,
+        closing(iter_dump(walls) if walls is not None else _nothing()) as w_it,
+    ):
         for atoms in a_it:
             if atoms.kind != "ATOMS":
                 raise FormatError("this is a dump local (ENTRIES); pass the atom dump first", path=atoms.path)
             cell3 = cell if cell is not None else atoms.cell()
             if cell3.dim != 3:
-                raise FormatError("cell= must be the 3D cell of the dump (use dim=2 to read a 2D frame)",
-                                  path=atoms.path)
+                raise FormatError(
+                    "cell= must be the 3D cell of the dump (use dim=2 to read a 2D frame)", path=atoms.path
+                )
             d = _detect_dim(atoms, cell3, dim)
             cell_d = _cell_dim(cell3, d)
             particles = _particles(atoms, cell3, d)
@@ -223,8 +259,9 @@ def iter_frames(path, contacts=None, *, walls=None, keywords: Sequence[str] = PA
                 if blk is None:
                     raise FormatError(f"no frame for timestep {atoms.step}", path=os.fspath(src))
                 if blk.step != atoms.step:
-                    raise FormatError(f"timestep {blk.step} does not match timestep {atoms.step} of the atom dump",
-                                      path=blk.path)
+                    raise FormatError(
+                        f"timestep {blk.step} does not match timestep {atoms.step} of the atom dump", path=blk.path
+                    )
                 if blk.kind != "ENTRIES":
                     raise FormatError(f"{kind}= must be a dump local file (ITEM: ENTRIES)", path=blk.path)
                 kw = keywords if kind == "contacts" else wall_keywords
@@ -235,8 +272,16 @@ def iter_frames(path, contacts=None, *, walls=None, keywords: Sequence[str] = PA
                 else:
                     wcs = _wall_contacts(blk, layout, particles, d)
                     meta["walls_path"] = blk.path
-            yield Frame(cs, particles=particles, cell=cell_d, wall_contacts=wcs, step=atoms.step,
-                        time=atoms.time, metadata=meta, contacts_known=contacts is not None)
+            yield Frame(
+                cs,
+                particles=particles,
+                cell=cell_d,
+                wall_contacts=wcs,
+                step=atoms.step,
+                time=atoms.time,
+                metadata=meta,
+                contacts_known=contacts is not None,
+            )
         for src, it in ((contacts, c_it), (walls, w_it)):
             if src is not None and next(it, None) is not None:
                 raise FormatError("this dump has more frames than the atom dump", path=os.fspath(src))
@@ -252,5 +297,6 @@ def read_frame(path, contacts=None, *, walls=None, step: int | None = None, **op
         for fr in frames:
             if step is None or fr.step == step:
                 return fr
-    raise FormatError(f"no frame at timestep {step}" if step is not None else "no frame in this file",
-                      path=os.fspath(path))
+    raise FormatError(
+        f"no frame at timestep {step}" if step is not None else "no frame in this file", path=os.fspath(path)
+    )

@@ -88,16 +88,28 @@ from granfabric.contacts import Cell, ContactSet, Frame, Particles, Walls, WallC
 from granfabric.errors import ContactDataError, FormatError, MissingFieldError
 
 __all__ = [
-    "COLUMNS", "BODY_COLUMNS", "read_frame", "read_interactions", "read_bodies", "read_text",
-    "read_vtk", "read_vtu", "read_periodic_cell", "read", "kind_of", "sniff", "sniff_table", "sniff_text",
-    "sniff_vtk", "sniff_vtu",
+    "COLUMNS",
+    "BODY_COLUMNS",
+    "read_frame",
+    "read_interactions",
+    "read_bodies",
+    "read_text",
+    "read_vtk",
+    "read_vtu",
+    "read_periodic_cell",
+    "read",
+    "kind_of",
+    "sniff",
+    "sniff_table",
+    "sniff_text",
+    "sniff_vtk",
+    "sniff_vtu",
 ]
 
 MAGIC = "# format: granfabric-yade-interactions"
 
 #: Columns of ``export_interactions`` (``adapters/yade_export.py``).
-COLUMNS = ("id1 id2 x1 y1 z1 x2 y2 z2 cdx cdy cdz nx ny nz fnx fny fnz fsx fsy fsz "
-           "cpx cpy cpz pen r1 r2").split()
+COLUMNS = ("id1 id2 x1 y1 z1 x2 y2 z2 cdx cdy cdz nx ny nz fnx fny fnz fsx fsy fsz cpx cpy cpz pen r1 r2").split()
 #: Columns of ``export_bodies``.
 BODY_COLUMNS = "id shape x y z r vx vy vz wx wy wz fx fy fz".split()
 
@@ -175,11 +187,23 @@ def _table(lines: list[str], start: int, columns: list[str], path, *, str_cols=(
     if bad.size:
         i = int(bad[0])
         what = "truncated line" if counts[i] < ncol else "too many values"
-        raise FormatError(f"{what}: {counts[i]} values", path=path, line=start + i + 1,
-                          column=columns[counts[i]] if counts[i] < ncol else None,
-                          expected=f"{ncol} values: {' '.join(columns)}")
-    df = pd.read_csv(io.StringIO("\n".join(r.strip() for r in rows)), sep=r"\s+", header=None, names=columns,
-                     dtype=str, keep_default_na=False, na_filter=False, engine="c")
+        raise FormatError(
+            f"{what}: {counts[i]} values",
+            path=path,
+            line=start + i + 1,
+            column=columns[counts[i]] if counts[i] < ncol else None,
+            expected=f"{ncol} values: {' '.join(columns)}",
+        )
+    df = pd.read_csv(
+        io.StringIO("\n".join(r.strip() for r in rows)),
+        sep=r"\s+",
+        header=None,
+        names=columns,
+        dtype=str,
+        keep_default_na=False,
+        na_filter=False,
+        engine="c",
+    )
     out = {}
     for c in columns:
         s = df[c]
@@ -196,8 +220,13 @@ def _table(lines: list[str], start: int, columns: list[str], path, *, str_cols=(
         nonfin = ~np.isfinite(v) & ~(isnan_lit if c in nan_ok else False)
         if nonfin.any():
             i = int(np.flatnonzero(nonfin)[0])
-            raise FormatError(f"non-finite value {s.iloc[i]!r}", path=path, line=start + i + 1, column=c,
-                              expected="a finite number" + (" or nan (a body that is not a sphere)" if c in nan_ok else ""))
+            raise FormatError(
+                f"non-finite value {s.iloc[i]!r}",
+                path=path,
+                line=start + i + 1,
+                column=c,
+                expected="a finite number" + (" or nan (a body that is not a sphere)" if c in nan_ok else ""),
+            )
         out[c] = v
     return out
 
@@ -206,8 +235,9 @@ def _int_col(arr: np.ndarray, name: str, path, start: int) -> np.ndarray:
     bad = (arr != np.round(arr)) | (np.abs(arr) > 2**53)
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
-        raise FormatError(f"{float(arr[i])!r} is not an integer below 2**53", path=path, line=start + i + 1,
-                          column=name)
+        raise FormatError(
+            f"{float(arr[i])!r} is not an integer below 2**53", path=path, line=start + i + 1, column=name
+        )
     return arr.astype(np.int64)
 
 
@@ -217,8 +247,12 @@ def sniff_table(path: str, head: bytes) -> bool:
     return _gunzip_head(head).startswith(MAGIC.encode())
 
 
-_KINDS = (("yade-interactions", "sniff_table", "read_frame"), ("yade-text", "sniff_text", "read_text"),
-          ("yade-vtk", "sniff_vtk", "read_vtk"), ("yade-vtu", "sniff_vtu", "read_vtu"))
+_KINDS = (
+    ("yade-interactions", "sniff_table", "read_frame"),
+    ("yade-text", "sniff_text", "read_text"),
+    ("yade-vtk", "sniff_vtk", "read_vtk"),
+    ("yade-vtu", "sniff_vtu", "read_vtu"),
+)
 
 
 def kind_of(path, head: bytes | None = None) -> str | None:
@@ -246,17 +280,25 @@ def read(path, **options) -> Frame:
     except OSError as exc:
         raise FormatError(f"cannot read: {exc.strerror}", path=path) from None
     if kind is None:
-        raise FormatError("not a YADE file this reader knows", path=path, line=1,
-                          expected=f"'{MAGIC} 1', '#format x_y_z_r', '# vtk DataFile' or a VTK XML UnstructuredGrid")
+        raise FormatError(
+            "not a YADE file this reader knows",
+            path=path,
+            line=1,
+            expected=f"'{MAGIC} 1', '#format x_y_z_r', '# vtk DataFile' or a VTK XML UnstructuredGrid",
+        )
     return globals()[dict((k, r) for k, _s, r in _KINDS)[kind]](path, **options)
 
 
 def _header(lines: list[str], path) -> tuple[dict, int]:
     """Header of a yade_export table: (metadata, index of the first data line)."""
     if not lines or not lines[0].startswith(MAGIC):
-        raise FormatError("not a granfabric-yade table", path=path, line=1,
-                          expected=f"first line '{MAGIC} 1 (interactions)' (adapters/yade_export.py)")
-    first = lines[0][len(MAGIC):].split()
+        raise FormatError(
+            "not a granfabric-yade table",
+            path=path,
+            line=1,
+            expected=f"first line '{MAGIC} 1 (interactions)' (adapters/yade_export.py)",
+        )
+    first = lines[0][len(MAGIC) :].split()
     if not first or first[0] != "1":
         raise FormatError(f"unsupported table version {' '.join(first)!r}", path=path, line=1, expected="version 1")
     meta: dict = {"kind": first[1].strip("()") if len(first) > 1 else "interactions", "bodies_header": {}}
@@ -305,7 +347,9 @@ def _header(lines: list[str], path) -> tuple[dict, int]:
         k += 1
     for need in ("iter", "periodic"):
         if need not in meta:
-            raise FormatError(f"header has no '# {need}:' line", path=path, expected="the header of adapters/yade_export.py")
+            raise FormatError(
+                f"header has no '# {need}:' line", path=path, expected="the header of adapters/yade_export.py"
+            )
     if columns is None:
         raise FormatError("header has no '# columns:' line", path=path, line=k, expected="'# columns: ...' last")
     meta["columns"] = columns
@@ -317,8 +361,9 @@ def _header(lines: list[str], path) -> tuple[dict, int]:
         vol = meta.get("volume", math.nan)
         det = abs(float(np.linalg.det(h)))
         if not math.isfinite(vol) or not math.isclose(vol, det, rel_tol=1e-9):
-            raise FormatError(f"'# volume: {vol!r}' disagrees with |det hSize| = {det!r}", path=path,
-                              expected="O.cell.volume")
+            raise FormatError(
+                f"'# volume: {vol!r}' disagrees with |det hSize| = {det!r}", path=path, expected="O.cell.volume"
+            )
     return meta, k
 
 
@@ -345,8 +390,12 @@ def read_bodies(path) -> Frame:
     lines = _load(path)
     meta, start = _header(lines, path)
     if meta["kind"] != "bodies":
-        raise FormatError(f"this is a table of {meta['kind']}, not of bodies", path=path, line=1,
-                          expected="a file written by export_bodies")
+        raise FormatError(
+            f"this is a table of {meta['kind']}, not of bodies",
+            path=path,
+            line=1,
+            expected="a file written by export_bodies",
+        )
     _check_columns(meta, BODY_COLUMNS, path)
     t = _table(lines, start, BODY_COLUMNS, path, str_cols=("shape",), nan_ok=("r",))
     ids = _int_col(t["id"], "id", path, start)
@@ -361,8 +410,13 @@ def read_bodies(path) -> Frame:
     badshape = sphere != (shapes == "Sphere")
     if badshape.any():
         i = int(np.flatnonzero(badshape)[0])
-        raise FormatError(f"shape {shapes[i]} with radius {t['r'][i]!r}", path=path, line=start + i + 1, column="r",
-                          expected="a finite radius for a Sphere, nan otherwise")
+        raise FormatError(
+            f"shape {shapes[i]} with radius {t['r'][i]!r}",
+            path=path,
+            line=start + i + 1,
+            column="r",
+            expected="a finite radius for a Sphere, nan otherwise",
+        )
     if sphere.any() and (t["r"][sphere] <= 0).any():
         i = int(np.flatnonzero(sphere & (t["r"] <= 0))[0])
         raise FormatError(f"non-positive radius {t['r'][i]!r}", path=path, line=start + i + 1, column="r")
@@ -370,14 +424,20 @@ def read_bodies(path) -> Frame:
     vel = np.column_stack([t["vx"], t["vy"], t["vz"]])
     ang = np.column_stack([t["wx"], t["wy"], t["wz"]])
     frc = np.column_stack([t["fx"], t["fy"], t["fz"]])
-    particles = Particles(ids[sphere], xyz[sphere], radius=t["r"][sphere], velocity=vel[sphere],
-                          angular_velocity=ang[sphere])
+    particles = Particles(
+        ids[sphere], xyz[sphere], radius=t["r"][sphere], velocity=vel[sphere], angular_velocity=ang[sphere]
+    )
     walls = {int(i): (str(shapes[k]), xyz[k], frc[k]) for k, i in enumerate(ids) if not sphere[k]}
-    md = {"source": "YADE export_bodies", "path": path, "walls": walls,
-          "all_ids": ids, "all_positions": xyz}
+    md = {"source": "YADE export_bodies", "path": path, "walls": walls, "all_ids": ids, "all_positions": xyz}
     cell = Cell(meta["hSize"].T) if meta["periodic"] else None
-    return _spheres_only(meta.get("volume") if meta["periodic"] else None, particles=particles, cell=cell,
-                 step=meta["iter"], time=meta.get("time"), metadata=md)
+    return _spheres_only(
+        meta.get("volume") if meta["periodic"] else None,
+        particles=particles,
+        cell=cell,
+        step=meta["iter"],
+        time=meta.get("time"),
+        metadata=md,
+    )
 
 
 def _spheres_only(volume=None, **frame) -> Frame:
@@ -389,8 +449,15 @@ def _no_contacts(volume=None) -> ContactSet:
     """An empty contact set *without force vectors*: a file without interactions gives a
     MissingFieldError('force') for the stress, never a zero."""
     z = np.zeros((0, 3))
-    return ContactSet(np.zeros(0, np.int64), np.zeros(0, np.int64), z, z, normal_force=np.zeros(0),
-                      volume=volume if volume and math.isfinite(volume) else None, dim=3)
+    return ContactSet(
+        np.zeros(0, np.int64),
+        np.zeros(0, np.int64),
+        z,
+        z,
+        normal_force=np.zeros(0),
+        volume=volume if volume and math.isfinite(volume) else None,
+        dim=3,
+    )
 
 
 def _box_from_walls(wall_pos: Mapping[int, np.ndarray], path) -> tuple[float, dict]:
@@ -398,8 +465,12 @@ def _box_from_walls(wall_pos: Mapping[int, np.ndarray], path) -> tuple[float, di
     coordinate in which their positions differ)."""
     ids = sorted(wall_pos)
     if len(ids) != 6:
-        raise FormatError(f"volume='walls' needs six walls, the file has {len(ids)} non-spherical bodies "
-                          f"({', '.join(map(str, ids)) or 'none'})", path=path, expected="pass volume= a number")
+        raise FormatError(
+            f"volume='walls' needs six walls, the file has {len(ids)} non-spherical bodies "
+            f"({', '.join(map(str, ids)) or 'none'})",
+            path=path,
+            expected="pass volume= a number",
+        )
     normals, seps, axes = {}, [], set()
     for a in ids:
         partners = []
@@ -412,8 +483,12 @@ def _box_from_walls(wall_pos: Mapping[int, np.ndarray], path) -> tuple[float, di
             if diff.sum() == 1:
                 partners.append((b, int(np.flatnonzero(diff)[0]), float(d[diff][0])))
         if len(partners) != 1:
-            raise FormatError(f"wall {a} does not face exactly one other wall along one axis: the walls do not "
-                              "form an axis-aligned box", path=path, expected="pass volume= a number")
+            raise FormatError(
+                f"wall {a} does not face exactly one other wall along one axis: the walls do not "
+                "form an axis-aligned box",
+                path=path,
+                expected="pass volume= a number",
+            )
         b, ax, d = partners[0]
         n = np.zeros(3)
         n[ax] = 1.0 if d > 0 else -1.0
@@ -426,8 +501,9 @@ def _box_from_walls(wall_pos: Mapping[int, np.ndarray], path) -> tuple[float, di
     return float(np.prod(seps)), normals
 
 
-def read_interactions(path, bodies=None, *, volume=None, wall_branch: str = "contact_point",
-                      walls_as_bodies: bool = False) -> Frame:
+def read_interactions(
+    path, bodies=None, *, volume=None, wall_branch: str = "contact_point", walls_as_bodies: bool = False
+) -> Frame:
     """Read the complete interaction table of ``adapters/yade_export.py``.
 
     Parameters
@@ -470,8 +546,11 @@ def read_interactions(path, bodies=None, *, volume=None, wall_branch: str = "con
     lines = _load(path)
     meta, start = _header(lines, path)
     if meta["kind"] == "bodies":
-        raise FormatError("this is an export_bodies table; pass the interactions file first and this one as bodies=",
-                          path=path, line=1)
+        raise FormatError(
+            "this is an export_bodies table; pass the interactions file first and this one as bodies=",
+            path=path,
+            line=1,
+        )
     _check_columns(meta, COLUMNS, path)
     t = _table(lines, start, COLUMNS, path, nan_ok=("r1", "r2"))
     line_of = lambda i: start + int(i) + 1  # noqa: E731
@@ -495,8 +574,12 @@ def read_interactions(path, bodies=None, *, volume=None, wall_branch: str = "con
         dup = np.flatnonzero(key[order][1:] == key[order][:-1])
         if dup.size:
             i = order[dup[0] + 1]
-            raise FormatError(f"interaction {id1[i]}-{id2[i]} appears twice (first at line {line_of(order[dup[0]])})",
-                              path=path, line=line_of(i), column="id1")
+            raise FormatError(
+                f"interaction {id1[i]}-{id2[i]} appears twice (first at line {line_of(order[dup[0]])})",
+                path=path,
+                line=line_of(i),
+                column="id1",
+            )
         for name, r, ids in (("r1", r1, id1), ("r2", r2, id2)):
             badr = np.isfinite(r) & (r <= 0)
             if badr.any():
@@ -506,13 +589,20 @@ def read_interactions(path, bodies=None, *, volume=None, wall_branch: str = "con
             unk = wall & ~np.isin(ids, list(meta["bodies_header"]))
             if unk.any():
                 i = np.flatnonzero(unk)[0]
-                raise FormatError(f"body {ids[i]} has radius nan (not a sphere) but no '# body {ids[i]} ...' header line",
-                                  path=path, line=line_of(i), column=name)
+                raise FormatError(
+                    f"body {ids[i]} has radius nan (not a sphere) but no '# body {ids[i]} ...' header line",
+                    path=path,
+                    line=line_of(i),
+                    column=name,
+                )
         both = ~np.isfinite(r1) & ~np.isfinite(r2)
         if both.any():
             i = np.flatnonzero(both)[0]
-            raise FormatError(f"interaction between two non-spherical bodies {id1[i]} and {id2[i]} (not supported)",
-                              path=path, line=line_of(i))
+            raise FormatError(
+                f"interaction between two non-spherical bodies {id1[i]} and {id2[i]} (not supported)",
+                path=path,
+                line=line_of(i),
+            )
     periodic = meta["periodic"]
     if periodic:
         H = meta["hSize"]
@@ -540,8 +630,11 @@ def read_interactions(path, bodies=None, *, volume=None, wall_branch: str = "con
         bfr = read_bodies(bodies)
         bpath = bfr.metadata["path"]
         if bfr.step != meta["iter"]:
-            raise FormatError(f"bodies file is of iteration {bfr.step}, the interactions of {meta['iter']}", path=bpath,
-                              expected="files written at the same step")
+            raise FormatError(
+                f"bodies file is of iteration {bfr.step}, the interactions of {meta['iter']}",
+                path=bpath,
+                expected="files written at the same step",
+            )
         all_ids, all_pos = bfr.metadata["all_ids"], bfr.metadata["all_positions"]
         order = np.argsort(all_ids)
         for name, ids, x in (("id1", id1, x1), ("id2", id2, x2)):
@@ -550,14 +643,19 @@ def read_interactions(path, bodies=None, *, volume=None, wall_branch: str = "con
             ok = (pos < len(all_ids)) & (all_ids[order][posc] == ids) if len(all_ids) else np.zeros(n, bool)
             if not ok.all():
                 i = np.flatnonzero(~ok)[0]
-                raise FormatError(f"unknown body id {ids[i]}: not in the bodies file {bpath}", path=path,
-                                  line=line_of(i), column=name)
+                raise FormatError(
+                    f"unknown body id {ids[i]}: not in the bodies file {bpath}", path=path, line=line_of(i), column=name
+                )
             row = order[posc]
             off = (all_pos[row] != x).any(axis=1)
             if off.any():
                 i = np.flatnonzero(off)[0]
-                raise FormatError(f"position of body {ids[i]} differs from the bodies file {bpath} (another step?)",
-                                  path=path, line=line_of(i), column="x1" if name == "id1" else "x2")
+                raise FormatError(
+                    f"position of body {ids[i]} differs from the bodies file {bpath} (another step?)",
+                    path=path,
+                    line=line_of(i),
+                    column="x1" if name == "id1" else "x2",
+                )
         particles = bfr.particles
         for bid, (shape, pos, frc) in bfr.metadata["walls"].items():
             wall_pos[bid], wall_shape[bid], wall_force[bid] = pos, shape, frc
@@ -573,17 +671,33 @@ def read_interactions(path, bodies=None, *, volume=None, wall_branch: str = "con
     elif volume is not None and not periodic:
         vol = float(volume)
     sphere12 = np.isfinite(r1) & np.isfinite(r2)
-    md = {"source": "YADE interactions (adapters/yade_export.py)", "path": path, "iter": meta["iter"],
-          "dt": meta.get("dt"), "periodic": periodic, "wall_branch": wall_branch,
-          "walls_as_bodies": walls_as_bodies, **bmeta}
+    md = {
+        "source": "YADE interactions (adapters/yade_export.py)",
+        "path": path,
+        "iter": meta["iter"],
+        "dt": meta.get("dt"),
+        "periodic": periodic,
+        "wall_branch": wall_branch,
+        "walls_as_bodies": walls_as_bodies,
+        **bmeta,
+    }
     if periodic:
         md["velGrad"] = meta["velGrad"].tolist()
 
     def contact_set(mask, check):
         idx = np.flatnonzero(mask)
         try:
-            return ContactSet(id1[idx], id2[idx], branch[idx], nrm[idx], f[idx], contact_point=cp[idx], volume=vol,
-                              dim=3, check_orientation=check)
+            return ContactSet(
+                id1[idx],
+                id2[idx],
+                branch[idx],
+                nrm[idx],
+                f[idx],
+                contact_point=cp[idx],
+                volume=vol,
+                dim=3,
+                check_orientation=check,
+            )
         except ContactDataError as exc:
             line = None if exc.index is None else line_of(idx[exc.index])
             raise FormatError(str(exc), path=path, line=line) from None
@@ -612,11 +726,20 @@ def read_interactions(path, bodies=None, *, volume=None, wall_branch: str = "con
         except ContactDataError as exc:
             line = None if exc.index is None else line_of(w[exc.index])
             raise FormatError(str(exc), path=path, line=line) from None
-        md["wall_contacts"] = ("wall = YADE body id; force by the sphere on the wall; branch sphere centre -> "
-                               + ("ScGeom.contactPoint" if wall_branch == "contact_point" else "wall State.pos"))
+        md["wall_contacts"] = "wall = YADE body id; force by the sphere on the wall; branch sphere centre -> " + (
+            "ScGeom.contactPoint" if wall_branch == "contact_point" else "wall State.pos"
+        )
     walls = _walls(wall_pos, wall_shape, wall_force, wall_contacts, path) if wall_pos else None
-    return Frame(cs, particles=particles, cell=cell, walls=walls, wall_contacts=wall_contacts, step=meta["iter"],
-                 time=meta.get("time"), metadata=md)
+    return Frame(
+        cs,
+        particles=particles,
+        cell=cell,
+        walls=walls,
+        wall_contacts=wall_contacts,
+        step=meta["iter"],
+        time=meta.get("time"),
+        metadata=md,
+    )
 
 
 def _walls(wall_pos, wall_shape, wall_force, wc, path) -> Walls | None:
@@ -636,8 +759,12 @@ def _walls(wall_pos, wall_shape, wall_force, wc, path) -> Walls | None:
     if wc is not None:
         for k, bid in enumerate(ids):
             force[k] = wc.force[wc.wall == bid].sum(axis=0)
-    return Walls(names=tuple(f"{wall_shape[b]} {b}" for b in ids), point=np.array([wall_pos[b] for b in ids]),
-                 normal=np.array([normals[b] for b in ids]), force=force)
+    return Walls(
+        names=tuple(f"{wall_shape[b]} {b}" for b in ids),
+        point=np.array([wall_pos[b] for b in ids]),
+        normal=np.array([normals[b] for b in ids]),
+        force=force,
+    )
 
 
 def read_frame(path, bodies=None, **options) -> Frame:
@@ -681,11 +808,13 @@ def read_text(path, *, first_id: int = 0) -> Frame:
         if cols[:4] != ["x", "y", "z", "r"]:
             raise FormatError(f"columns {' '.join(cols)}", path=path, line=2, expected="x y z r first")
         if "id" not in cols:
-            raise FormatError("textExt columns without 'id': export with attrs=['b.id', ...]", path=path, line=2,
-                              column="id")
+            raise FormatError(
+                "textExt columns without 'id': export with attrs=['b.id', ...]", path=path, line=2, column="id"
+            )
     else:
-        raise FormatError(f"unsupported export.text format {fmt!r}", path=path, line=1,
-                          expected="x_y_z_r or x_y_z_r_attrs")
+        raise FormatError(
+            f"unsupported export.text format {fmt!r}", path=path, line=1, expected="x_y_z_r or x_y_z_r_attrs"
+        )
     t = _table(lines, start, cols, path)
     if "id" in cols:
         ids = _int_col(t["id"], "id", path, start)
@@ -695,11 +824,16 @@ def read_text(path, *, first_id: int = 0) -> Frame:
     try:
         particles = Particles(ids, np.column_stack([t["x"], t["y"], t["z"]]), radius=t["r"], velocity=vel)
     except ContactDataError as exc:
-        raise FormatError(str(exc), path=path, line=None if exc.index is None else start + exc.index + 1,
-                          column=exc.field) from None
-    md = {"source": f"yade.export.{'text' if fmt == 'x_y_z_r' else 'textExt'}", "path": path, "precision": 6,
-          "ids": "from the file" if "id" in cols else f"row number + {first_id} (export.text has no ids)",
-          "columns": cols}
+        raise FormatError(
+            str(exc), path=path, line=None if exc.index is None else start + exc.index + 1, column=exc.field
+        ) from None
+    md = {
+        "source": f"yade.export.{'text' if fmt == 'x_y_z_r' else 'textExt'}",
+        "path": path,
+        "precision": 6,
+        "ids": "from the file" if "id" in cols else f"row number + {first_id} (export.text has no ids)",
+        "columns": cols,
+    }
     return _spheres_only(particles=particles, metadata=md)
 
 
@@ -741,8 +875,12 @@ class _Tokens:
         out = np.empty(count)
         for i in range(count):
             if not self._fill():
-                raise FormatError(f"file ends inside {what}: {i} of {count} values", path=self.path,
-                                  line=len(self.lines) + 1, expected=f"{count} values")
+                raise FormatError(
+                    f"file ends inside {what}: {i} of {count} values",
+                    path=self.path,
+                    line=len(self.lines) + 1,
+                    expected=f"{count} values",
+                )
             tok = self.buf.pop()
             out[i] = _float(tok, self.path, self.line, column=what)
         return out
@@ -791,8 +929,12 @@ def _parse_vtk(path) -> dict:
             vals = tk.numbers(m * ncomp, name)
             out[section][name] = (vals.reshape(m, ncomp) if ncomp > 1 else vals, tk.line)
         else:
-            raise FormatError(f"unexpected keyword {head[0]!r}", path=path, line=ln,
-                              expected="DATASET, POINTS, LINES, CELLS, CELL_TYPES, POINT_DATA, CELL_DATA, SCALARS, VECTORS")
+            raise FormatError(
+                f"unexpected keyword {head[0]!r}",
+                path=path,
+                line=ln,
+                expected="DATASET, POINTS, LINES, CELLS, CELL_TYPES, POINT_DATA, CELL_DATA, SCALARS, VECTORS",
+            )
     if "points" not in out:
         raise FormatError("no POINTS section", path=path, expected="POINTS n double")
     return out
@@ -817,8 +959,16 @@ def _as_cell(cell, dim=3):
     return read_periodic_cell(cell)
 
 
-def read_vtk(path, *, spheres=None, cell=None, wall_positions: Mapping[int, object] | None = None,
-             wall_branch: str | None = None, volume: float | None = None, tolerance: float = 2e-5) -> Frame:
+def read_vtk(
+    path,
+    *,
+    spheres=None,
+    cell=None,
+    wall_positions: Mapping[int, object] | None = None,
+    wall_branch: str | None = None,
+    volume: float | None = None,
+    tolerance: float = 2e-5,
+) -> Frame:
     """Read a legacy VTK file of ``VTKExporter`` (spheres, interactions or periodic cell).
 
     Parameters
@@ -859,15 +1009,20 @@ def read_vtk(path, *, spheres=None, cell=None, wall_positions: Mapping[int, obje
     pdat, cdat = v["point_data"], v["cell_data"]
     if ds == "UNSTRUCTURED_GRID":
         c = read_periodic_cell(path)
-        return _spheres_only(c.volume, cell=c, metadata={"source": "YADE VTKExporter.exportPeriodicCell",
-                                                               "path": path, "precision": 6})
+        return _spheres_only(
+            c.volume, cell=c, metadata={"source": "YADE VTKExporter.exportPeriodicCell", "path": path, "precision": 6}
+        )
     if ds != "POLYDATA":
         raise FormatError(f"DATASET {ds}", path=path, expected="POLYDATA (exportSpheres, exportInteractions)")
     if "lines" not in v:  # spheres
         for need in ("radius", "id"):
             if need not in pdat:
-                raise FormatError(f"sphere file without POINT_DATA {need!r}", path=path, column=need,
-                                  expected="exportSpheres(what=dict(id='b.id', ...)) for ids")
+                raise FormatError(
+                    f"sphere file without POINT_DATA {need!r}",
+                    path=path,
+                    column=need,
+                    expected="exportSpheres(what=dict(id='b.id', ...)) for ids",
+                )
         ids = pdat["id"][0]
         if (ids != np.round(ids)).any():
             i = int(np.flatnonzero(ids != np.round(ids))[0])
@@ -878,29 +1033,45 @@ def read_vtk(path, *, spheres=None, cell=None, wall_positions: Mapping[int, obje
         except ContactDataError as exc:
             raise FormatError(str(exc), path=path, column=exc.field) from None
         c = _as_cell(cell)
-        return _spheres_only(particles=particles, cell=c,
-                     metadata={"source": "YADE VTKExporter.exportSpheres", "path": path, "precision": 6,
-                               "positions": "wrapped into the periodic cell"})
+        return _spheres_only(
+            particles=particles,
+            cell=c,
+            metadata={
+                "source": "YADE VTKExporter.exportSpheres",
+                "path": path,
+                "precision": 6,
+                "positions": "wrapped into the periodic cell",
+            },
+        )
     # interactions
     conn = v["lines"]
     nl = v["lines_n"]
     if conn.size != 3 * nl or (conn[0::3] != 2).any():
-        raise FormatError("LINES are not all two-point lines", path=path, line=v["lines_line"], expected="'2 a b' per line")
+        raise FormatError(
+            "LINES are not all two-point lines", path=path, line=v["lines_line"], expected="'2 a b' per line"
+        )
     a, b = conn[1::3], conn[2::3]
     pts = v["points"]
     if a.size and (max(a.max(), b.max()) >= len(pts) or min(a.min(), b.min()) < 0):
         raise FormatError("LINES name a point that does not exist", path=path, line=v["lines_line"])
     if "normalForce" not in cdat:
-        raise FormatError("interaction file without CELL_DATA normalForce", path=path, column="normalForce",
-                          expected="exportInteractions(what=dict(normalForce='i.phys.normalForce', ...))")
+        raise FormatError(
+            "interaction file without CELL_DATA normalForce",
+            path=path,
+            column="normalForce",
+            expected="exportInteractions(what=dict(normalForce='i.phys.normalForce', ...))",
+        )
     fn = cdat["normalForce"][0]
     fs = cdat["shearForce"][0] if "shearForce" in cdat else None
     p1, p2 = pts[a], pts[b]
     branch = p2 - p1
     if spheres is None:
-        raise MissingFieldError("id1, id2", "matching VTK interactions to bodies",
-                                "the VTK interaction file has no ids: pass spheres= the exportSpheres file of the "
-                                "same step (and cell= in a periodic scene)")
+        raise MissingFieldError(
+            "id1, id2",
+            "matching VTK interactions to bodies",
+            "the VTK interaction file has no ids: pass spheres= the exportSpheres file of the "
+            "same step (and cell= in a periodic scene)",
+        )
     sp = spheres.particles if isinstance(spheres, Frame) else spheres
     if not isinstance(sp, Particles):
         sp = read_vtk(spheres).particles
@@ -940,9 +1111,13 @@ def read_vtk(path, *, spheres=None, cell=None, wall_positions: Mapping[int, obje
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
             hint = "pass cell= (the periodic cell) " if c is None else ""
-            raise FormatError(f"line end {x[i].tolist()} matches no sphere of spheres= and no wall; "
-                              f"{hint}or wall_positions= for walls", path=path, line=v["points_line"] + 2 * i + which,
-                              expected=f"a sphere centre within {tol:g}")
+            raise FormatError(
+                f"line end {x[i].tolist()} matches no sphere of spheres= and no wall; "
+                f"{hint}or wall_positions= for walls",
+                path=path,
+                line=v["points_line"] + 2 * i + which,
+                expected=f"a sphere centre within {tol:g}",
+            )
         return ids, wall
 
     i1, w1 = match(p1, 0)
@@ -954,12 +1129,23 @@ def read_vtk(path, *, spheres=None, cell=None, wall_positions: Mapping[int, obje
     lb = np.linalg.norm(branch, axis=1)
     n = branch / np.where(lb > 0, lb, 1.0)[:, None]
     try:
-        cs = ContactSet(i1[ss], i2[ss], branch[ss], n[ss], force=None if f is None else f[ss],
-                        normal_force=None if f is not None else np.einsum("ij,ij->i", fn[ss], n[ss]),
-                        volume=vol, dim=3, normalize=True)
+        cs = ContactSet(
+            i1[ss],
+            i2[ss],
+            branch[ss],
+            n[ss],
+            force=None if f is None else f[ss],
+            normal_force=None if f is not None else np.einsum("ij,ij->i", fn[ss], n[ss]),
+            volume=vol,
+            dim=3,
+            normalize=True,
+        )
     except ContactDataError as exc:
-        raise FormatError(str(exc), path=path, line=None if exc.index is None else
-                          v["points_line"] + 2 * int(np.flatnonzero(ss)[exc.index])) from None
+        raise FormatError(
+            str(exc),
+            path=path,
+            line=None if exc.index is None else v["points_line"] + 2 * int(np.flatnonzero(ss)[exc.index]),
+        ) from None
     wc = None
     if isw.any():
         if f is None:
@@ -969,11 +1155,21 @@ def read_vtk(path, *, spheres=None, cell=None, wall_positions: Mapping[int, obje
         xs = np.where(wall_is_1[:, None], p2[isw], p1[isw])
         xw = np.where(wall_is_1[:, None], p1[isw], p2[isw])
         bw = (xw - xs) if wall_branch == "wall_position" else None
-        wc = WallContacts(particle=np.where(wall_is_1, i2[isw], i1[isw]), wall=np.where(wall_is_1, w1[isw], w2[isw]),
-                          normal=-s * n[isw], force=s * f[isw], branch=bw)
-    md = {"source": "YADE VTKExporter.exportInteractions", "path": path, "precision": 6,
-          "ids": "matched to the sphere file by position", "normal": "l/|l| (no normal in the file)",
-          "wall_branch": wall_branch}
+        wc = WallContacts(
+            particle=np.where(wall_is_1, i2[isw], i1[isw]),
+            wall=np.where(wall_is_1, w1[isw], w2[isw]),
+            normal=-s * n[isw],
+            force=s * f[isw],
+            branch=bw,
+        )
+    md = {
+        "source": "YADE VTKExporter.exportInteractions",
+        "path": path,
+        "precision": 6,
+        "ids": "matched to the sphere file by position",
+        "normal": "l/|l| (no normal in the file)",
+        "wall_branch": wall_branch,
+    }
     return Frame(cs, particles=sp, cell=c, wall_contacts=wc, metadata=md)
 
 
@@ -1006,23 +1202,38 @@ def read_vtu(path, *, cell=None) -> Frame:
         try:
             mesh = meshio.read(plain, file_format="vtu")
         except Exception as exc:  # meshio raises assorted types on malformed XML
-            raise FormatError(f"meshio cannot read it ({type(exc).__name__}: {exc})", path=path,
-                              expected="a VTKRecorder .vtu file") from None
+            raise FormatError(
+                f"meshio cannot read it ({type(exc).__name__}: {exc})", path=path, expected="a VTKRecorder .vtu file"
+            ) from None
     pd_ = mesh.point_data
     for need in ("radii", "id"):
         if need not in pd_:
-            raise FormatError(f"no point data {need!r} (is this the 'spheres' recorder with 'id'?)", path=path,
-                              column=need, expected="VTKRecorder(recorders=['spheres', 'id', ...])")
+            raise FormatError(
+                f"no point data {need!r} (is this the 'spheres' recorder with 'id'?)",
+                path=path,
+                column=need,
+                expected="VTKRecorder(recorders=['spheres', 'id', ...])",
+            )
     ids = np.asarray(pd_["id"], float).ravel()
     if (ids != np.round(ids)).any():
         raise FormatError("non-integer id", path=path, column="id")
     get = lambda k: np.asarray(pd_[k], np.float64) if k in pd_ else None  # noqa: E731
     try:
-        particles = Particles(ids.astype(np.int64), np.asarray(mesh.points, np.float64),
-                              radius=np.asarray(pd_["radii"], np.float64).ravel(),
-                              velocity=get("linVelVec"), angular_velocity=get("angVelVec"))
+        particles = Particles(
+            ids.astype(np.int64),
+            np.asarray(mesh.points, np.float64),
+            radius=np.asarray(pd_["radii"], np.float64).ravel(),
+            velocity=get("linVelVec"),
+            angular_velocity=get("angVelVec"),
+        )
     except ContactDataError as exc:
         raise FormatError(str(exc), path=path, column=exc.field) from None
-    return _spheres_only(particles=particles, cell=_as_cell(cell),
-                 metadata={"source": "YADE VTKRecorder spheres", "path": path,
-                           "precision": "points Float32, other fields Float64"})
+    return _spheres_only(
+        particles=particles,
+        cell=_as_cell(cell),
+        metadata={
+            "source": "YADE VTKRecorder spheres",
+            "path": path,
+            "precision": "points Float32, other fields Float64",
+        },
+    )

@@ -36,8 +36,7 @@ import math
 
 FORMAT = "granfabric-yade-interactions 1"
 
-COLUMNS = ("id1 id2 x1 y1 z1 x2 y2 z2 cdx cdy cdz nx ny nz fnx fny fnz fsx fsy fsz "
-           "cpx cpy cpz pen r1 r2").split()
+COLUMNS = ("id1 id2 x1 y1 z1 x2 y2 z2 cdx cdy cdz nx ny nz fnx fny fnz fsx fsy fsz cpx cpy cpz pen r1 r2").split()
 
 
 def _open(path):
@@ -57,6 +56,7 @@ def _vec(v):
 def _omega(O):
     if O is None:
         from yade import O as _O  # the running YADE's Omega, only available inside YADE
+
         return _O
     return O
 
@@ -110,11 +110,25 @@ def export_interactions(path, O=None):
             b1, b2 = O.bodies[i.id1], O.bodies[i.id2]
             g, p = i.geom, i.phys
             cd = i.cellDist
-            fh.write(" ".join([
-                str(i.id1), str(i.id2), _vec(b1.state.pos), _vec(b2.state.pos),
-                f"{int(cd[0])} {int(cd[1])} {int(cd[2])}",
-                _vec(g.normal), _vec(p.normalForce), _vec(p.shearForce), _vec(g.contactPoint),
-                _f(g.penetrationDepth), _f(_radius(b1)), _f(_radius(b2))]) + "\n")
+            fh.write(
+                " ".join(
+                    [
+                        str(i.id1),
+                        str(i.id2),
+                        _vec(b1.state.pos),
+                        _vec(b2.state.pos),
+                        f"{int(cd[0])} {int(cd[1])} {int(cd[2])}",
+                        _vec(g.normal),
+                        _vec(p.normalForce),
+                        _vec(p.shearForce),
+                        _vec(g.contactPoint),
+                        _f(g.penetrationDepth),
+                        _f(_radius(b1)),
+                        _f(_radius(b2)),
+                    ]
+                )
+                + "\n"
+            )
             rows += 1
     return rows
 
@@ -134,7 +148,19 @@ def export_bodies(path, O=None):
         for b in O.bodies:
             if b is None:
                 continue
-            fh.write(" ".join([str(b.id), b.shape.__class__.__name__, _vec(b.state.pos), _f(_radius(b)),
-                               _vec(b.state.vel), _vec(b.state.angVel), _vec(O.forces.f(b.id))]) + "\n")
+            fh.write(
+                " ".join(
+                    [
+                        str(b.id),
+                        b.shape.__class__.__name__,
+                        _vec(b.state.pos),
+                        _f(_radius(b)),
+                        _vec(b.state.vel),
+                        _vec(b.state.angVel),
+                        _vec(O.forces.f(b.id)),
+                    ]
+                )
+                + "\n"
+            )
             rows += 1
     return rows

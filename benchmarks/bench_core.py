@@ -52,7 +52,9 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args(argv)
     rng = np.random.default_rng(0)
-    print(f"{'N':>9} {'d':>2} {'plain pass':>11} {'stress':>17} {'full analysis':>19} {'construct':>17} {'peak mem':>9}")
+    print(
+        f"{'N':>9} {'d':>2} {'plain pass':>11} {'stress':>17} {'full analysis':>19} {'construct':>17} {'peak mem':>9}"
+    )
     for size in args.sizes:
         n = int(size)
         for dim in (2, 3):

@@ -99,7 +99,7 @@ def contact_block(n_atoms, n, rng, ffmt):
     fn = rng.normal(0, 100.0, (3, n))
     ft = rng.normal(0, 20.0, (3, n))
     dist = rng.uniform(0.9, 1.2, n)
-    mag = np.sqrt((ft ** 2).sum(0))
+    mag = np.sqrt((ft**2).sum(0))
     fmt, rows = _fmt_rows([np.arange(1, n + 1), i + 1, j + 1], [dist, *fn, *ft, mag], ffmt)
     text = " \n".join([fmt % r for r in rows]) + " \n"  # LAMMPS ends dump local rows with a space
     return text.encode()
@@ -109,8 +109,10 @@ def header(step, n, L, kind, cols, trailing):
     what = "ATOMS" if kind == "ATOMS" else "ENTRIES"
     b = f"{0.0:.16e} {L:.16e}\n"
     sp = " " if trailing else ""
-    return (f"ITEM: TIMESTEP\n{step}\nITEM: NUMBER OF {what}\n{n}\nITEM: BOX BOUNDS pp pp pp\n{b}{b}{b}"
-            f"ITEM: {what} {' '.join(cols)}{sp}\n").encode()
+    return (
+        f"ITEM: TIMESTEP\n{step}\nITEM: NUMBER OF {what}\n{n}\nITEM: BOX BOUNDS pp pp pp\n{b}{b}{b}"
+        f"ITEM: {what} {' '.join(cols)}{sp}\n"
+    ).encode()
 
 
 def write_dump(path, block, n, L, kind, cols, frames, trailing=False):
@@ -160,8 +162,19 @@ def ovito_read(path, columns=None):
         p.compute(k)
 
 
-OVITO_LOCAL_COLUMNS = ["Index", "Particle Identifiers.1", "Particle Identifiers.2", "dist",
-                       "fnx", "fny", "fnz", "ftx", "fty", "ftz", "ftmag"]
+OVITO_LOCAL_COLUMNS = [
+    "Index",
+    "Particle Identifiers.1",
+    "Particle Identifiers.2",
+    "dist",
+    "fnx",
+    "fny",
+    "fnz",
+    "ftx",
+    "fty",
+    "ftz",
+    "ftmag",
+]
 
 
 def block_offsets(path):
@@ -247,8 +260,13 @@ def mem_child(mode, atoms, contacts):
 
 def run_mem(mode, atoms, contacts=None):
     env = dict(os.environ)
-    out = subprocess.run([sys.executable, __file__, "--mem-child", mode, atoms, contacts or "-"],
-                         capture_output=True, text=True, env=env, check=True).stdout.split()
+    out = subprocess.run(
+        [sys.executable, __file__, "--mem-child", mode, atoms, contacts or "-"],
+        capture_output=True,
+        text=True,
+        env=env,
+        check=True,
+    ).stdout.split()
     peak, parsed, frames, dt, jit = int(out[0]), int(out[1]), int(out[2]), float(out[3]), int(out[4])
     return peak, parsed, frames, dt, jit
 
@@ -259,13 +277,25 @@ def main(argv=None):
     ap.add_argument("--atoms", type=float, default=1e6)
     ap.add_argument("--contacts", type=float, default=3e6)
     ap.add_argument("--frames", type=int, default=3)
-    ap.add_argument("--precision", type=int, choices=(6, 17), default=6,
-                    help="significant digits: 6 (LAMMPS' default %%g) or 17 (dump_modify format float %%.17g)")
+    ap.add_argument(
+        "--precision",
+        type=int,
+        choices=(6, 17),
+        default=6,
+        help="significant digits: 6 (LAMMPS' default %%g) or 17 (dump_modify format float %%.17g)",
+    )
     ap.add_argument("--repeat", type=int, default=2)
-    ap.add_argument("--mem-gb", type=float, default=4.0, help="size of the atom+contact files for the memory run (0: skip)")
+    ap.add_argument(
+        "--mem-gb", type=float, default=4.0, help="size of the atom+contact files for the memory run (0: skip)"
+    )
     ap.add_argument("--skip", nargs="*", default=[], choices=["ase", "ovito", "frames"])
-    ap.add_argument("--threads", type=int, nargs="+", default=[0],
-                    help="granfabric parse threads to time (0: its default, the available CPUs)")
+    ap.add_argument(
+        "--threads",
+        type=int,
+        nargs="+",
+        default=[0],
+        help="granfabric parse threads to time (0: its default, the available CPUs)",
+    )
     ap.add_argument("--tmpdir", default=None)
     ap.add_argument("--mem-child", nargs=3, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
@@ -284,9 +314,11 @@ def main(argv=None):
         apath, cpath = os.path.join(tmp, "atoms.dump"), os.path.join(tmp, "contacts.dump")
         asize = write_dump(apath, ablock, na, L, "ATOMS", ATOM_COLS, args.frames)
         csize = write_dump(cpath, cblock, nc, L, "ENTRIES", CONTACT_COLS, args.frames, trailing=True)
-        print(f"{args.frames} frames of {na:.0e} atoms ({len(ablock) / 1e6:.0f} MB/frame) and {nc:.0e} contacts "
-              f"({len(cblock) / 1e6:.0f} MB/frame), {args.precision} significant digits; "
-              f"files {asize / 1e6:.0f} + {csize / 1e6:.0f} MB, written in {time.perf_counter() - t0:.0f} s")
+        print(
+            f"{args.frames} frames of {na:.0e} atoms ({len(ablock) / 1e6:.0f} MB/frame) and {nc:.0e} contacts "
+            f"({len(cblock) / 1e6:.0f} MB/frame), {args.precision} significant digits; "
+            f"files {asize / 1e6:.0f} + {csize / 1e6:.0f} MB, written in {time.perf_counter() - t0:.0f} s"
+        )
         print(f"python {sys.version.split()[0]}, {os.cpu_count()} CPUs; best of {args.repeat}")
 
         results = {}  # (file, reader) -> MB/s
@@ -347,11 +379,15 @@ def main(argv=None):
             os.remove(cpath)
             asize = write_dump(apath, ablock, na, L, "ATOMS", ATOM_COLS, nf)
             csize = write_dump(cpath, cblock, nc, L, "ENTRIES", CONTACT_COLS, nf, trailing=True)
-            print(f"memory: {nf} frames, atom file {asize / 1e9:.2f} GB, contact file {csize / 1e9:.2f} GB "
-                  "(peak RSS, VmHWM, above the baseline after the imports and the parser's one-time load)")
-            for mode, what, frame_text in (("dump", "iter_dump(atoms)", len(ablock)),
-                                           ("dump-c", "iter_dump(contacts)", len(cblock)),
-                                           ("frames", "iter_frames(atoms, contacts)", len(ablock) + len(cblock))):
+            print(
+                f"memory: {nf} frames, atom file {asize / 1e9:.2f} GB, contact file {csize / 1e9:.2f} GB "
+                "(peak RSS, VmHWM, above the baseline after the imports and the parser's one-time load)"
+            )
+            for mode, what, frame_text in (
+                ("dump", "iter_dump(atoms)", len(ablock)),
+                ("dump-c", "iter_dump(contacts)", len(cblock)),
+                ("frames", "iter_frames(atoms, contacts)", len(ablock) + len(cblock)),
+            ):
                 if mode == "dump-c":
                     peak, parsed, frames, dt, jit = run_mem("dump", cpath)
                     total = csize
@@ -361,11 +397,13 @@ def main(argv=None):
                 else:
                     peak, parsed, frames, dt, jit = run_mem("frames", apath, cpath)
                     total = asize + csize
-                print(f"  {what:<30} {frames} frames, {total / 1e9:.2f} GB in {dt:.1f} s ({total / 1e6 / dt:.0f} MB/s): "
-                      f"peak {peak / 1e6:.0f} MB = {peak / frame_text:.2f} x one frame's text "
-                      f"({frame_text / 1e6:.0f} MB), {peak / max(parsed, 1):.2f} x its parsed arrays ({parsed / 1e6:.0f} MB); "
-                      f"+ {jit / 1e6:.0f} MB once for the compiled parser = {(peak + jit) / frame_text:.2f} x text",
-                      flush=True)
+                print(
+                    f"  {what:<30} {frames} frames, {total / 1e9:.2f} GB in {dt:.1f} s ({total / 1e6 / dt:.0f} MB/s): "
+                    f"peak {peak / 1e6:.0f} MB = {peak / frame_text:.2f} x one frame's text "
+                    f"({frame_text / 1e6:.0f} MB), {peak / max(parsed, 1):.2f} x its parsed arrays ({parsed / 1e6:.0f} MB); "
+                    f"+ {jit / 1e6:.0f} MB once for the compiled parser = {(peak + jit) / frame_text:.2f} x text",
+                    flush=True,
+                )
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 

@@ -63,8 +63,10 @@ def bench_rattlers(p: int, z: float, repeat: int) -> None:
     t = best(lambda: remove_rattlers(i1, i2, p, 2), repeat)
     alive, _, it = remove_rattlers(i1, i2, p, 2)
     print(f"rattler removal  P = {p:.2e}  contacts = {m:.2e}  (random graph, z = {z})")
-    print(f"  remove_rattlers   : {t:8.3f} s   ({m / t:.3e} contacts/s), {it} rounds, "
-          f"rattler fraction {1 - alive.mean():.3f}")
+    print(
+        f"  remove_rattlers   : {t:8.3f} s   ({m / t:.3e} contacts/s), {it} rounds, "
+        f"rattler fraction {1 - alive.mean():.3f}"
+    )
     n = np.tile([1.0, 0.0], (m, 1))
     c = ContactSet(i1, i2, n, n, normal_force=np.ones(m), check_orientation=False, copy=False)
     t = best(lambda: coordination(c), repeat)
@@ -87,8 +89,10 @@ def bench_series(frames: int, n: int) -> None:
     analyze_series(gen(), progress=False, total=frames)
     t = time.perf_counter() - t0
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # Linux: KiB
-    print(f"series  {frames} frames x {n} contacts: {t:.2f} s ({frames * n / t:.3e} contacts/s), "
-          f"peak RSS of the whole benchmark {peak:.0f} MiB")
+    print(
+        f"series  {frames} frames x {n} contacts: {t:.2f} s ({frames * n / t:.3e} contacts/s), "
+        f"peak RSS of the whole benchmark {peak:.0f} MiB"
+    )
 
 
 def main() -> None:

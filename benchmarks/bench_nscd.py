@@ -138,8 +138,9 @@ from granfabric.nscd.solver import delassus_problem
 # first on PATH (pyenv, a virtualenv) usually cannot import it
 SYSTEM_PYTHON = "/usr/bin/python3" if os.path.exists("/usr/bin/python3") else "python3"
 
-SKIP_MESSAGE = ("Siconos comparison skipped: the system python3 cannot import siconos.numerics "
-                "(apt install python3-siconos)")
+SKIP_MESSAGE = (
+    "Siconos comparison skipped: the system python3 cannot import siconos.numerics (apt install python3-siconos)"
+)
 
 SICONOS_SCRIPT = r"""
 import json, sys, time, numpy as np, scipy.sparse as sp
@@ -257,8 +258,18 @@ def build(dim, particles, warmup, rng):
     x, r, lo, hi = random_packing(particles, dim, rng, spacing=1.0, size_ratio=1.5)
     g = np.zeros(dim)
     g[-1] = -50.0
-    sim = ContactDynamics(x, r, dt=0.02, walls=box_walls(lo, hi, mu_wall=0.5), gravity=g, mu=0.5,
-                          alert=0.25, tol=1e-2, max_iter=1000, rng=rng)
+    sim = ContactDynamics(
+        x,
+        r,
+        dt=0.02,
+        walls=box_walls(lo, hi, mu_wall=0.5),
+        gravity=g,
+        mu=0.5,
+        alert=0.25,
+        tol=1e-2,
+        max_iter=1000,
+        rng=rng,
+    )
     for _ in range(warmup):  # compile, then let the packing settle into contact under strong gravity
         sim.step()
     sim.tol, sim.max_iter = 1.666e-4, 20000
@@ -336,17 +347,31 @@ def run_problem(dim, particles, args):
     sim = build(dim, particles, args.warmup, rng)
     upd, t_total, t_kernel, kargs = timed_steps(sim, args.steps)
     nc = sim.last.n_candidates
-    out = dict(dim=dim, particles=particles, contacts=nc, active=sim.last.n_active, steps=args.steps,
-               sweeps_per_step=upd / args.steps / nc, ups_step=upd / t_total, ups_kernel=upd / t_kernel,
-               last_step_sweeps=sim.last.iterations)
-    print(f"\n=== {dim}D: {particles} particles, candidate contacts {nc}, active {sim.last.n_active} "
-          f"(built in {time.perf_counter() - t0:.0f} s)")
-    print(f"warm-started steps: mean sweeps/step {out['sweeps_per_step']:.0f}; contact updates/s "
-          f"whole step {out['ups_step']:.3e}, kernel {out['ups_kernel']:.3e}")
+    out = dict(
+        dim=dim,
+        particles=particles,
+        contacts=nc,
+        active=sim.last.n_active,
+        steps=args.steps,
+        sweeps_per_step=upd / args.steps / nc,
+        ups_step=upd / t_total,
+        ups_kernel=upd / t_kernel,
+        last_step_sweeps=sim.last.iterations,
+    )
+    print(
+        f"\n=== {dim}D: {particles} particles, candidate contacts {nc}, active {sim.last.n_active} "
+        f"(built in {time.perf_counter() - t0:.0f} s)"
+    )
+    print(
+        f"warm-started steps: mean sweeps/step {out['sweeps_per_step']:.0f}; contact updates/s "
+        f"whole step {out['ups_step']:.3e}, kernel {out['ups_kernel']:.3e}"
+    )
 
     W, q, mu, r_warm = delassus_problem(sim)
     basis = local_basis(sim.normal)
-    if not np.allclose(np.einsum("kij,kj->ki", basis, sim.P).ravel(), r_warm, rtol=0, atol=1e-12 * np.abs(r_warm).max()):
+    if not np.allclose(
+        np.einsum("kij,kj->ki", basis, sim.P).ravel(), r_warm, rtol=0, atol=1e-12 * np.abs(r_warm).max()
+    ):
         raise RuntimeError("local_basis disagrees with delassus_problem")
     out["residual_warm"] = natural_residual(W, q, mu, r_warm, dim)
     geo = (sim.normal, sim.gap, sim._r1, sim._r2, sim.c2, basis)
@@ -359,11 +384,20 @@ def run_problem(dim, particles, args):
         tol = 10.0 ** (-k / 4)
         P, stats, dt = our_solve(cargs, tol, args.max_sweeps, args.repeat)
         r = np.einsum("kij,kj->ki", basis, P).ravel()
-        row = dict(tol=tol, time=dt, sweeps=int(stats[K.STAT_ITER]), converged=bool(stats[K.STAT_CONVERGED]),
-                   residual=natural_residual(W, q, mu, r, dim), r=r)
+        row = dict(
+            tol=tol,
+            time=dt,
+            sweeps=int(stats[K.STAT_ITER]),
+            converged=bool(stats[K.STAT_CONVERGED]),
+            residual=natural_residual(W, q, mu, r, dim),
+            r=r,
+        )
         ours.append(row)
-        print(f"  ours    tol {tol:8.2e}: {row['sweeps']:6d} sweeps {dt:8.3f} s  residual {row['residual']:.2e}"
-              + ("" if row["converged"] else "  (sweep cap)"), flush=True)
+        print(
+            f"  ours    tol {tol:8.2e}: {row['sweeps']:6d} sweeps {dt:8.3f} s  residual {row['residual']:.2e}"
+            + ("" if row["converged"] else "  (sweep cap)"),
+            flush=True,
+        )
         if row["residual"] <= min(targets) or not row["converged"]:
             break
     out["ours"] = ours
@@ -376,8 +410,9 @@ def run_problem(dim, particles, args):
     sic = {}
     with tempfile.TemporaryDirectory() as tmp:
         f = os.path.join(tmp, "prob.npz")
-        np.savez(f, data=W.data, indices=W.indices, indptr=W.indptr, shape=np.array(W.shape), q=q, mu=mu,
-                 dim=np.array(dim))
+        np.savez(
+            f, data=W.data, indices=W.indices, indptr=W.indptr, shape=np.array(W.shape), q=q, mu=mu, dim=np.array(dim)
+        )
         sol = os.path.join(tmp, "r.npy")
         script = os.path.join(tmp, "solve.py")
         with open(script, "w") as fh:
@@ -387,9 +422,11 @@ def run_problem(dim, particles, args):
             for _ in range(6):
                 key = f"{tol:.3e}"
                 if key not in sic:
-                    res = subprocess.run([SYSTEM_PYTHON, script, f, repr(float(tol)), str(args.max_sweeps), sol,
-                                          str(args.repeat)],
-                                         capture_output=True, text=True)
+                    res = subprocess.run(
+                        [SYSTEM_PYTHON, script, f, repr(float(tol)), str(args.max_sweeps), sol, str(args.repeat)],
+                        capture_output=True,
+                        text=True,
+                    )
                     if res.returncode != 0:
                         print("Siconos run failed:", res.stderr.strip().splitlines()[-3:] or res.stderr)
                         out["siconos"] = None
@@ -399,38 +436,54 @@ def run_problem(dim, particles, args):
                     row["r"] = np.load(sol)
                     row["residual"] = natural_residual(W, q, mu, row["r"], dim)
                     sic[key] = row
-                    print(f"  Siconos tol {tol:8.2e}: {row['iterations']:6d} iters  {row['time']:8.3f} s  residual "
-                          f"{row['residual']:.2e} (its own error {row['error']:.2e}, info {row['info']})", flush=True)
+                    print(
+                        f"  Siconos tol {tol:8.2e}: {row['iterations']:6d} iters  {row['time']:8.3f} s  residual "
+                        f"{row['residual']:.2e} (its own error {row['error']:.2e}, info {row['info']})",
+                        flush=True,
+                    )
                 row = sic[key]
                 if row["residual"] <= target or row["iterations"] >= args.max_sweeps:
                     break
                 # Siconos stopped on its own error (scaled by max(|q|, |r|, |u|)): tighten by the
                 # ratio of the two measures (a little more), by sqrt(10) if that is not a tightening
                 f_ = row["error"] / row["residual"] if row["error"] > 0 else 1.0
-                tol *= 0.95 * f_ if f_ < 0.95 else 10.0 ** -0.5
+                tol *= 0.95 * f_ if f_ < 0.95 else 10.0**-0.5
     out["siconos"] = sorted(sic.values(), key=lambda z: -z["tol"])
     return out, W, q, mu, geo, sim.dt
 
 
 def table(out, W, q, mu, geo, dt):
     nc = out["contacts"]
-    lines = [f"{out['dim']}D, {out['particles']} particles, {nc} contacts ({out['active']} active); warm-started steps: "
-             f"{out['sweeps_per_step']:.0f} sweeps/step, {out['ups_step']:.2e} updates/s whole step, "
-             f"{out['ups_kernel']:.2e} kernel; last step's warm-started solution: residual {out['residual_warm']:.1e}"]
-    hdr = (f"{'target':>7} | {'ours s':>8} {'sweeps':>6} {'upd/s':>8} {'resid':>7} | {'Siconos s':>9} {'iters':>6} "
-           f"{'upd/s':>8} {'resid':>7} {'(own)':>9} | {'ratio':>6} | {'du':>7} {'dr':>7} {'dSigma':>7}")
+    lines = [
+        f"{out['dim']}D, {out['particles']} particles, {nc} contacts ({out['active']} active); warm-started steps: "
+        f"{out['sweeps_per_step']:.0f} sweeps/step, {out['ups_step']:.2e} updates/s whole step, "
+        f"{out['ups_kernel']:.2e} kernel; last step's warm-started solution: residual {out['residual_warm']:.1e}"
+    ]
+    hdr = (
+        f"{'target':>7} | {'ours s':>8} {'sweeps':>6} {'upd/s':>8} {'resid':>7} | {'Siconos s':>9} {'iters':>6} "
+        f"{'upd/s':>8} {'resid':>7} {'(own)':>9} | {'ratio':>6} | {'du':>7} {'dr':>7} {'dSigma':>7}"
+    )
     lines += [hdr, "-" * len(hdr)]
     for target in sorted(out["targets"], reverse=True):
         a = first_at_or_below(out["ours"], target)
         b = first_at_or_below(out["siconos"] or [], target)
-        sa = (f"{a['time']:8.3f} {a['sweeps']:6d} {a['sweeps'] * nc / a['time']:8.2e} {a['residual']:7.1e}" if a
-              else f"{'not reached':>32}")
-        sb = (f"{b['time']:9.3f} {b['iterations']:6d} {b['iterations'] * nc / b['time']:8.2e} {b['residual']:7.1e} "
-              f"({b['error']:7.1e})" if b else f"{'not reached' if out['siconos'] is not None else 'skipped':>43}")
+        sa = (
+            f"{a['time']:8.3f} {a['sweeps']:6d} {a['sweeps'] * nc / a['time']:8.2e} {a['residual']:7.1e}"
+            if a
+            else f"{'not reached':>32}"
+        )
+        sb = (
+            f"{b['time']:9.3f} {b['iterations']:6d} {b['iterations'] * nc / b['time']:8.2e} {b['residual']:7.1e} "
+            f"({b['error']:7.1e})"
+            if b
+            else f"{'not reached' if out['siconos'] is not None else 'skipped':>43}"
+        )
         if a and b:
             ua, ub = W @ a["r"] + q, W @ b["r"] + q
             sig_a, sig_b = moment_tensor(*geo, a["r"], dt), moment_tensor(*geo, b["r"], dt)
-            sc = f"{b['time'] / a['time']:6.1f} | {rel(ua, ub):7.1e} {rel(a['r'], b['r']):7.1e} {rel(sig_a, sig_b):7.1e}"
+            sc = (
+                f"{b['time'] / a['time']:6.1f} | {rel(ua, ub):7.1e} {rel(a['r'], b['r']):7.1e} {rel(sig_a, sig_b):7.1e}"
+            )
         else:
             sc = f"{'':>6} | {'':>7} {'':>7} {'':>7}"
         lines.append(f"{target:7.0e} | {sa} | {sb} | {sc}")
@@ -454,9 +507,11 @@ def main(argv=None):
         out["targets"] = args.targets
         tables.append(table(out, W, q, mu, geo, dt))
     print("\n" + "\n\n".join(tables))
-    print("\nratio = Siconos time / our time to reach the target (cold starts); resid: natural-map residual / |q| of "
-          "the solution used, (own): Siconos' error (scaled by max(|q|, |r|, |u|)); du, dr, dSigma: relative "
-          "differences of u = W r + q, r and sum l (x) f between the two solutions")
+    print(
+        "\nratio = Siconos time / our time to reach the target (cold starts); resid: natural-map residual / |q| of "
+        "the solution used, (own): Siconos' error (scaled by max(|q|, |r|, |u|)); du, dr, dSigma: relative "
+        "differences of u = W r + q, r and sum l (x) f between the two solutions"
+    )
 
 
 if __name__ == "__main__":

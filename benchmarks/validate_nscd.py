@@ -60,15 +60,31 @@ def run_route(route, args):
     def report(steps, v, s):
         if time.perf_counter() - tick[0] > 60:
             tick[0] = time.perf_counter()
-            print(f"[{route}] compaction step {steps}: v/v_ref={v:.2e} wall stress={np.round(s, 3).tolist()} "
-                  f"({tick[0] - t0:.0f} s)", flush=True)
+            print(
+                f"[{route}] compaction step {steps}: v/v_ref={v:.2e} wall stress={np.round(s, 3).tolist()} "
+                f"({tick[0] - t0:.0f} s)",
+                flush=True,
+            )
 
-    prep = compact(args.n, args.dim, route=route, mu_s=args.mu_s, rng=rng, dt=args.dt_compact, size_ratio=args.size_ratio,
-                   max_steps=args.max_compaction_steps, on_nonconvergence="ignore", progress=report)
+    prep = compact(
+        args.n,
+        args.dim,
+        route=route,
+        mu_s=args.mu_s,
+        rng=rng,
+        dt=args.dt_compact,
+        size_ratio=args.size_ratio,
+        max_steps=args.max_compaction_steps,
+        on_nonconvergence="ignore",
+        progress=report,
+    )
     t_prep = time.perf_counter() - t0
     c0 = coordination(frame_from_state(prep.sim, box=prep.box))
-    print(f"[{route}] compaction: static={prep.static} steps={prep.steps} phi={prep.solid_fraction:.4f} "
-          f"z0*={c0.z_nonrattler:.3f} ({t_prep:.0f} s)", flush=True)
+    print(
+        f"[{route}] compaction: static={prep.static} steps={prep.steps} phi={prep.solid_fraction:.4f} "
+        f"z0*={c0.z_nonrattler:.3f} ({t_prep:.0f} s)",
+        flush=True,
+    )
     prep.sim.dt = args.dt
     prep.sim.max_iter = args.max_iter
     frames = []
@@ -77,14 +93,18 @@ def run_route(route, args):
 
     def gen():
         shear = biaxial if args.dim == 2 else triaxial
-        for fr in shear(prep, inertial=args.inertial, max_strain=args.strain, every=args.every,
-                          on_nonconvergence="ignore"):
+        for fr in shear(
+            prep, inertial=args.inertial, max_strain=args.strain, every=args.every, on_nonconvergence="ignore"
+        ):
             frames.append(fr)
             m = fr.metadata
             if time.perf_counter() - last[0] > 60:
                 last[0] = time.perf_counter()
-                print(f"[{route}] eps1={m['axial_strain']:.3f} q/p={m['q_over_p_walls']:.3f} "
-                      f"it={m['solver_mean_iterations']:.0f} ({last[0] - t1:.0f} s)", flush=True)
+                print(
+                    f"[{route}] eps1={m['axial_strain']:.3f} q/p={m['q_over_p_walls']:.3f} "
+                    f"it={m['solver_mean_iterations']:.0f} ({last[0] - t1:.0f} s)",
+                    flush=True,
+                )
             yield fr
 
     df = analyze_series(gen(), mu_s=args.mu_s, errors="nan", progress=False)
@@ -206,9 +226,13 @@ def main(argv=None):
     ap.add_argument("--dt", type=float, default=0.04, help="shear time step in units of <d> sqrt(rho/p)")
     ap.add_argument("--dt-compact", type=float, default=0.05)
     ap.add_argument("--max-compaction-steps", type=int, default=20000)
-    ap.add_argument("--max-iter", type=int, default=1000,
-                    help="Gauss-Seidel sweep cap while shearing (600 disks: 66%% of the steps reach 1000 sweeps, "
-                         "1%% reach 3000, at +40%% time)")
+    ap.add_argument(
+        "--max-iter",
+        type=int,
+        default=1000,
+        help="Gauss-Seidel sweep cap while shearing (600 disks: 66%% of the steps reach 1000 sweeps, "
+        "1%% reach 3000, at +40%% time)",
+    )
     ap.add_argument("--every", type=int, default=40)
     ap.add_argument("--cs-tol", type=float, default=0.05)
     ap.add_argument("--seed", type=int, default=0)
@@ -222,8 +246,9 @@ def main(argv=None):
     for route in args.routes.split(","):
         res, df = run_route(route, args)
         results[route] = res
-        df.drop(columns=[c for c in ("notes",) if c in df.columns]).to_csv(outdir / f"series_{_tag(args)}{route}_{args.n}.csv", index=False,
-                                                                           float_format="%.5g")
+        df.drop(columns=[c for c in ("notes",) if c in df.columns]).to_csv(
+            outdir / f"series_{_tag(args)}{route}_{args.n}.csv", index=False, float_format="%.5g"
+        )
         _write(outdir, args, results)
     return 0
 
@@ -242,7 +267,7 @@ def _write(outdir, args, results):
         for r in routes:
             v = results[r].get(key)
             vals.append("" if v is None else f"{v:.4g}")
-        lines.append(f"\"{label}\",\"{seed}\"," + ",".join(vals))
+        lines.append(f'"{label}","{seed}",' + ",".join(vals))
     (outdir / f"validation_{_tag(args)}{args.n}.csv").write_text("\n".join(lines) + "\n")
     meta = {"parameters": {k: v for k, v in vars(args).items() if k != "output"}, "results": results}
     (outdir / f"validation_{_tag(args)}{args.n}.json").write_text(json.dumps(meta, indent=1) + "\n")

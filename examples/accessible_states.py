@@ -1,6 +1,6 @@
 """The accessible-states model (seed section 5) against the (z, a) trajectory of a LAMMPS shear run.
 
-    python examples/accessible_states.py [OUTDIR]      (or GRANFABRIC_OUTPUT=OUTDIR)
+python examples/accessible_states.py [OUTDIR]      (or GRANFABRIC_OUTPUT=OUTDIR)
 """
 
 import os

@@ -1,6 +1,6 @@
 """Bootstrap confidence intervals of q/p, the anisotropies and z for a LAMMPS packing.
 
-    python examples/bootstrap_table.py
+python examples/bootstrap_table.py
 """
 
 import pathlib

@@ -1,6 +1,6 @@
 """The seed's figures from the bundled LAMMPS data: xi-curve, force network, roses, force PDFs, 3D density.
 
-    python examples/figures.py [OUTDIR]      (or GRANFABRIC_OUTPUT=OUTDIR; default: the current directory)
+python examples/figures.py [OUTDIR]      (or GRANFABRIC_OUTPUT=OUTDIR; default: the current directory)
 """
 
 import os

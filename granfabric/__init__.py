@@ -14,9 +14,11 @@ import os as _os
 # repository root), let granfabric.adapters resolve to that folder too.
 _here = _os.path.dirname(_os.path.abspath(__file__))
 _root = _os.path.dirname(_here)
-if not _os.path.isdir(_os.path.join(_here, "adapters")) and _os.path.isfile(
-    _os.path.join(_root, "adapters", "__init__.py")
-) and _os.path.isfile(_os.path.join(_root, "pyproject.toml")):
+if (
+    not _os.path.isdir(_os.path.join(_here, "adapters"))
+    and _os.path.isfile(_os.path.join(_root, "adapters", "__init__.py"))
+    and _os.path.isfile(_os.path.join(_root, "pyproject.toml"))
+):
     __path__.append(_root)  # noqa: F821 - the package's own search path
 
 from .contacts import Cell, ContactSet, Frame, Particles, WallContacts, Walls  # noqa: E402

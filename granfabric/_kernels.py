@@ -43,7 +43,9 @@ def _names(d: int, has_force: bool) -> list[str]:
     full = [(i, j) for i in range(d) for j in range(d)]
     sym = [(i, j) for i in range(d) for j in range(d) if i <= j]
     kinds = _FULL if has_force else ("lfn",)
-    return [f"{k}{i}{j}" for k in kinds for i, j in full] + [f"{k}{i}{j}" for k in _SYM for i, j in sym] + ["sfn", "sel"]
+    return (
+        [f"{k}{i}{j}" for k in kinds for i, j in full] + [f"{k}{i}{j}" for k in _SYM for i, j in sym] + ["sfn", "sel"]
+    )
 
 
 @lru_cache(maxsize=None)
@@ -57,8 +59,12 @@ def _compiled_kernel(d: int, has_force: bool):
     """
     ax = range(d)
     names = _names(d, has_force)
-    src = ["def kernel(branch, normal, force, normal_force, fn_out, ell_out, out):", "    n = branch.shape[0]",
-           f"    for c0 in range(0, n, {BLOCK}):", f"        c1 = min(n, c0 + {BLOCK})"]
+    src = [
+        "def kernel(branch, normal, force, normal_force, fn_out, ell_out, out):",
+        "    n = branch.shape[0]",
+        f"    for c0 in range(0, n, {BLOCK}):",
+        f"        c1 = min(n, c0 + {BLOCK})",
+    ]
     src += [f"        {nm} = 0.0" for nm in names]
     src.append("        for c in range(c0, c1):")
     for i in ax:
@@ -87,7 +93,7 @@ def _unpack(flat: np.ndarray, d: int, has_force: bool) -> dict:
     names = _names(d, has_force)
     out = {}
     k = 0
-    for kind in (_FULL if has_force else ("lfn",)):
+    for kind in _FULL if has_force else ("lfn",):
         out[kind] = flat[k : k + d * d].reshape(d, d).copy()
         k += d * d
     iu = np.triu_indices(d)
@@ -141,12 +147,25 @@ def contact_moments(branch, normal, force, normal_force, fn_out, ell_out) -> Con
     if USE_NUMBA and n >= COMPILE_MIN:
         flat = np.zeros(len(_names(d, has_force)))
         _compiled_kernel(d, has_force)(
-            branch, normal, force if has_force else np.zeros((0, d)),
-            normal_force if not has_force else np.zeros(0), fn_out, ell_out, flat,
+            branch,
+            normal,
+            force if has_force else np.zeros((0, d)),
+            normal_force if not has_force else np.zeros(0),
+            fn_out,
+            ell_out,
+            flat,
         )
         u = _unpack(flat, d, has_force)
         return ContactMoments(
-            n, u["sfn"], u["sel"], u.get("lf"), u["lfn"], u["nn"], u["fnn"], u.get("nf"), u["enn"],
+            n,
+            u["sfn"],
+            u["sel"],
+            u.get("lf"),
+            u["lfn"],
+            u["nn"],
+            u["fnn"],
+            u.get("nf"),
+            u["enn"],
         )
     z = lambda: np.zeros((d, d))  # noqa: E731
     lf, l_fn_n, nn, fn_nn, nf, ell_nn = z(), z(), z(), z(), z(), z()
@@ -171,8 +190,15 @@ def contact_moments(branch, normal, force, normal_force, fn_out, ell_out) -> Con
         sum_fn += float(fn.sum())
         sum_ell += float(ell.sum())
     return ContactMoments(
-        n, sum_fn, sum_ell, lf if force is not None else None, l_fn_n, nn, fn_nn,
-        nf if force is not None else None, ell_nn,
+        n,
+        sum_fn,
+        sum_ell,
+        lf if force is not None else None,
+        l_fn_n,
+        nn,
+        fn_nn,
+        nf if force is not None else None,
+        ell_nn,
     )
 
 
@@ -193,8 +219,12 @@ def _compiled_binned_kernel(d: int, has_force: bool):
     """
     ax = range(d)
     sym = [(i, j) for i in ax for j in ax if i <= j]
-    src = ["def kernel(branch, normal, force, normal_force, bins, acc, count):", "    for c in range(branch.shape[0]):",
-           "        b = bins[c]", "        count[b] += 1"]
+    src = [
+        "def kernel(branch, normal, force, normal_force, bins, acc, count):",
+        "    for c in range(branch.shape[0]):",
+        "        b = bins[c]",
+        "        count[b] += 1",
+    ]
     for i in ax:
         src.append(f"        l{i} = branch[c, {i}]; n{i} = normal[c, {i}]")
         if has_force:
@@ -222,7 +252,9 @@ def _compiled_binned_kernel(d: int, has_force: bool):
         k += 1
     if has_force:
         for i, j in sym:
-            lines.append(f"acc[b, {k}] += n{i} * f{j}" if i == j else f"acc[b, {k}] += 0.5 * (n{i} * f{j} + n{j} * f{i})")
+            lines.append(
+                f"acc[b, {k}] += n{i} * f{j}" if i == j else f"acc[b, {k}] += 0.5 * (n{i} * f{j} + n{j} * f{i})"
+            )
             k += 1
     assert k == binned_columns(d, has_force)
     src += ["        " + ln for ln in lines]
@@ -243,7 +275,12 @@ def binned_moments(branch, normal, force, normal_force, bins, nbins):
     acc = np.zeros((nbins, binned_columns(d, has_force)))
     count = np.zeros(nbins, np.int64)
     _compiled_binned_kernel(d, has_force)(
-        branch, normal, force if has_force else np.zeros((0, d)),
-        normal_force if not has_force else np.zeros(0), np.ascontiguousarray(bins, dtype=np.int64), acc, count,
+        branch,
+        normal,
+        force if has_force else np.zeros((0, d)),
+        normal_force if not has_force else np.zeros(0),
+        np.ascontiguousarray(bins, dtype=np.int64),
+        acc,
+        count,
     )
     return count, acc

@@ -14,6 +14,7 @@ import sys
 
 from .errors import GranfabricError
 
+
 class UsageError(ValueError, GranfabricError):
     """A command-line argument that does not make sense (exit code 2)."""
 
@@ -41,31 +42,50 @@ class _Analyze:
         p.add_argument("--dim", type=int, choices=(2, 3), help="dimension (checked against the file)")
         p.add_argument("--volume", type=float, help="control volume (area in 2D), if the file lacks it")
         p.add_argument(
-            "--method", choices=("exact", "linear"), default="exact",
+            "--method",
+            choices=("exact", "linear"),
+            default="exact",
             help="inversion of the anisotropy moments (default: exact)",
         )
         p.add_argument("--contacts", help="contact file paired with an atom file (LAMMPS/LIGGGHTS dump local)")
-        p.add_argument("--walls", help="LIGGGHTS wall/gran/local dump paired with the atom file (--format liggghts-dump)")
+        p.add_argument(
+            "--walls", help="LIGGGHTS wall/gran/local dump paired with the atom file (--format liggghts-dump)"
+        )
         p.add_argument("--step", type=int, help="timestep to read from a multi-frame file (default: the first)")
         p.add_argument(
-            "--map", action="append", default=[], metavar="KEY=COLUMN[,COLUMN...]",
+            "--map",
+            action="append",
+            default=[],
+            metavar="KEY=COLUMN[,COLUMN...]",
             help="what a contact column means (id1, id2, force, force_normal, force_tangential, force_on, ...)",
         )
-        p.add_argument("--xi-curve", action="store_true",
-                       help="partial stresses and anisotropies of S(xi) against the force threshold xi")
+        p.add_argument(
+            "--xi-curve",
+            action="store_true",
+            help="partial stresses and anisotropies of S(xi) against the force threshold xi",
+        )
         p.add_argument("--xi", help="comma-separated xi grid for --xi-curve (default: 201 points from 0 to max)")
         p.add_argument("--pdf", choices=("linear", "log"), help="force PDF of f_n/<f_n> with this binning")
-        p.add_argument("--series", action="store_true",
-                       help="every frame of a multi-frame file -> one table (CSV, or JSON with --json)")
-        p.add_argument("--critical-state", action="store_true",
-                       help="with --series: detect the stationary window and print its means")
+        p.add_argument(
+            "--series",
+            action="store_true",
+            help="every frame of a multi-frame file -> one table (CSV, or JSON with --json)",
+        )
+        p.add_argument(
+            "--critical-state",
+            action="store_true",
+            help="with --series: detect the stationary window and print its means",
+        )
         p.add_argument("--mu-s", type=float, help="interparticle friction coefficient (sliding statistics)")
         p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
         _add_bootstrap_arguments(p)
         out = p.add_mutually_exclusive_group()
         out.add_argument("--json", action="store_true", help="print JSON with stable keys")
-        out.add_argument("--csv", action="store_true",
-                         help="print CSV: one row (intervals as <name>_lo, <name>_hi), or the series table")
+        out.add_argument(
+            "--csv",
+            action="store_true",
+            help="print CSV: one row (intervals as <name>_lo, <name>_hi), or the series table",
+        )
 
     @staticmethod
     def run(args) -> int:
@@ -90,9 +110,15 @@ class _Analyze:
         if args.bootstrap:
             from .uncertainty import bootstrap
 
-            bs = bootstrap(frame if frame.contacts is contacts else
-                           type(frame)(contacts, frame.particles, frame.cell, step=frame.step),
-                           n_boot=args.bootstrap, confidence=args.confidence, seed=args.seed, method=args.method)
+            bs = bootstrap(
+                frame
+                if frame.contacts is contacts
+                else type(frame)(contacts, frame.particles, frame.cell, step=frame.step),
+                n_boot=args.bootstrap,
+                confidence=args.confidence,
+                seed=args.seed,
+                method=args.method,
+            )
             intervals = bs.intervals
             if "z" in bs.estimates:
                 res.setdefault("z", bs.estimates["z"])
@@ -117,8 +143,10 @@ class _Analyze:
             print(_table(plain, intervals))
             if intervals:
                 b = res["bootstrap"]
-                print(f"\n[{100 * b['confidence']:g}% percentile intervals: {b['n_boot']} bootstrap replicates "
-                      f"over contacts (z over particles), seed {b['seed']}]")
+                print(
+                    f"\n[{100 * b['confidence']:g}% percentile intervals: {b['n_boot']} bootstrap replicates "
+                    f"over contacts (z over particles), seed {b['seed']}]"
+                )
             for key, block in extra.items():
                 print(f"\n[{key}]")
                 print(_columns(block))
@@ -149,7 +177,9 @@ def _json_default(o):
 
 def _columns(block: dict) -> str:
     """Print the equal-length list entries of a dict as aligned columns, scalars as key/value."""
-    lists = {k: v for k, v in block.items() if isinstance(v, (list, tuple)) and v and not isinstance(v[0], (list, dict))}
+    lists = {
+        k: v for k, v in block.items() if isinstance(v, (list, tuple)) and v and not isinstance(v[0], (list, dict))
+    }
     scalars = {k: v for k, v in block.items() if k not in lists and not isinstance(v, (list, tuple, dict))}
     lines = [_table(scalars)] if scalars else []
     if lists:
@@ -174,8 +204,13 @@ def _run_series(args, opts) -> int:
     if args.bootstrap:
         from .uncertainty import bootstrap_series
 
-        bands = bootstrap_series(iter_frames(args.file, args.format, **opts), n_boot=args.bootstrap,
-                                 confidence=args.confidence, seed=args.seed, method=args.method)
+        bands = bootstrap_series(
+            iter_frames(args.file, args.format, **opts),
+            n_boot=args.bootstrap,
+            confidence=args.confidence,
+            seed=args.seed,
+            method=args.method,
+        )
         df = df.merge(bands, on="frame", how="left")
         out["series"] = df
     if args.critical_state:
@@ -210,8 +245,12 @@ def _fmt(v) -> str:
 
 def _table(d: dict, intervals: dict | None = None) -> str:
     labels = {
-        "theta_sigma": "theta_sigma (rad)", "theta_b": "theta_b (rad)", "theta_n": "theta_n (rad)",
-        "theta_t": "theta_t (rad)", "theta_l": "theta_l (rad)", "phi_deg": "phi (deg)",
+        "theta_sigma": "theta_sigma (rad)",
+        "theta_b": "theta_b (rad)",
+        "theta_n": "theta_n (rad)",
+        "theta_t": "theta_t (rad)",
+        "theta_l": "theta_l (rad)",
+        "phi_deg": "phi (deg)",
     }
     rows = [(labels.get(k, k), _fmt(v)) for k, v in d.items()]
     w = max(len(k) for k, _ in rows)
@@ -244,9 +283,14 @@ def _csv_row(res: dict) -> str:
 
 
 def _add_bootstrap_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--bootstrap", type=_positive_int, metavar="N", default=0,
-                   help="N bootstrap replicates: percentile intervals of p, q, q/p, a, a_n, a_t, z "
-                        "(with --series --critical-state: block bootstrap of the critical-state means)")
+    p.add_argument(
+        "--bootstrap",
+        type=_positive_int,
+        metavar="N",
+        default=0,
+        help="N bootstrap replicates: percentile intervals of p, q, q/p, a, a_n, a_t, z "
+        "(with --series --critical-state: block bootstrap of the critical-state means)",
+    )
     p.add_argument("--seed", type=int, help="seed of the bootstrap (default: fresh entropy)")
     p.add_argument("--confidence", type=_fraction, default=0.95, help="interval level (default 0.95)")
 
@@ -288,8 +332,9 @@ class _Derive:
         p.add_argument("--dim", type=int, choices=(2, 3), default=2)
         p.add_argument("--exact", action="store_true", help="keep the cross terms (default: first order)")
         p.add_argument("--angles", action="store_true", help="2D: general privileged directions (seed eq. qa)")
-        p.add_argument("--seed-sign", action="store_true",
-                       help="use the seed's printed sign of the <f_t> form (gives -a_t)")
+        p.add_argument(
+            "--seed-sign", action="store_true", help="use the seed's printed sign of the <f_t> form (gives -a_t)"
+        )
         p.add_argument("--json", action="store_true", help="print JSON {text, latex}")
 
     @staticmethod
@@ -302,14 +347,20 @@ class _Derive:
             if args.angles and args.dim == 3:
                 raise UsageError("--angles is 2D only")
             expr = symbolic.stress_fabric_relation(
-                dim=args.dim, exact=args.exact, angles=args.angles,
+                dim=args.dim,
+                exact=args.exact,
+                angles=args.angles,
                 tangential_sign="seed" if args.seed_sign else "granfabric",
             )
             out = {"q/p": expr}
         else:
             env = symbolic.accessible_states_envelope()
-            out = {"a_max (seed eq. amax, printed)": env["seed"], "a_max (pointwise bound of E)": env["pointwise"],
-                   "z_c": env["z_c"], "a_c (seed eq. ac)": env["a_c_seed"]}
+            out = {
+                "a_max (seed eq. amax, printed)": env["seed"],
+                "a_max (pointwise bound of E)": env["pointwise"],
+                "z_c": env["z_c"],
+                "a_c (seed eq. ac)": env["a_c_seed"],
+            }
         if args.json:
             print(json.dumps({k: {"text": sp.sstr(v), "latex": sp.latex(v)} for k, v in out.items()}, indent=2))
         else:
@@ -354,22 +405,39 @@ class _Plot:
         p.add_argument("-o", "--output", required=True, help="output figure: .png, .pdf or .svg")
         p.add_argument("--format", help="file format (default: detected)")
         p.add_argument("--contacts", help="contact file paired with an atom file (LAMMPS/LIGGGHTS dump local)")
-        p.add_argument("--walls", help="LIGGGHTS wall/gran/local dump paired with the atom file (--format liggghts-dump)")
+        p.add_argument(
+            "--walls", help="LIGGGHTS wall/gran/local dump paired with the atom file (--format liggghts-dump)"
+        )
         p.add_argument("--dim", type=int, choices=(2, 3), help="dimension (checked against the file)")
         p.add_argument("--volume", type=float, help="control volume (area in 2D), if the file lacks it")
         p.add_argument("--step", type=int, help="timestep of a multi-frame file (single-frame kinds)")
-        p.add_argument("--map", action="append", default=[], metavar="KEY=COLUMN[,COLUMN...]",
-                       help="what a contact column means (as for analyze)")
+        p.add_argument(
+            "--map",
+            action="append",
+            default=[],
+            metavar="KEY=COLUMN[,COLUMN...]",
+            help="what a contact column means (as for analyze)",
+        )
         p.add_argument("--xi", type=float, default=1.0, help="network: weak/strong threshold in <f_n> (default 1)")
         p.add_argument("--bins", type=int, help="rose/pdf: number of bins")
-        p.add_argument("--quantity", choices=("P", "fn", "ft", "all"), default="all",
-                       help="rose: which function of theta (default all)")
-        p.add_argument("--plane", help="3D rose: two axis letters (xz) or a normal vector nx,ny,nz "
-                                       "(default: the major-minor principal stress plane)")
+        p.add_argument(
+            "--quantity",
+            choices=("P", "fn", "ft", "all"),
+            default="all",
+            help="rose: which function of theta (default all)",
+        )
+        p.add_argument(
+            "--plane",
+            help="3D rose: two axis letters (xz) or a normal vector nx,ny,nz "
+            "(default: the major-minor principal stress plane)",
+        )
         p.add_argument("--axis", default="z", help="lambert: view axis x, y, z, major or nx,ny,nz (default z)")
         p.add_argument("--z-min", type=float, help="states: loosest isotropic z (default 3 in 2D, 4 in 3D)")
-        p.add_argument("--z-max", type=float,
-                       help="states: densest isotropic z (default: the tightest domain holding the trajectory)")
+        p.add_argument(
+            "--z-max",
+            type=float,
+            help="states: densest isotropic z (default: the tightest domain holding the trajectory)",
+        )
         p.add_argument("--critical-state", action="store_true", help="series: shade the detected critical state")
         _add_bootstrap_arguments(p)
         p.add_argument("--dpi", type=int, default=150, help="PNG resolution (default 150)")
@@ -382,7 +450,9 @@ class _Plot:
         out = args.output
         ext = os.path.splitext(out)[1].lower()
         if ext not in FIGURE_FORMATS:
-            raise UsageError(f"-o {out}: unknown figure format {ext or '(none)'!r}; use one of {', '.join(FIGURE_FORMATS)}")
+            raise UsageError(
+                f"-o {out}: unknown figure format {ext or '(none)'!r}; use one of {', '.join(FIGURE_FORMATS)}"
+            )
         if args.bins is not None and args.bins < 2:
             raise UsageError(f"--bins must be at least 2, got {args.bins}")
         import matplotlib
@@ -405,8 +475,17 @@ class _Plot:
 
 
 def _read_options(args) -> dict:
-    opts = {k: v for k, v in (("dim", args.dim), ("volume", args.volume), ("contacts", args.contacts), ("walls", args.walls),
-                              ("step", getattr(args, "step", None))) if v is not None}
+    opts = {
+        k: v
+        for k, v in (
+            ("dim", args.dim),
+            ("volume", args.volume),
+            ("contacts", args.contacts),
+            ("walls", args.walls),
+            ("step", getattr(args, "step", None)),
+        )
+        if v is not None
+    }
     for item in args.map:
         key, sep, value = item.partition("=")
         if not sep or not key or not value:
@@ -443,8 +522,12 @@ def _make_figure(args, opts, plt):
             if args.bootstrap:
                 from .uncertainty import bootstrap_series
 
-                bands = bootstrap_series(iter_frames(args.file, args.format, **opts), n_boot=args.bootstrap,
-                                         confidence=args.confidence, seed=args.seed)
+                bands = bootstrap_series(
+                    iter_frames(args.file, args.format, **opts),
+                    n_boot=args.bootstrap,
+                    confidence=args.confidence,
+                    seed=args.seed,
+                )
                 df = df.merge(bands, on="frame", how="left")
             if args.critical_state:
                 from .series import critical_state
@@ -467,8 +550,14 @@ def _make_figure(args, opts, plt):
     c = frame.contacts
     if kind == "rose":
         kinds = ["P", "fn"] + (["ft"] if c.has_tangential else []) if args.quantity == "all" else [args.quantity]
-        fig, axes = plt.subplots(1, len(kinds), subplot_kw={"projection": "polar"},
-                                 figsize=(3.6 * len(kinds), 3.8), layout="constrained", squeeze=False)
+        fig, axes = plt.subplots(
+            1,
+            len(kinds),
+            subplot_kw={"projection": "polar"},
+            figsize=(3.6 * len(kinds), 3.8),
+            layout="constrained",
+            squeeze=False,
+        )
         plane = _vector_or_name(args.plane, ()) if args.plane and len(args.plane) != 2 else args.plane
         for ax, k in zip(axes[0], kinds):
             plot.rose(c, kind=k, bins=args.bins or (36 if c.dim == 2 else 18), ax=ax, plane=plane)
@@ -501,13 +590,18 @@ class _Simulate:
         p.add_argument("-o", "--output", required=True, help="directory for the frames (frame_<step>.npz)")
         p.add_argument("--n", type=int, default=500, help="number of particles (default 500)")
         p.add_argument("--mu-s", type=float, default=0.5, help="interparticle friction coefficient (default 0.5)")
-        p.add_argument("--route", choices=("dense", "loose"), default="dense",
-                       help="preparation: dense = friction off while compacting, loose = friction on")
+        p.add_argument(
+            "--route",
+            choices=("dense", "loose"),
+            default="dense",
+            help="preparation: dense = friction off while compacting, loose = friction on",
+        )
         p.add_argument("--strain", type=float, default=0.3, help="final axial strain (default 0.3)")
         p.add_argument("--every", type=int, default=100, help="write a frame every K steps (default 100)")
         p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-        p.add_argument("--inertial", type=float, default=1e-3,
-                       help="inertial number I = eps_dot <d> sqrt(rho/p) (default 1e-3)")
+        p.add_argument(
+            "--inertial", type=float, default=1e-3, help="inertial number I = eps_dot <d> sqrt(rho/p) (default 1e-3)"
+        )
         p.add_argument("--pressure", type=float, default=1.0, help="confining stress (default 1)")
         p.add_argument("--dt", type=float, help="time step (default 0.02 <d> sqrt(rho/p))")
         p.add_argument("--max-steps", type=int, help="stop shearing after this many steps")
@@ -522,17 +616,31 @@ class _Simulate:
         sim = simulate_biaxial if args.test == "biaxial" else simulate_triaxial
         last, count = None, 0
         try:
-            for fr in sim(args.n, mu_s=args.mu_s, route=args.route, pressure=args.pressure, inertial=args.inertial,
-                          max_strain=args.strain, every=args.every, seed=args.seed, output=args.output,
-                          progress=progress, dt=args.dt, max_steps=args.max_steps, on_nonconvergence="ignore"):
+            for fr in sim(
+                args.n,
+                mu_s=args.mu_s,
+                route=args.route,
+                pressure=args.pressure,
+                inertial=args.inertial,
+                max_strain=args.strain,
+                every=args.every,
+                seed=args.seed,
+                output=args.output,
+                progress=progress,
+                dt=args.dt,
+                max_steps=args.max_steps,
+                on_nonconvergence="ignore",
+            ):
                 last, count = fr, count + 1
         finally:
             if progress is not None:
                 progress.bar.close()
         m = last.metadata
-        print(f"{count} frames in {args.output}: axial strain {m['axial_strain']:.4f}, q/p (walls) "
-              f"{m['q_over_p_walls']:.4f}, inertial number {m['inertial_number']:.2e}, "
-              f"preparation static: {m['preparation_static']}")
+        print(
+            f"{count} frames in {args.output}: axial strain {m['axial_strain']:.4f}, q/p (walls) "
+            f"{m['q_over_p_walls']:.4f}, inertial number {m['inertial_number']:.2e}, "
+            f"preparation static: {m['preparation_static']}"
+        )
         return 0
 
 
@@ -584,8 +692,17 @@ class _Demo:
         _check_simulation_args(args)
         progress = None if args.quiet else tqdm_progress(args.strain, desc="demo", file=sys.stderr)
         try:
-            s = run_demo(args.output, n=args.n, strain=args.strain, mu_s=args.mu_s, route=args.route,
-                         inertial=args.inertial, every=args.every, seed=args.seed, progress=progress)
+            s = run_demo(
+                args.output,
+                n=args.n,
+                strain=args.strain,
+                mu_s=args.mu_s,
+                route=args.route,
+                inertial=args.inertial,
+                every=args.every,
+                seed=args.seed,
+                progress=progress,
+            )
         finally:
             if progress is not None:
                 progress.bar.close()
@@ -593,18 +710,26 @@ class _Demo:
         def f(v):
             return "n/a" if v is None else f"{v:.3f}"
 
-        print(f"demo: {s['n']} disks, mu_s = {s['mu_s']}, {s['route']} route, {s['frames']} frames to axial strain "
-              f"{s['final_axial_strain']:.3f} ({s['seconds_simulation']:.0f} s)")
-        print(f"  prepared: solid fraction {f(s['solid_fraction_0'])}, z0 (non-rattler) {f(s['z0_nonrattler'])}, "
-              f"static: {s['preparation_static']}")
+        print(
+            f"demo: {s['n']} disks, mu_s = {s['mu_s']}, {s['route']} route, {s['frames']} frames to axial strain "
+            f"{s['final_axial_strain']:.3f} ({s['seconds_simulation']:.0f} s)"
+        )
+        print(
+            f"  prepared: solid fraction {f(s['solid_fraction_0'])}, z0 (non-rattler) {f(s['z0_nonrattler'])}, "
+            f"static: {s['preparation_static']}"
+        )
         if s["critical_state_found"]:
             print(f"  critical state from strain_q = {f(s['critical_window_start_strain'])}:")
         else:
             print(f"  no critical-state window ({s['critical_state_note']}); values over the last 30% of the frames:")
-        print(f"  q/p = {f(s['q_over_p'])}, 1/2(a + a_n + a_t) = {f(s['half_sum_anisotropies'])}; "
-              f"z = {f(s['z'])}, a = {f(s['a'])}, a_n = {f(s['a_n'])}, a_t = {f(s['a_t'])}")
-        print(f"  weak network: {f(s['weak_fraction'])} of the contacts, {f(s['weak_p_share'])} of p; "
-              f"sliding {f(s['sliding_fraction'])}; q_t/q = {f(s['q_t_over_q'])}")
+        print(
+            f"  q/p = {f(s['q_over_p'])}, 1/2(a + a_n + a_t) = {f(s['half_sum_anisotropies'])}; "
+            f"z = {f(s['z'])}, a = {f(s['a'])}, a_n = {f(s['a_n'])}, a_t = {f(s['a_t'])}"
+        )
+        print(
+            f"  weak network: {f(s['weak_fraction'])} of the contacts, {f(s['weak_p_share'])} of p; "
+            f"sliding {f(s['sliding_fraction'])}; q_t/q = {f(s['q_t_over_q'])}"
+        )
         print(f"  wrote {args.output}/: frames/, series.csv, summary.csv, summary.json, " + ", ".join(s["figures"]))
         return 0
 
@@ -624,8 +749,14 @@ class _Series(_Analyze):
         p.set_defaults(series=True)
 
 
-COMMANDS = {"analyze": (_Analyze, EPILOG_ANALYZE), "series": (_Series, EPILOG_SERIES), "plot": (_Plot, EPILOG_PLOT),
-            "derive": (_Derive, EPILOG_DERIVE), "simulate": (_Simulate, EPILOG_SIMULATE), "demo": (_Demo, EPILOG_DEMO)}
+COMMANDS = {
+    "analyze": (_Analyze, EPILOG_ANALYZE),
+    "series": (_Series, EPILOG_SERIES),
+    "plot": (_Plot, EPILOG_PLOT),
+    "derive": (_Derive, EPILOG_DERIVE),
+    "simulate": (_Simulate, EPILOG_SIMULATE),
+    "demo": (_Demo, EPILOG_DEMO),
+}
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -636,8 +767,13 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--traceback", action="store_true", help="show the full traceback on errors")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name, (cmd, epilog) in COMMANDS.items():
-        p = sub.add_parser(name, help=cmd.help, description=cmd.help, epilog=epilog,
-                           formatter_class=argparse.RawDescriptionHelpFormatter)
+        p = sub.add_parser(
+            name,
+            help=cmd.help,
+            description=cmd.help,
+            epilog=epilog,
+            formatter_class=argparse.RawDescriptionHelpFormatter,
+        )
         cmd.add_arguments(p)
         p.set_defaults(_run=cmd.run)
     return parser

@@ -42,9 +42,7 @@ def _first_bad(mask: np.ndarray) -> int:
     return int(np.flatnonzero(mask)[0])
 
 
-def _float_array(
-    value: Any, name: str, shape: tuple, *, copy: bool, owner: str = "contact"
-) -> np.ndarray:
+def _float_array(value: Any, name: str, shape: tuple, *, copy: bool, owner: str = "contact") -> np.ndarray:
     """Convert ``value`` to a read-only float64 array of ``shape``.
 
     ``shape`` entries are ints or None (any length).  Names the argument,
@@ -56,9 +54,7 @@ def _float_array(
         raise ContactDataError(f"{name}: cannot convert to float64 array ({exc})", field=name) from None
     if arr.ndim != len(shape) or any(s is not None and s != a for s, a in zip(shape, arr.shape)):
         want = "(" + ", ".join("N" if s is None else str(s) for s in shape) + ")"
-        raise ContactDataError(
-            f"{name}: expected shape {want}, got {arr.shape}", field=name
-        )
+        raise ContactDataError(f"{name}: expected shape {want}, got {arr.shape}", field=name)
     if arr.size:
         finite = np.isfinite(arr)
         if not finite.all():
@@ -198,17 +194,15 @@ class ContactSet(_Picklable):
         if branch.size == 0:  # an empty set: take d from the shape or from dim=
             d = branch.shape[1] if branch.ndim == 2 and branch.shape[1] in (2, 3) else self.dim
             if d not in (2, 3):
-                raise ContactDataError(
-                    "empty contact set without a dimension: pass dim=2 or dim=3", field="dim"
-                )
+                raise ContactDataError("empty contact set without a dimension: pass dim=2 or dim=3", field="dim")
             branch = np.zeros((0, d))
         if branch.ndim != 2:
-            raise ContactDataError(
-                f"branch: expected shape (N, d) with d = 2 or 3, got {branch.shape}", field="branch"
-            )
+            raise ContactDataError(f"branch: expected shape (N, d) with d = 2 or 3, got {branch.shape}", field="branch")
         n, d = branch.shape
         if d not in (2, 3):
-            raise ContactDataError(f"dimension d must be 2 or 3, got d = {d} (branch shape {branch.shape})", field="branch")
+            raise ContactDataError(
+                f"dimension d must be 2 or 3, got d = {d} (branch shape {branch.shape})", field="branch"
+            )
         if self.dim is not None and self.dim != d:
             raise ContactDataError(f"dim={self.dim} disagrees with branch vectors of dimension {d}", field="dim")
         set_("dim", d)
@@ -559,7 +553,10 @@ class Particles(_Picklable):
             set_("velocity", _float_array(self.velocity, "velocity", (p, d), copy=True, owner="particle"))
         if self.angular_velocity is not None:
             shape = (p,) if d == 2 else (p, 3)
-            set_("angular_velocity", _float_array(self.angular_velocity, "angular_velocity", shape, copy=True, owner="particle"))
+            set_(
+                "angular_velocity",
+                _float_array(self.angular_velocity, "angular_velocity", shape, copy=True, owner="particle"),
+            )
         if self.mass is not None:
             m = _float_array(self.mass, "mass", (p,), copy=True, owner="particle")
             if p and (m <= 0).any():
@@ -679,7 +676,9 @@ class Walls(_Picklable):
         w = len(names)
         p = np.asarray(self.point)
         d = p.shape[1] if p.ndim == 2 else 0
-        object.__setattr__(self, "point", _float_array(p, "point", (w, d if d in (2, 3) else 3), copy=True, owner="wall"))
+        object.__setattr__(
+            self, "point", _float_array(p, "point", (w, d if d in (2, 3) else 3), copy=True, owner="wall")
+        )
         d = self.point.shape[1]
         nrm = _float_array(self.normal, "normal", (w, d), copy=True, owner="wall")
         ln = np.linalg.norm(nrm, axis=1)
@@ -773,7 +772,9 @@ class Frame(_Picklable):
         if not self.contacts_known and len(self.contacts):
             raise ContactDataError("contacts_known=False but the frame has contacts", field="contacts_known")
         if not isinstance(self.contacts, ContactSet):
-            raise ContactDataError(f"contacts must be a ContactSet, got {type(self.contacts).__name__}", field="contacts")
+            raise ContactDataError(
+                f"contacts must be a ContactSet, got {type(self.contacts).__name__}", field="contacts"
+            )
         d = self.contacts.dim
         for name in ("particles", "cell"):
             obj = getattr(self, name)

@@ -326,9 +326,30 @@ def anisotropies(contacts: ContactSet, *, method: str = "exact", direction=None)
         (a, tb), (an, tn), (al, tl) = _mag_angle(A), _mag_angle(An), _mag_angle(Al)
         at, tt = _mag_angle(At) if At is not None else (None, None)
         return Anisotropies(
-            2, method, len(contacts), m, a, an, at, al,
-            float(A @ e_ref), float(An @ e_ref), None if At is None else float(At @ e_ref), float(Al @ e_ref),
-            th_ref, tb, tn, tt, tl, A, An, At, Al, t.mean_normal_force, t.mean_branch_length, t.fabric,
+            2,
+            method,
+            len(contacts),
+            m,
+            a,
+            an,
+            at,
+            al,
+            float(A @ e_ref),
+            float(An @ e_ref),
+            None if At is None else float(At @ e_ref),
+            float(Al @ e_ref),
+            th_ref,
+            tb,
+            tn,
+            tt,
+            tl,
+            A,
+            An,
+            At,
+            Al,
+            t.mean_normal_force,
+            t.mean_branch_length,
+            t.fabric,
         )
     # 3D
     tA = 7.5 * _dev(t.fabric)
@@ -348,8 +369,30 @@ def anisotropies(contacts: ContactSet, *, method: str = "exact", direction=None)
         at = None if t.tangential is None else _tangential_3d(a, an, m @ t.tangential @ m, True)
     f = lambda x: None if x is None else float(x)  # noqa: E731
     return Anisotropies(
-        3, method, len(contacts), m, f(a), f(an), f(at), f(al), f(a), f(an), f(at), f(al),
-        None, None, None, None, None, tA, tAn, tAt, tAl, t.mean_normal_force, t.mean_branch_length, t.fabric,
+        3,
+        method,
+        len(contacts),
+        m,
+        f(a),
+        f(an),
+        f(at),
+        f(al),
+        f(a),
+        f(an),
+        f(at),
+        f(al),
+        None,
+        None,
+        None,
+        None,
+        None,
+        tA,
+        tAn,
+        tAt,
+        tAl,
+        t.mean_normal_force,
+        t.mean_branch_length,
+        t.fabric,
     )
 
 
@@ -525,8 +568,24 @@ def fourier_fit(contacts: ContactSet, *, bins: int = 36, order: int = 2) -> Four
         if order == 4:
             higher["a_t4"], higher["theta_t4"] = _mag_angle4(np.array([-cT[3], cT[2]]) / cF[0])
     return FourierFit(
-        edges, centres, counts, density, fn_mean, ft_mean, valid, order,
-        a, tb, an, tn, at, tt, float(cF[0]), higher, r2, coef,
+        edges,
+        centres,
+        counts,
+        density,
+        fn_mean,
+        ft_mean,
+        valid,
+        order,
+        a,
+        tb,
+        an,
+        tn,
+        at,
+        tt,
+        float(cF[0]),
+        higher,
+        r2,
+        coef,
     )
 
 

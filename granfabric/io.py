@@ -109,7 +109,9 @@ def read_contacts_csv(path, *, dim: int | None = None, volume: float | None = No
     try:
         df = pd.read_csv(path, skiprows=nhead, skipinitialspace=True, **EXACT_FLOATS)
     except pd.errors.EmptyDataError:
-        raise FormatError("no header line with column names", path=path, line=nhead + 1, expected="id1,id2,lx,ly,...") from None
+        raise FormatError(
+            "no header line with column names", path=path, line=nhead + 1, expected="id1,id2,lx,ly,..."
+        ) from None
     except (pd.errors.ParserError, UnicodeDecodeError) as exc:
         raise FormatError(f"cannot parse as CSV ({str(exc).strip()})", path=path) from None
     first_data_line = nhead + 2
@@ -159,22 +161,54 @@ def write_contacts_csv(contacts: ContactSet, path, *, metadata: dict | None = No
 #: Modules are imported lazily; adapters register their formats here.
 FORMATS: dict[str, tuple[str, str, str | None, str]] = {
     "csv": ("granfabric.io", "read_contacts_csv", None, "granfabric neutral contact table"),
-    "lammps-dump": ("granfabric.adapters.lammps", "read_frame", "iter_frames",
-                    "LAMMPS text dump: dump custom atoms (+ contacts= dump local)"),
-    "liggghts-dump": ("granfabric.adapters.liggghts", "read_frame", "iter_frames",
-                      "LIGGGHTS text dumps: atoms + contacts= pair/gran/local (+ walls= wall/gran/local)"),
-    "yade": ("granfabric.adapters.yade", "read", None,
-             "any YADE file below, told apart by its content (the name detection gives)"),
-    "yade-interactions": ("granfabric.adapters.yade", "read_frame", None,
-                          "YADE interaction table of adapters/yade_export.py (+ bodies= its bodies table)"),
-    "yade-text": ("granfabric.adapters.yade", "read_text", None,
-                  "YADE yade.export.text / textExt sphere file (particles only)"),
-    "yade-vtk": ("granfabric.adapters.yade", "read_vtk", None,
-                 "YADE VTKExporter legacy VTK: spheres, interactions (spheres=, cell=), periodic cell"),
-    "yade-vtu": ("granfabric.adapters.yade", "read_vtu", None,
-                 "YADE VTKRecorder XML .vtu spheres (needs granfabric[vtk]: meshio)"),
-    "nscd": ("granfabric.nscd.frames", "read_frame", "read_frames",
-             "frames of granfabric's NSCD solver (run directory of frame_*.npz)"),
+    "lammps-dump": (
+        "granfabric.adapters.lammps",
+        "read_frame",
+        "iter_frames",
+        "LAMMPS text dump: dump custom atoms (+ contacts= dump local)",
+    ),
+    "liggghts-dump": (
+        "granfabric.adapters.liggghts",
+        "read_frame",
+        "iter_frames",
+        "LIGGGHTS text dumps: atoms + contacts= pair/gran/local (+ walls= wall/gran/local)",
+    ),
+    "yade": (
+        "granfabric.adapters.yade",
+        "read",
+        None,
+        "any YADE file below, told apart by its content (the name detection gives)",
+    ),
+    "yade-interactions": (
+        "granfabric.adapters.yade",
+        "read_frame",
+        None,
+        "YADE interaction table of adapters/yade_export.py (+ bodies= its bodies table)",
+    ),
+    "yade-text": (
+        "granfabric.adapters.yade",
+        "read_text",
+        None,
+        "YADE yade.export.text / textExt sphere file (particles only)",
+    ),
+    "yade-vtk": (
+        "granfabric.adapters.yade",
+        "read_vtk",
+        None,
+        "YADE VTKExporter legacy VTK: spheres, interactions (spheres=, cell=), periodic cell",
+    ),
+    "yade-vtu": (
+        "granfabric.adapters.yade",
+        "read_vtu",
+        None,
+        "YADE VTKRecorder XML .vtu spheres (needs granfabric[vtk]: meshio)",
+    ),
+    "nscd": (
+        "granfabric.nscd.frames",
+        "read_frame",
+        "read_frames",
+        "frames of granfabric's NSCD solver (run directory of frame_*.npz)",
+    ),
 }
 
 
@@ -240,8 +274,9 @@ def read(path, format: str | None = None, **options) -> Frame:
         return reader(path, **options)
     except TypeError as exc:
         if "unexpected keyword" in str(exc):
-            raise FormatError(f"the {fmt!r} reader does not take {str(exc).split('argument')[-1].strip()}",
-                              path=os.fspath(path)) from None
+            raise FormatError(
+                f"the {fmt!r} reader does not take {str(exc).split('argument')[-1].strip()}", path=os.fspath(path)
+            ) from None
         raise
 
 

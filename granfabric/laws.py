@@ -122,14 +122,18 @@ def predicted_q_over_p(anis, *, law: str = "first-order", include_branch: bool =
             return float(qp_half_sum(anis.a_signed, anis.a_n_signed, anis.a_t_signed, al))
         if law == "exact":
             if include_branch:
-                raise ValueError("the exact law assumes a constant branch length; include_branch needs law='first-order'")
+                raise ValueError(
+                    "the exact law assumes a constant branch length; include_branch needs law='first-order'"
+                )
             return float(qp_exact_2d(anis.tensor_a, anis.tensor_a_n, anis.tensor_a_t))
     else:
         if law == "first-order":
             return float(qp_two_fifths(anis.a, anis.a_n, anis.a_t, al))
         if law == "exact":
             if include_branch:
-                raise ValueError("the exact law assumes a constant branch length; include_branch needs law='first-order'")
+                raise ValueError(
+                    "the exact law assumes a constant branch length; include_branch needs law='first-order'"
+                )
             return float(qp_exact_coaxial_3d(anis.a, anis.a_n, anis.a_t))
         if law == "angles":
             raise ValueError("law='angles' (seed eq. qa) is 2D only")

@@ -160,8 +160,13 @@ class _Sums:
 
     def __sub__(self, other: "_Sums") -> "_Sums":
         return _Sums(
-            self.count - other.count, self.sfn - other.sfn, self.lf - other.lf, self.lfn - other.lfn,
-            self.nn - other.nn, self.fnnn - other.fnnn, None if self.nf is None else self.nf - other.nf,
+            self.count - other.count,
+            self.sfn - other.sfn,
+            self.lf - other.lf,
+            self.lfn - other.lfn,
+            self.nn - other.nn,
+            self.fnnn - other.fnnn,
+            None if self.nf is None else self.nf - other.nf,
         )
 
 
@@ -342,6 +347,7 @@ def _anis_2d(F, chin, chit, m, exact):
 
 def _axi_3d(F, chin, chit, m, exact):
     """Signed axisymmetric a, a_n, a_t along per-subset directions m (K, 3)."""
+
     def proj(X):
         dev = X - np.trace(X, axis1=-2, axis2=-1)[:, None, None] / 3 * np.eye(3)
         return np.einsum("ki,kij,kj->k", m, dev, m)
@@ -397,7 +403,10 @@ def _anisotropies_from_sums(s: _Sums, m: np.ndarray, exact: bool) -> SubnetworkA
     cleand = lambda v: None if v is None else np.where(finite[:, None], v, 0.0)  # noqa: E731
     vals = [clean(v) for v in vals]
     return SubnetworkAnisotropies(
-        *vals, *(cleand(x) for x in dirs), *(clean(t) if t is not None else None for t in thetas), finite,
+        *vals,
+        *(cleand(x) for x in dirs),
+        *(clean(t) if t is not None else None for t in thetas),
+        finite,
     )
 
 
@@ -475,8 +484,25 @@ class XiCurve:
     n_total: int
 
     _COLUMNS = (
-        "xi", "fraction", "n_contacts", "q_over_p", "p_over_p", "q_own_over_p", "q_n_over_p", "q_t_over_p",
-        "q_t_over_q", "a", "a_n", "a_t", "a_abs", "a_n_abs", "a_t_abs", "theta_b", "theta_n", "theta_t", "defined",
+        "xi",
+        "fraction",
+        "n_contacts",
+        "q_over_p",
+        "p_over_p",
+        "q_own_over_p",
+        "q_n_over_p",
+        "q_t_over_p",
+        "q_t_over_q",
+        "a",
+        "a_n",
+        "a_t",
+        "a_abs",
+        "a_n_abs",
+        "a_t_abs",
+        "theta_b",
+        "theta_n",
+        "theta_t",
+        "defined",
     )
 
     def to_dict(self) -> dict:
@@ -502,7 +528,9 @@ class XiCurve:
 
         data = {k: getattr(self, k) for k in self._COLUMNS if getattr(self, k) is not None}
         df = pd.DataFrame(data)
-        df.attrs.update(mean_normal_force=self.mean_normal_force, mean_over=self.mean_over, method=self.method, dim=self.dim)
+        df.attrs.update(
+            mean_normal_force=self.mean_normal_force, mean_over=self.mean_over, method=self.method, dim=self.dim
+        )
         return df
 
 
@@ -649,10 +677,18 @@ def _curve_from_sums(c, cum, total, gs, order, V, fmean, mean_over, method, exac
         q_n_over_p=back(qn),
         q_t_over_p=back(qt),
         q_t_over_q=back(q_t_over_q),
-        a=back(an.a), a_n=back(an.a_n), a_t=back(an.a_t),
-        a_abs=back(an.a_abs), a_n_abs=back(an.a_n_abs), a_t_abs=back(an.a_t_abs),
-        theta_b=back(an.theta_b), theta_n=back(an.theta_n), theta_t=back(an.theta_t),
-        dir_b=back(an.dir_b), dir_n=back(an.dir_n), dir_t=back(an.dir_t),
+        a=back(an.a),
+        a_n=back(an.a_n),
+        a_t=back(an.a_t),
+        a_abs=back(an.a_abs),
+        a_n_abs=back(an.a_n_abs),
+        a_t_abs=back(an.a_t_abs),
+        theta_b=back(an.theta_b),
+        theta_n=back(an.theta_n),
+        theta_t=back(an.theta_t),
+        dir_b=back(an.dir_b),
+        dir_n=back(an.dir_n),
+        dir_t=back(an.dir_t),
         defined=back(an.defined),
         sigma=None if V is None else back(cum.lf / V),
         p=None if V is None else p_unit / V,
@@ -729,8 +765,12 @@ class WeakStrong:
 
     def to_dict(self) -> dict:
         """Flat JSON-ready dict: ``weak_fraction, weak_p_share, p_weak, q_weak_over_p``, ..."""
+
         def sub(prefix, dd):
-            return {f"{prefix}_{k}": (None if v is None else (v.tolist() if isinstance(v, np.ndarray) else v)) for k, v in dd.items()}
+            return {
+                f"{prefix}_{k}": (None if v is None else (v.tolist() if isinstance(v, np.ndarray) else v))
+                for k, v in dd.items()
+            }
 
         out = {
             "weak_xi": self.xi,
@@ -799,7 +839,9 @@ def weak_strong(
     inter = _interval_sums(c, bins, 2)
     m = cur.direction
     an = _anisotropies_from_sums(inter, m, exact)
-    vals, vecs = _principal_frame(_Sums(*(None if x is None else x.sum(axis=0, keepdims=True) for x in dataclasses.astuple(inter))))
+    vals, vecs = _principal_frame(
+        _Sums(*(None if x is None else x.sum(axis=0, keepdims=True) for x in dataclasses.astuple(inter)))
+    )
     p_unit = float(vals.mean())
     m1, md = vecs[:, 0], vecs[:, -1]
     qs = _deviator(inter.lf, m1, md) / p_unit
@@ -906,26 +948,47 @@ class ForcePDF:
         import pandas as pd
 
         df = pd.DataFrame(
-            {"left": self.edges[:-1], "right": self.edges[1:], "centre": self.centres,
-             "count": self.counts, "density": self.density}
+            {
+                "left": self.edges[:-1],
+                "right": self.edges[1:],
+                "centre": self.centres,
+                "count": self.counts,
+                "density": self.density,
+            }
         )
-        df.attrs.update(self.fits(), component=self.component, scale=self.scale, norm=self.norm,
-                        n_contacts=self.n_contacts, n_excluded=self.n_excluded)
+        df.attrs.update(
+            self.fits(),
+            component=self.component,
+            scale=self.scale,
+            norm=self.norm,
+            n_contacts=self.n_contacts,
+            n_excluded=self.n_excluded,
+        )
         return df
 
     def fits(self) -> dict:
         """Moments and fits as a flat dict (JSON-ready)."""
         out = {f"{k}": v for k, v in self.moments.items()}
-        out.update(weak_uniform_density=self.weak_uniform_density, weak_exponent=self.weak_exponent,
-                   strong_decay=self.strong_decay)
+        out.update(
+            weak_uniform_density=self.weak_uniform_density,
+            weak_exponent=self.weak_exponent,
+            strong_decay=self.strong_decay,
+        )
         return out
 
     def to_dict(self) -> dict:
         """JSON-ready dict with the bins and the fits."""
-        out = {"component": self.component, "scale": self.scale, "norm": self.norm,
-               "n_contacts": self.n_contacts, "n_excluded": self.n_excluded,
-               "edges": self.edges.tolist(), "centres": self.centres.tolist(),
-               "counts": self.counts.tolist(), "density": self.density.tolist()}
+        out = {
+            "component": self.component,
+            "scale": self.scale,
+            "norm": self.norm,
+            "n_contacts": self.n_contacts,
+            "n_excluded": self.n_excluded,
+            "edges": self.edges.tolist(),
+            "centres": self.centres.tolist(),
+            "counts": self.counts.tolist(),
+            "density": self.density.tolist(),
+        }
         out.update(self.fits())
         return out
 
@@ -1041,9 +1104,14 @@ def force_pdf(
     else:
         skew = kurt = 0.0
     moments = {
-        "mean": mean, "std": std, "m2": m2,
+        "mean": mean,
+        "std": std,
+        "m2": m2,
         "m2_over_mean2": m2 / mean**2 if mean != 0 else None,
-        "skewness": skew, "excess_kurtosis": kurt, "median": float(np.median(x)), "max": float(x.max()),
+        "skewness": skew,
+        "excess_kurtosis": kurt,
+        "median": float(np.median(x)),
+        "max": float(x.max()),
         "fraction_below_mean": float(np.mean(x < mean)),
     }
     weak = x[(x > 0) & (x < 1)]
@@ -1053,8 +1121,19 @@ def force_pdf(
     excess = float((strong - 1).mean()) if strong.size else 0.0
     beta = 1.0 / excess if strong.size >= 2 and excess > 0 else None
     return ForcePDF(
-        component, scale, edges, centres, counts, density, N, int(N - inside.sum()), float(norm), moments,
-        float(np.sum((x >= 0) & (x < 1)) / N), alpha, beta,
+        component,
+        scale,
+        edges,
+        centres,
+        counts,
+        density,
+        N,
+        int(N - inside.sum()),
+        float(norm),
+        moments,
+        float(np.sum((x >= 0) & (x < 1)) / N),
+        alpha,
+        beta,
     )
 
 
@@ -1112,11 +1191,17 @@ class Sliding:
 
     def to_dict(self) -> dict:
         return {
-            "mu_s": self.mu_s, "sliding_tol": self.tol, "n_sliding": self.n_sliding,
-            "n_force_bearing": self.n_force_bearing, "n_zero_force": self.n_zero_force,
-            "sliding_fraction": self.fraction, "sliding_fraction_of_force_bearing": self.fraction_of_force_bearing,
-            "sliding_weak_share": self.weak_share, "weak_sliding_fraction": self.weak_sliding_fraction,
-            "strong_sliding_fraction": self.strong_sliding_fraction, "mean_mobilisation": self.mean_mobilisation,
+            "mu_s": self.mu_s,
+            "sliding_tol": self.tol,
+            "n_sliding": self.n_sliding,
+            "n_force_bearing": self.n_force_bearing,
+            "n_zero_force": self.n_zero_force,
+            "sliding_fraction": self.fraction,
+            "sliding_fraction_of_force_bearing": self.fraction_of_force_bearing,
+            "sliding_weak_share": self.weak_share,
+            "weak_sliding_fraction": self.weak_sliding_fraction,
+            "strong_sliding_fraction": self.strong_sliding_fraction,
+            "mean_mobilisation": self.mean_mobilisation,
         }
 
 
@@ -1125,7 +1210,8 @@ def _mu_s(obj, mu_s):
         meta = obj.metadata if isinstance(obj, Frame) else {}
         if "mu_s" not in meta:
             raise MissingFieldError(
-                "mu_s", "the sliding criterion |f_t| >= mu_s f_n",
+                "mu_s",
+                "the sliding criterion |f_t| >= mu_s f_n",
                 "pass mu_s= or give a Frame whose metadata holds 'mu_s'",
             )
         mu_s = meta["mu_s"]
@@ -1202,11 +1288,22 @@ def sliding(
     dens = np.bincount(idx, minlength=int(bins)) / (nb * np.diff(edges))
     nw, nst = int(weak.sum()), int((~weak).sum())
     return Sliding(
-        mu, float(tol), float(xi), mask, ns, nb, len(c) - nb, ns / len(c), ns / nb,
+        mu,
+        float(tol),
+        float(xi),
+        mask,
+        ns,
+        nb,
+        len(c) - nb,
+        ns / len(c),
+        ns / nb,
         (int((mask & weak).sum()) / ns) if ns else None,
         int((mask & weak).sum()) / nw if nw else 0.0,
         int((mask & ~weak).sum()) / nst if nst else 0.0,
-        mob, edges, dens, float(mob.mean()),
+        mob,
+        edges,
+        dens,
+        float(mob.mean()),
     )
 
 
@@ -1288,11 +1385,19 @@ class Coordination:
 
     def to_dict(self) -> dict:
         return {
-            "n_particles": self.n_particles, "particles_known": self.particles_known, "unseen": self.unseen,
-            "n_isolated": self.n_isolated, "n_zero_force": self.n_zero_force, "z_geometric": self.z_geometric,
-            "z": self.z, "z_nonrattler": self.z_nonrattler, "rattler_fraction": self.rattler_fraction,
-            "n_rattlers": self.n_rattlers, "rattler_min_contacts": self.min_contacts,
-            "rattler_iterations": self.iterations, "n_clusters": self.n_clusters,
+            "n_particles": self.n_particles,
+            "particles_known": self.particles_known,
+            "unseen": self.unseen,
+            "n_isolated": self.n_isolated,
+            "n_zero_force": self.n_zero_force,
+            "z_geometric": self.z_geometric,
+            "z": self.z,
+            "z_nonrattler": self.z_nonrattler,
+            "rattler_fraction": self.rattler_fraction,
+            "n_rattlers": self.n_rattlers,
+            "rattler_min_contacts": self.min_contacts,
+            "rattler_iterations": self.iterations,
+            "n_clusters": self.n_clusters,
             "pk": {int(k): float(p) for k, p in zip(self.k, self.pk)},
         }
 
@@ -1431,11 +1536,17 @@ def coordination(
             ps = np.sort(pids)
             for name, arr in (("id1", id1), ("id2", id2)):
                 pos = np.searchsorted(ps, arr)
-                ok = (pos < ps.size) & (ps[np.minimum(pos, max(ps.size - 1, 0))] == arr) if ps.size else np.zeros(arr.size, bool)
+                ok = (
+                    (pos < ps.size) & (ps[np.minimum(pos, max(ps.size - 1, 0))] == arr)
+                    if ps.size
+                    else np.zeros(arr.size, bool)
+                )
                 if not ok.all():
                     i = int(np.flatnonzero(~ok)[0])
                     raise ContactDataError(
-                        f"contact {i}: {name} = {arr[i]} is not among the {ps.size} particles given", field=name, index=i
+                        f"contact {i}: {name} = {arr[i]} is not among the {ps.size} particles given",
+                        field=name,
+                        index=i,
                     )
         inv = inv[pids.size :]
     else:
@@ -1467,13 +1578,31 @@ def coordination(
     kb, pkb = _pk(deg[alive])
     ro = lambda a: _readonly_copy(a)  # noqa: E731
     return Coordination(
-        n_particles=P, particles_known=known, unseen=unseen, n_isolated=n_isolated,
-        n_contacts=len(c), n_force_bearing=nf, n_zero_force=len(c) - nf,
-        z_geometric=2 * len(c) / P, z=2 * nf / P, z_nonrattler=(2 * nbb / nalive) if nalive else 0.0,
-        min_contacts=kmin, force_tol=float(force_tol), iterations=it,
-        rattler_ids=ro(ids[~alive]), backbone_ids=ro(ids[alive]), n_rattlers=P - nalive, n_backbone=nalive,
-        n_backbone_contacts=nbb, rattler_fraction=(P - nalive) / P,
-        degree_ids=ro(ids), degree=ro(full_deg), k=ro(k), pk=ro(pk), k_backbone=ro(kb), pk_backbone=ro(pkb),
+        n_particles=P,
+        particles_known=known,
+        unseen=unseen,
+        n_isolated=n_isolated,
+        n_contacts=len(c),
+        n_force_bearing=nf,
+        n_zero_force=len(c) - nf,
+        z_geometric=2 * len(c) / P,
+        z=2 * nf / P,
+        z_nonrattler=(2 * nbb / nalive) if nalive else 0.0,
+        min_contacts=kmin,
+        force_tol=float(force_tol),
+        iterations=it,
+        rattler_ids=ro(ids[~alive]),
+        backbone_ids=ro(ids[alive]),
+        n_rattlers=P - nalive,
+        n_backbone=nalive,
+        n_backbone_contacts=nbb,
+        rattler_fraction=(P - nalive) / P,
+        degree_ids=ro(ids),
+        degree=ro(full_deg),
+        k=ro(k),
+        pk=ro(pk),
+        k_backbone=ro(kb),
+        pk_backbone=ro(pkb),
         n_clusters=n_clusters,
     )
 

@@ -12,14 +12,28 @@ from .contacts import ContactSet
 from .fabric import FourierFit, fourier_fit
 
 __all__ = [
-    "PALETTE", "NETWORK_GREYS", "fourier_fit_figure", "rose", "force_network", "xi_figure", "accessible_states",
-    "series_figure", "force_pdf_figure", "direction_density",
+    "PALETTE",
+    "NETWORK_GREYS",
+    "fourier_fit_figure",
+    "rose",
+    "force_network",
+    "xi_figure",
+    "accessible_states",
+    "series_figure",
+    "force_pdf_figure",
+    "direction_density",
 ]
 
 #: Okabe-Ito colour-blind-safe palette.
 PALETTE = {
-    "black": "#000000", "orange": "#E69F00", "sky": "#56B4E9", "green": "#009E73",
-    "yellow": "#F0E442", "blue": "#0072B2", "vermillion": "#D55E00", "purple": "#CC79A7",
+    "black": "#000000",
+    "orange": "#E69F00",
+    "sky": "#56B4E9",
+    "green": "#009E73",
+    "yellow": "#F0E442",
+    "blue": "#0072B2",
+    "vermillion": "#D55E00",
+    "purple": "#CC79A7",
 }
 
 _LABELS = {
@@ -83,8 +97,9 @@ def fourier_fit_figure(fit: FourierFit, *, fig=None):
     return fig
 
 
-def rose(contacts: ContactSet, *, kind: str = "P", bins: int = 36, ax=None, fit: bool = True,
-         plane=None, band: float = 15.0):
+def rose(
+    contacts: ContactSet, *, kind: str = "P", bins: int = 36, ax=None, fit: bool = True, plane=None, band: float = 15.0
+):
     """Polar rose diagram of P(theta), <f_n>(theta) or <f_t>(theta).
 
     2D: bars are the binned data over [0, 2 pi) (each contact counted at
@@ -248,7 +263,9 @@ def force_network(
         start = c.contact_point - 0.5 * c.branch
         end = c.contact_point + 0.5 * c.branch
     else:
-        raise MissingFieldError("particles", "the force network", "give a Frame with particles, particles=, or contact points")
+        raise MissingFieldError(
+            "particles", "the force network", "give a Frame with particles, particles=, or contact points"
+        )
     segs = np.stack([start, end], axis=1)
     ax = _new_ax(ax, figsize=(5.0, 5.0))
     weak = fn < float(xi) * mean_normal_force(c, mean_over=mean_over) if len(c) else np.zeros(0, bool)
@@ -256,9 +273,18 @@ def force_network(
     widths = max_width * np.abs(fn) / (top if top > 0 else 1.0)
     if circles and parts is not None and parts.radius is not None:
         d = 2 * parts.radius
-        circ = EllipseCollection(d, d, np.zeros_like(d), units="xy", offsets=parts.position,
-                                 offset_transform=ax.transData, facecolors="none", edgecolors="0.82",
-                                 linewidths=0.4, label="particles")
+        circ = EllipseCollection(
+            d,
+            d,
+            np.zeros_like(d),
+            units="xy",
+            offsets=parts.position,
+            offset_transform=ax.transData,
+            facecolors="none",
+            edgecolors="0.82",
+            linewidths=0.4,
+            label="particles",
+        )
         ax.add_collection(circ, autolim=False)
     for name, mask, grey, z in (("weak", weak, greys[0], 2), ("strong", ~weak, greys[1], 3)):
         lc = LineCollection(segs[mask], linewidths=widths[mask], colors=grey, capstyle="round", zorder=z, label=name)
@@ -280,8 +306,10 @@ def force_network(
     ax.set_aspect("equal")
     ax.set_xlabel(r"$x$")
     ax.set_ylabel(r"$y$")
-    handles = [Line2D([], [], color=greys[0], lw=2, label=rf"weak: $f_n < {xi:g}\langle f_n\rangle$ ({int(weak.sum())})"),
-               Line2D([], [], color=greys[1], lw=2, label=f"strong ({int((~weak).sum())})")]
+    handles = [
+        Line2D([], [], color=greys[0], lw=2, label=rf"weak: $f_n < {xi:g}\langle f_n\rangle$ ({int(weak.sum())})"),
+        Line2D([], [], color=greys[1], lw=2, label=f"strong ({int((~weak).sum())})"),
+    ]
     ax.legend(handles=handles, loc="upper right", fontsize=7, framealpha=0.85)
     ax.set_title(r"normal forces, width $\propto f_n$", fontsize=9)
     return ax
@@ -325,10 +353,12 @@ def xi_figure(curve, *, ax=None, xi_max: float | None = None, **xi_curve_options
     order = np.argsort(x)
     fin = order[np.isfinite(x[order])]
     xs = x[fin]
-    series = [(r"$q(\xi)/p$", curve.q_over_p, PALETTE["black"], "-"),
-              (r"$a(\xi)$", curve.a, PALETTE["blue"], "--"),
-              (r"$a_n(\xi)$", curve.a_n, PALETTE["vermillion"], "-."),
-              (r"$a_t(\xi)$", curve.a_t, PALETTE["green"], ":")]
+    series = [
+        (r"$q(\xi)/p$", curve.q_over_p, PALETTE["black"], "-"),
+        (r"$a(\xi)$", curve.a, PALETTE["blue"], "--"),
+        (r"$a_n(\xi)$", curve.a_n, PALETTE["vermillion"], "-."),
+        (r"$a_t(\xi)$", curve.a_t, PALETTE["green"], ":"),
+    ]
     for label, y, colour, ls in series:
         if y is None:
             continue
@@ -350,8 +380,9 @@ def xi_figure(curve, *, ax=None, xi_max: float | None = None, **xi_curve_options
 def _trajectories(trajectories):
     if trajectories is None:
         return []
-    if hasattr(trajectories, "columns") or (isinstance(trajectories, tuple) and len(trajectories) == 2
-                                            and np.ndim(trajectories[0]) == 1):
+    if hasattr(trajectories, "columns") or (
+        isinstance(trajectories, tuple) and len(trajectories) == 2 and np.ndim(trajectories[0]) == 1
+    ):
         trajectories = [trajectories]
     out = []
     for t in trajectories:
@@ -492,11 +523,20 @@ def series_figure(df, *, critical=None, strain: str = "strain_q", fig=None):
     axes = fig.subplots(4, 1, sharex=True, squeeze=True)
     mk = dict(ms=3, lw=1.2)
     panels = [
-        (axes[0], [("q_over_p", r"$q/p$ measured", "black", "-o"),
-                   ("q_over_p_predicted", r"$q/p$ predicted (first order)", "vermillion", "--s"),
-                   ("q_over_p_exact", r"$q/p$ predicted (exact)", "orange", ":^")], r"$q/p$"),
-        (axes[1], [("a", r"$a$", "blue", "-o"), ("a_n", r"$a_n$", "vermillion", "--s"),
-                   ("a_t", r"$a_t$", "green", ":^")], "anisotropies"),
+        (
+            axes[0],
+            [
+                ("q_over_p", r"$q/p$ measured", "black", "-o"),
+                ("q_over_p_predicted", r"$q/p$ predicted (first order)", "vermillion", "--s"),
+                ("q_over_p_exact", r"$q/p$ predicted (exact)", "orange", ":^"),
+            ],
+            r"$q/p$",
+        ),
+        (
+            axes[1],
+            [("a", r"$a$", "blue", "-o"), ("a_n", r"$a_n$", "vermillion", "--s"), ("a_t", r"$a_t$", "green", ":^")],
+            "anisotropies",
+        ),
         (axes[2], [("z", r"$z$", "black", "-o"), ("z_nonrattler", r"$z^*$ (no rattlers)", "purple", "--s")], r"$z$"),
         (axes[3], [("solid_fraction", r"$\rho$", "black", "-o")], r"solid fraction $\rho$"),
     ]
@@ -514,8 +554,9 @@ def series_figure(df, *, critical=None, strain: str = "strain_q", fig=None):
         ax.set_ylabel(ylabel)
         if critical is not None:
             stop = min(critical.stop, len(x)) - 1
-            ax.axvspan(x[critical.start], x[stop], color="0.85", zorder=0,
-                       label="critical state" if ax is axes[0] else None)
+            ax.axvspan(
+                x[critical.start], x[stop], color="0.85", zorder=0, label="critical state" if ax is axes[0] else None
+            )
     axes[-1].set_xlabel(xlabel)
     if critical is not None:
         axes[0].legend(frameon=False, fontsize=7)
@@ -568,18 +609,33 @@ def force_pdf_figure(contacts, *, bins: int = 40, mean_over: str = "all", fig=No
         ok = pdf.counts > 0
         ax.plot(pdf.centres[ok], pdf.density[ok], style, ms=3.5, color=PALETTE["blue"], label="data")
         if beta is not None:
-            ax.plot(xt, p_strong * beta * np.exp(-beta * (xt - 1)), "-", color=PALETTE["vermillion"],
-                    label=rf"strong: $e^{{-\beta x}}$, $\beta$ = {beta:.3g}")
+            ax.plot(
+                xt,
+                p_strong * beta * np.exp(-beta * (xt - 1)),
+                "-",
+                color=PALETTE["vermillion"],
+                label=rf"strong: $e^{{-\beta x}}$, $\beta$ = {beta:.3g}",
+            )
         ax.axvline(1.0, color="0.6", lw=0.8, ls=":")
         ax.set_xlabel(r"$f_n/\langle f_n\rangle$")
-    ax1.plot([0, 1], [lin.weak_uniform_density] * 2, "--", color=PALETTE["green"],
-             label=f"weak: uniform, {lin.weak_uniform_density:.3g}")
+    ax1.plot(
+        [0, 1],
+        [lin.weak_uniform_density] * 2,
+        "--",
+        color=PALETTE["green"],
+        label=f"weak: uniform, {lin.weak_uniform_density:.3g}",
+    )
     ax1.set_ylabel(r"$P(f_n)$ (pdf)")
     ax1.set_title("linear", fontsize=9)
     if alpha is not None and log.counts.any():
         xw = np.geomspace(max(float(log.edges[0]), 1e-12), 1.0, 100)
-        ax2.plot(xw, p_weak_pos * (alpha + 1) * xw**alpha, "--", color=PALETTE["green"],
-                 label=rf"weak: $x^{{\alpha}}$, $\alpha$ = {alpha:.3g}")
+        ax2.plot(
+            xw,
+            p_weak_pos * (alpha + 1) * xw**alpha,
+            "--",
+            color=PALETTE["green"],
+            label=rf"weak: $x^{{\alpha}}$, $\alpha$ = {alpha:.3g}",
+        )
     ax2.set_xscale("log")
     ax2.set_yscale("log")
     ax2.set_title("logarithmic", fontsize=9)
@@ -618,9 +674,16 @@ def _frame_about(u):
     return e1, np.cross(u, e1), u
 
 
-def direction_density(contacts, *, axis="z", rings: int | None = None, sectors: int | None = None, ax=None,
-                      colorbar: bool = True,
-                      cmap: str = "cividis"):
+def direction_density(
+    contacts,
+    *,
+    axis="z",
+    rings: int | None = None,
+    sectors: int | None = None,
+    ax=None,
+    colorbar: bool = True,
+    cmap: str = "cividis",
+):
     r"""3D contact-direction density :math:`4\pi P(\boldsymbol n)` in a Lambert equal-area projection.
 
     Normals are folded onto the hemisphere around ``axis`` (contacts have no
@@ -755,8 +818,15 @@ def _rose_3d(c, kind, bins, ax, fit, plane, band):
         values = np.where(counts > 0, np.bincount(idx, weights=val, minlength=bins) / safe, 0.0)
     else:
         raise ValueError(f"kind must be 'P', 'fn' or 'ft', got {kind!r}")
-    ax.bar(np.concatenate([centres, centres + np.pi]), np.concatenate([values, values]), width=width,
-           bottom=0, color=PALETTE["sky"], edgecolor="white", linewidth=0.5)
+    ax.bar(
+        np.concatenate([centres, centres + np.pi]),
+        np.concatenate([values, values]),
+        width=width,
+        bottom=0,
+        color=PALETTE["sky"],
+        edgecolor="white",
+        linewidth=0.5,
+    )
     if fit:
         ax.plot(np.concatenate([th, th + np.pi]), np.concatenate([curve, curve]), color=PALETTE["vermillion"], lw=1.5)
     ax.set_title(f"{_LABELS[kind][0]} on the {name}\n({int(inb.sum())} contacts within {band:g} deg)", fontsize=9)

@@ -39,9 +39,31 @@ __all__ = ["frame_row", "analyze_series", "critical_state", "CriticalState", "SE
 
 #: Columns of :func:`analyze_series`, in order.
 SERIES_COLUMNS = (
-    "frame", "step", "time", "strain_q", "strain_v", "solid_fraction", "n_particles", "n_contacts",
-    "p", "q", "q_over_p", "q_over_p_predicted", "q_over_p_exact", "q_over_p_axisymmetric", "z", "z_nonrattler", "rattler_fraction",
-    "a", "a_n", "a_t", "a_l", "q_t_over_q", "weak_fraction", "weak_p_share", "sliding_fraction",
+    "frame",
+    "step",
+    "time",
+    "strain_q",
+    "strain_v",
+    "solid_fraction",
+    "n_particles",
+    "n_contacts",
+    "p",
+    "q",
+    "q_over_p",
+    "q_over_p_predicted",
+    "q_over_p_exact",
+    "q_over_p_axisymmetric",
+    "z",
+    "z_nonrattler",
+    "rattler_fraction",
+    "a",
+    "a_n",
+    "a_t",
+    "a_l",
+    "q_t_over_q",
+    "weak_fraction",
+    "weak_p_share",
+    "sliding_fraction",
 )
 
 
@@ -124,8 +146,12 @@ def frame_row(
     vol = frame.volume
     row: dict = {k: None for k in SERIES_COLUMNS}
     notes = []
-    row.update(step=frame.step, time=frame.time, n_contacts=len(c),
-               n_particles=None if frame.particles is None else len(frame.particles))
+    row.update(
+        step=frame.step,
+        time=frame.time,
+        n_contacts=len(c),
+        n_particles=None if frame.particles is None else len(frame.particles),
+    )
     if vol is None:
         ext = _wall_extents(frame)
         if len(ext) == frame.dim:
@@ -146,10 +172,18 @@ def frame_row(
     an = attempt(lambda: analyze(cv, method=method), "stress and anisotropies")
     if an is not None:
         A = an.anisotropies
-        row.update(p=an.invariants.p, q=an.invariants.q, q_over_p=an.q_over_p,
-                   q_over_p_predicted=an.q_over_p_predicted, q_over_p_exact=an.q_over_p_exact,
-                   q_over_p_axisymmetric=an.q_over_p_axisymmetric,
-                   a=A.a_signed, a_n=A.a_n_signed, a_t=A.a_t_signed, a_l=A.a_l_signed)
+        row.update(
+            p=an.invariants.p,
+            q=an.invariants.q,
+            q_over_p=an.q_over_p,
+            q_over_p_predicted=an.q_over_p_predicted,
+            q_over_p_exact=an.q_over_p_exact,
+            q_over_p_axisymmetric=an.q_over_p_axisymmetric,
+            a=A.a_signed,
+            a_n=A.a_n_signed,
+            a_t=A.a_t_signed,
+            a_l=A.a_l_signed,
+        )
         if an.split.q != 0:
             row["q_t_over_q"] = an.split.q_t_over_q
     co = attempt(lambda: coordination(frame, min_contacts=min_contacts), "coordination")
@@ -173,8 +207,16 @@ def frame_row(
 
 def _pack(frame: Frame):
     # Frame.metadata is a read-only mappingproxy, which pickle refuses; ship a dict
-    return (frame.contacts, frame.particles, frame.cell, frame.walls, frame.wall_contacts,
-            frame.step, frame.time, dict(frame.metadata))
+    return (
+        frame.contacts,
+        frame.particles,
+        frame.cell,
+        frame.walls,
+        frame.wall_contacts,
+        frame.step,
+        frame.time,
+        dict(frame.metadata),
+    )
 
 
 def _row_packed(packed, kwargs):
@@ -325,7 +367,9 @@ def analyze_series(
 
     if client is not None:
         inflight = max_in_flight or 2 * max(1, len(client.scheduler_info().get("workers", {})) or 1)
-        rows = _ordered_results(lambda f: client.submit(_row_packed, _pack(f), kwargs, pure=False), tag(frames), inflight)
+        rows = _ordered_results(
+            lambda f: client.submit(_row_packed, _pack(f), kwargs, pure=False), tag(frames), inflight
+        )
     elif processes is not None and int(processes) > 1:
         from concurrent.futures import ProcessPoolExecutor
 
@@ -424,8 +468,14 @@ class CriticalState:
         return pd.DataFrame({"mean": self.means, "std": self.stds})
 
     def to_dict(self) -> dict:
-        out = {"start": self.start, "stop": self.stop, "start_strain": self.start_strain,
-               "n_points": self.n_points, "tested": list(self.tested), "tol": self.tol}
+        out = {
+            "start": self.start,
+            "stop": self.stop,
+            "start_strain": self.start_strain,
+            "n_points": self.n_points,
+            "tested": list(self.tested),
+            "tol": self.tol,
+        }
         for k in self.means:
             out[f"{k}_mean"] = self.means[k]
             out[f"{k}_std"] = self.stds[k]
@@ -505,7 +555,9 @@ def critical_state(
     Y = df[list(columns)].to_numpy(dtype=float)
     if np.isnan(Y).any():
         bad = columns[int(np.flatnonzero(np.isnan(Y).any(axis=0))[0])]
-        raise InsufficientDataError(f"critical state: column {bad!r} has missing values; drop those rows or pass columns=")
+        raise InsufficientDataError(
+            f"critical state: column {bad!r} has missing values; drop those rows or pass columns="
+        )
     if strain is not None and strain in df and df[strain].notna().all():
         x = df[strain].to_numpy(dtype=float)
         xname = strain
@@ -545,5 +597,12 @@ def critical_state(
         mu = _mu_from_qp(win["q_over_p"].to_numpy(float), dim or df.attrs.get("dim", 2))
         means["mu"], stds["mu"] = float(mu.mean()), float(mu.std(ddof=1))
     return CriticalState(
-        start, n, None if xname is None else float(x[start]), n - start, columns, float(tol), means, stds,
+        start,
+        n,
+        None if xname is None else float(x[start]),
+        n - start,
+        columns,
+        float(tol),
+        means,
+        stds,
     )

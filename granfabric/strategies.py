@@ -25,6 +25,7 @@ def rotations(draw, dim: int):
     Built from angles, so no drawn value can give a singular or improper
     matrix (a QR of a random matrix can: an all-zero draw has no rotation).
     """
+
     def rz(t):
         c, s = np.cos(t), np.sin(t)
         return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
@@ -55,5 +56,6 @@ def contact_sets(draw, dim: int = 2, n: int | None = None, min_contacts: int = 3
     tang -= np.einsum("ij,ij->i", tang, nrm)[:, None] * nrm
     tang *= (rng.uniform(0, 0.5, n) * fn / np.maximum(np.linalg.norm(tang, axis=1), 1e-12))[:, None]
     ids = np.arange(n)
-    return ContactSet(ids, ids + n, nrm * length[:, None], nrm, fn[:, None] * nrm + tang,
-                      volume=float(rng.uniform(1, 100)))
+    return ContactSet(
+        ids, ids + n, nrm * length[:, None], nrm, fn[:, None] * nrm + tang, volume=float(rng.uniform(1, 100))
+    )

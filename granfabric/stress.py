@@ -81,8 +81,11 @@ def love_weber_stress(contacts: ContactSet, *, volume: float | None = None, wall
         sigma = outer_sum(contacts.branch, f) / v
     if wall_contacts is not None and len(wall_contacts):
         if wall_contacts.branch is None:
-            raise MissingFieldError("branch", "the wall contacts' part of the stress",
-                                    "WallContacts.branch: particle centre -> contact point")
+            raise MissingFieldError(
+                "branch",
+                "the wall contacts' part of the stress",
+                "WallContacts.branch: particle centre -> contact point",
+            )
         if wall_contacts.normal.shape[1] != contacts.dim:
             raise ValueError(f"wall contacts are {wall_contacts.normal.shape[1]}D, contacts {contacts.dim}D")
         sigma = sigma + outer_sum(wall_contacts.branch, wall_contacts.force) / v
@@ -327,8 +330,15 @@ def invariants(sigma: np.ndarray) -> StressInvariants:
         return StressInvariants(2, vals, vecs, p, q, None, None, theta, q)
     s = 0.5 * (sigma + np.transpose(sigma)) - p * np.eye(3)
     return StressInvariants(
-        3, vals, vecs, p, float((vals[0] - vals[2]) / 3), float(vals[0] - vals[2]),
-        float(np.sqrt(1.5 * np.sum(s * s))), None, float((vals[0] - 0.5 * (vals[1] + vals[2])) / 3),
+        3,
+        vals,
+        vecs,
+        p,
+        float((vals[0] - vals[2]) / 3),
+        float(vals[0] - vals[2]),
+        float(np.sqrt(1.5 * np.sum(s * s))),
+        None,
+        float((vals[0] - 0.5 * (vals[1] + vals[2])) / 3),
     )
 
 

@@ -48,8 +48,17 @@ _c, _phi, _eps = sp.symbols("c phi epsilon", real=True)
 def symbols() -> dict:
     """The sympy symbols used by this module, by name."""
     return {
-        "a": a, "a_n": a_n, "a_t": a_t, "theta": theta, "theta_b": theta_b, "theta_n": theta_n,
-        "theta_t": theta_t, "theta_sigma": theta_sigma, "z": z, "z_min": z_min, "z_max": z_max,
+        "a": a,
+        "a_n": a_n,
+        "a_t": a_t,
+        "theta": theta,
+        "theta_b": theta_b,
+        "theta_n": theta_n,
+        "theta_t": theta_t,
+        "theta_sigma": theta_sigma,
+        "z": z,
+        "z_min": z_min,
+        "z_max": z_max,
     }
 
 
@@ -232,8 +241,10 @@ def accessible_states_envelope() -> dict:
     E = z / sp.pi * (1 + a * sp.cos(2 * (theta - theta_b)))
     crit = sp.solve(sp.diff(E, theta), theta)
     # the extremes of E over theta, ordered for 0 < a < 1: z(1 - a)/pi, then z(1 + a)/pi
-    values = sorted({sp.simplify(E.subs(theta, th)) for th in crit},
-                    key=lambda e: float(e.subs({a: sp.Rational(1, 2), z: 1, theta_b: 0})))
+    values = sorted(
+        {sp.simplify(E.subs(theta, th)) for th in crit},
+        key=lambda e: float(e.subs({a: sp.Rational(1, 2), z: 1, theta_b: 0})),
+    )
     e_min, e_max = values[0], values[-1]
     lower = sp.solve(sp.Eq(e_min, z_min / sp.pi), a)[0]  # a = 1 - z_min/z
     upper = sp.solve(sp.Eq(e_max, z_max / sp.pi), a)[0]  # a = z_max/z - 1

@@ -117,8 +117,12 @@ class Intervals:
 
         keys = list(self.intervals)
         return pd.DataFrame(
-            {"estimate": [self.estimates[k] for k in keys], "lo": [self.intervals[k][0] for k in keys],
-             "hi": [self.intervals[k][1] for k in keys], "std": [self.std[k] for k in keys]},
+            {
+                "estimate": [self.estimates[k] for k in keys],
+                "lo": [self.intervals[k][0] for k in keys],
+                "hi": [self.intervals[k][1] for k in keys],
+                "std": [self.std[k] for k in keys],
+            },
             index=pd.Index(keys, name="quantity"),
         )
 
@@ -209,8 +213,16 @@ def _quantities(S: np.ndarray, lay: dict, count: np.ndarray, d: int, V: float, e
             exact_qp = qp_exact_coaxial_3d(a, an, at)
         qp = np.where(p > 0, q / np.where(p > 0, p, 1.0), np.nan)
     ok = (count > 0) & (sfn > 0)
-    out = {"p": p, "q": q, "q_over_p": qp, "q_over_p_predicted": pred, "q_over_p_exact": exact_qp,
-           "a": a, "a_n": an, "a_t": at}
+    out = {
+        "p": p,
+        "q": q,
+        "q_over_p": qp,
+        "q_over_p_predicted": pred,
+        "q_over_p_exact": exact_qp,
+        "a": a,
+        "a_n": an,
+        "a_t": at,
+    }
     return {k: np.where(ok & np.isfinite(x), x, np.nan) for k, x in out.items()}
 
 
@@ -405,8 +417,21 @@ def block_bootstrap_mean(
 
 
 #: Critical-state columns given intervals by default (those present with values).
-CRITICAL_COLUMNS = ("q_over_p", "mu", "q_over_p_predicted", "p", "z", "z_nonrattler", "a", "a_n", "a_t",
-                    "solid_fraction", "weak_fraction", "weak_p_share", "sliding_fraction")
+CRITICAL_COLUMNS = (
+    "q_over_p",
+    "mu",
+    "q_over_p_predicted",
+    "p",
+    "z",
+    "z_nonrattler",
+    "a",
+    "a_n",
+    "a_t",
+    "solid_fraction",
+    "weak_fraction",
+    "weak_p_share",
+    "sliding_fraction",
+)
 
 
 def critical_state_intervals(

@@ -65,8 +65,11 @@ def test_coordination_number_matches_contact_atom():
 
 def test_multi_frame_iteration_matches_pressure_log():
     rows = np.loadtxt(DATA / "shear3d_triclinic.frames_pressure.txt", comments="#")
-    frames = list(iter_frames(DATA / "shear3d_triclinic.atoms_frames.dump.gz",
-                              contacts=DATA / "shear3d_triclinic.contacts_frames.dump.gz"))
+    frames = list(
+        iter_frames(
+            DATA / "shear3d_triclinic.atoms_frames.dump.gz", contacts=DATA / "shear3d_triclinic.contacts_frames.dump.gz"
+        )
+    )
     assert [f.step for f in frames] == [int(r[0]) for r in rows]
     for fr, r in zip(frames, rows):
         s = love_weber_stress(fr.contacts)
@@ -201,8 +204,11 @@ def independent_parse(text):
 
 
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(row=st.integers(0, 50), col=st.integers(0, 10),
-       token=st.one_of(st.floats(allow_nan=True, allow_infinity=True).map(repr), st.text("0123456789.e-+x ", max_size=6)))
+@given(
+    row=st.integers(0, 50),
+    col=st.integers(0, 10),
+    token=st.one_of(st.floats(allow_nan=True, allow_infinity=True).map(repr), st.text("0123456789.e-+x ", max_size=6)),
+)
 def test_mutated_real_dump_raises_or_matches_independent_parse(tmp_path, parser, row, col, token):
     src = gzip.decompress(files("shear3d_triclinic", "6digit")[1].read_bytes()).decode()
     lines = src.splitlines()
@@ -256,12 +262,36 @@ def float_tokens(rng):
         digs = "".join(map(str, rng.integers(0, 10, int(rng.integers(1, 24)))))
         e = int(rng.integers(-345, 312))
         toks += [f"{digs}e{e}", f"-0.{digs}E+{abs(e)}", f"{digs[:1]}.{digs[1:]}e-{abs(e)}"]
-    toks += ["0", "-0", "+0.0", "0e0", "000123.4500", "+1.5", ".5", "5.", "-.5e-3", "1E+05", "4.9e-324",
-             "2.2250738585072011e-308", "2.2250738585072014e-308", "1.7976931348623157e308",
-             "1.7976931348623159e308", "1e400", "-1e400", "1e-400", "9007199254740993", "123456789012345678901234",
-             "0.000000000000000000000000000001", "1" + "0" * 30, "4503599627370496.5", "1e22", "1e23",
-             # leading fraction zeros offsetting a huge exponent (a review found the exponent saturating early)
-             "0." + "0" * 99999 + "1e1000000", "0." + "0" * 99999 + "1e99990"]
+    toks += [
+        "0",
+        "-0",
+        "+0.0",
+        "0e0",
+        "000123.4500",
+        "+1.5",
+        ".5",
+        "5.",
+        "-.5e-3",
+        "1E+05",
+        "4.9e-324",
+        "2.2250738585072011e-308",
+        "2.2250738585072014e-308",
+        "1.7976931348623157e308",
+        "1.7976931348623159e308",
+        "1e400",
+        "-1e400",
+        "1e-400",
+        "9007199254740993",
+        "123456789012345678901234",
+        "0.000000000000000000000000000001",
+        "1" + "0" * 30,
+        "4503599627370496.5",
+        "1e22",
+        "1e23",
+        # leading fraction zeros offsetting a huge exponent (a review found the exponent saturating early)
+        "0." + "0" * 99999 + "1e1000000",
+        "0." + "0" * 99999 + "1e99990",
+    ]
     return toks
 
 
@@ -270,10 +300,12 @@ def test_compiled_parser_equals_python_float(tmp_path, monkeypatch):
     toks = float_tokens(rng)
     k = 7
     toks += ["1"] * (-len(toks) % k)
-    rows = [" ".join(toks[i:i + k]) for i in range(0, len(toks), k)]
+    rows = [" ".join(toks[i : i + k]) for i in range(0, len(toks), k)]
     path = tmp_path / "tokens.dump"
-    path.write_text("ITEM: TIMESTEP\n0\nITEM: NUMBER OF ENTRIES\n%d\nITEM: BOX BOUNDS pp pp pp\n0 1\n0 1\n0 1\n"
-                    "ITEM: ENTRIES %s\n%s\n" % (len(rows), " ".join(f"c{j}" for j in range(k)), "\n".join(rows)))
+    path.write_text(
+        "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ENTRIES\n%d\nITEM: BOX BOUNDS pp pp pp\n0 1\n0 1\n0 1\n"
+        "ITEM: ENTRIES %s\n%s\n" % (len(rows), " ".join(f"c{j}" for j in range(k)), "\n".join(rows))
+    )
     monkeypatch.setattr(lammps, "NUMBA_MIN_VALUES", 0)
     monkeypatch.setattr(lammps, "_reread", None)  # the rows must not take the fallback
     monkeypatch.setattr(lammps, "_check_finite", lambda *a: None)  # overflowing tokens are inf here
@@ -289,10 +321,24 @@ def dump_text(frames, trailing=False, sep=" ", eol="\n", digits=6):
     out, values = [], []
     for step, n in enumerate(frames):
         v = np.column_stack([np.arange(1, n + 1), rng.normal(0, 10, (n, 3)) * 10.0 ** rng.integers(-8, 8, (n, 3))])
-        rows = [sep.join(["%d" % r[0]] + [f"%.{digits}g" % x for x in r[1:]]) + (" " if trailing else "")
-                for r in v]
-        out.append(eol.join(["ITEM: TIMESTEP", str(step), "ITEM: NUMBER OF ENTRIES", str(n),
-                             "ITEM: BOX BOUNDS pp pp pp", "0 1", "0 1", "0 1", "ITEM: ENTRIES i a b c"] + rows) + eol)
+        rows = [sep.join(["%d" % r[0]] + [f"%.{digits}g" % x for x in r[1:]]) + (" " if trailing else "") for r in v]
+        out.append(
+            eol.join(
+                [
+                    "ITEM: TIMESTEP",
+                    str(step),
+                    "ITEM: NUMBER OF ENTRIES",
+                    str(n),
+                    "ITEM: BOX BOUNDS pp pp pp",
+                    "0 1",
+                    "0 1",
+                    "0 1",
+                    "ITEM: ENTRIES i a b c",
+                ]
+                + rows
+            )
+            + eol
+        )
         values.append(np.array([[float(x) for x in r.split()] for r in rows]).reshape(n, 4))
     return "".join(out), values
 
@@ -301,9 +347,13 @@ def dump_text(frames, trailing=False, sep=" ", eol="\n", digits=6):
 @pytest.mark.parametrize("gz", [False, True])
 @pytest.mark.parametrize("style", ["plain", "trailing", "tabs-crlf", "17digits"])
 def test_compiled_parser_across_buffers_threads_and_frame_sizes(tmp_path, monkeypatch, chunk, threads, gz, style):
-    text, values = dump_text([500, 3, 0, 1, 2000, 40], trailing=style == "trailing",
-                             sep="\t " if style == "tabs-crlf" else " ", eol="\r\n" if style == "tabs-crlf" else "\n",
-                             digits=17 if style == "17digits" else 6)
+    text, values = dump_text(
+        [500, 3, 0, 1, 2000, 40],
+        trailing=style == "trailing",
+        sep="\t " if style == "tabs-crlf" else " ",
+        eol="\r\n" if style == "tabs-crlf" else "\n",
+        digits=17 if style == "17digits" else 6,
+    )
     path = tmp_path / ("f.dump.gz" if gz else "f.dump")
     path.write_bytes(gzip.compress(text.encode()) if gz else text.encode())
     monkeypatch.setattr(lammps, "NUMBA_MIN_VALUES", 0)
@@ -419,16 +469,19 @@ def test_force_mapping_one_triple(parser_kind, monkeypatch):
 
 
 @pytest.mark.parametrize("compiled", [False, True])
-@pytest.mark.parametrize("token, what", [("inf", "non-finite"), ("-inf", "non-finite"), ("nan", "non-finite"),
-                                         ("1_000", "non-numeric")])
+@pytest.mark.parametrize(
+    "token, what", [("inf", "non-finite"), ("-inf", "non-finite"), ("nan", "non-finite"), ("1_000", "non-numeric")]
+)
 def test_bad_token_is_named_by_line_and_column(tmp_path, monkeypatch, compiled, token, what):
     """Found in review: both parsers took 'inf'/'nan' into the raw block, and
     '1_000' (which float() takes) ended in an error naming only the frame."""
     rows = ["%d 1 %g %g 0.5 0.25" % (i + 1, 0.1 * i, 0.2 * i) for i in range(40)]
     rows[23] = "24 1 %s 4.6 0.5 0.25" % token
     path = tmp_path / "bad.dump"
-    path.write_text("ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n40\nITEM: BOX BOUNDS pp pp pp\n0 10\n0 10\n0 10\n"
-                    "ITEM: ATOMS id type x y z radius\n" + "\n".join(rows) + "\n")
+    path.write_text(
+        "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n40\nITEM: BOX BOUNDS pp pp pp\n0 10\n0 10\n0 10\n"
+        "ITEM: ATOMS id type x y z radius\n" + "\n".join(rows) + "\n"
+    )
     if compiled:
         monkeypatch.setattr(lammps, "NUMBA_MIN_VALUES", 0)
     with pytest.raises(FormatError, match=what) as exc:

@@ -20,8 +20,13 @@ EXP = json.loads((DATA / "oedo3d_walls.expected.json").read_text())
 
 
 def frame(tag="full", **kw):
-    return read(f"{CASE}.atoms_{tag}.dump.gz", "liggghts-dump", contacts=f"{CASE}.contacts_{tag}.dump.gz",
-                walls=f"{CASE}.walls_full.dump.gz", **kw)
+    return read(
+        f"{CASE}.atoms_{tag}.dump.gz",
+        "liggghts-dump",
+        contacts=f"{CASE}.contacts_{tag}.dump.gz",
+        walls=f"{CASE}.walls_full.dump.gz",
+        **kw,
+    )
 
 
 def rel(sigma, P):
@@ -74,8 +79,9 @@ def test_keyword_order_does_not_change_the_columns():
 
 def test_multi_frame_iteration():
     rows = np.loadtxt(DATA / "oedo3d_walls.frames_pressure.txt", comments="#")
-    frames = list(iter_frames(f"{CASE}.atoms_frames.dump.gz", "liggghts-dump",
-                              contacts=f"{CASE}.contacts_frames.dump.gz"))
+    frames = list(
+        iter_frames(f"{CASE}.atoms_frames.dump.gz", "liggghts-dump", contacts=f"{CASE}.contacts_frames.dump.gz")
+    )
     assert [f.step for f in frames] == [int(r[0]) for r in rows]
     for fr, r in zip(frames, rows):
         P = dict(zip(IJ, r[1:7]))
@@ -88,7 +94,12 @@ def test_layout_errors():
     with pytest.raises(FormatError, match="make 9 columns but the dump has 22"):
         liggghts.column_layout(["pos", "id"], 22)
     with pytest.raises(FormatError, match="make 9 columns but the dump has 22"):
-        read(f"{CASE}.atoms_full.dump.gz", "liggghts-dump", contacts=f"{CASE}.contacts_full.dump.gz", keywords=["pos", "id"])
+        read(
+            f"{CASE}.atoms_full.dump.gz",
+            "liggghts-dump",
+            contacts=f"{CASE}.contacts_full.dump.gz",
+            keywords=["pos", "id"],
+        )
     assert liggghts.column_layout(["id", "history", "force"], 11)["history"] == slice(6, 11)  # after force
 
 

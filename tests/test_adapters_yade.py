@@ -145,8 +145,9 @@ def test_vtk_interactions_match_yade_to_six_digits(case):
     if case == "peri3d_shear":
         kw["cell"] = f(case, "vtk-periCell-00000001.vtk.gz")
     else:
-        kw.update(wall_positions=dict(zip(e["wall_ids"], e["wall_pos"])), volume=e["box_volume"],
-                  wall_branch="wall_position")
+        kw.update(
+            wall_positions=dict(zip(e["wall_ids"], e["wall_pos"])), volume=e["box_volume"], wall_branch="wall_position"
+        )
     fr = read(f(case, "vtk-intrs-00000000.vtk.gz"), spheres=f(case, "vtk-spheres-00000000.vtk.gz"), **kw)
     ref = full(case)
     # ids found by position are those of the full table (same order in both files)
@@ -172,8 +173,12 @@ def test_vtk_needs_ids_cell_and_contact_points():
     with pytest.raises(FormatError, match="wall_positions="):
         read(f("walls3d_triax", "vtk-intrs-00000000.vtk.gz"), spheres=f("walls3d_triax", "vtk-spheres-00000000.vtk.gz"))
     e = exp("walls3d_triax")
-    fr = read(f("walls3d_triax", "vtk-intrs-00000000.vtk.gz"), spheres=f("walls3d_triax", "vtk-spheres-00000000.vtk.gz"),
-              wall_positions=dict(zip(e["wall_ids"], e["wall_pos"])), volume=e["box_volume"])
+    fr = read(
+        f("walls3d_triax", "vtk-intrs-00000000.vtk.gz"),
+        spheres=f("walls3d_triax", "vtk-spheres-00000000.vtk.gz"),
+        wall_positions=dict(zip(e["wall_ids"], e["wall_pos"])),
+        volume=e["box_volume"],
+    )
     with pytest.raises(MissingFieldError, match="branch"):
         love_weber_stress(fr.contacts, wall_contacts=fr.wall_contacts)
 
@@ -202,9 +207,13 @@ def test_periodic_cell_vtk():
 
 
 def test_detection():
-    for name, kind in (("interactions.txt.gz", "yade-interactions"), ("bodies.txt.gz", "yade-interactions"),
-                       ("export_text.txt.gz", "yade-text"), ("export_textExt.txt.gz", "yade-text"),
-                       ("vtk-spheres-00000000.vtk.gz", "yade-vtk")):
+    for name, kind in (
+        ("interactions.txt.gz", "yade-interactions"),
+        ("bodies.txt.gz", "yade-interactions"),
+        ("export_text.txt.gz", "yade-text"),
+        ("export_textExt.txt.gz", "yade-text"),
+        ("vtk-spheres-00000000.vtk.gz", "yade-vtk"),
+    ):
         assert detect_format(f("peri3d_shear", name)) == "yade"
         assert yade.kind_of(f("peri3d_shear", name)) == kind
     fr = read(f("peri3d_shear", "interactions.txt.gz"), "yade-interactions")
@@ -346,9 +355,15 @@ def independent_parse(text):
 
 
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(row=st.integers(0, 40), col=st.integers(0, 25),
-       token=st.one_of(st.floats(allow_nan=True, allow_infinity=True).map(repr), st.integers(-3, 700).map(str),
-                       st.text("0123456789.e-+x ", max_size=6)))
+@given(
+    row=st.integers(0, 40),
+    col=st.integers(0, 25),
+    token=st.one_of(
+        st.floats(allow_nan=True, allow_infinity=True).map(repr),
+        st.integers(-3, 700).map(str),
+        st.text("0123456789.e-+x ", max_size=6),
+    ),
+)
 def test_mutated_real_table_raises_or_matches_independent_parse(tmp_path, row, col, token):
     lines = _lines("peri3d_shear", "interactions.txt.gz")
     k0 = _first_row(lines)

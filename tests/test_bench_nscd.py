@@ -16,7 +16,8 @@ from granfabric.nscd.protocols import box_walls, random_packing
 from granfabric.nscd.solver import delassus_problem
 
 _spec = importlib.util.spec_from_file_location(
-    "bench_nscd", Path(__file__).resolve().parents[1] / "benchmarks" / "bench_nscd.py")
+    "bench_nscd", Path(__file__).resolve().parents[1] / "benchmarks" / "bench_nscd.py"
+)
 B = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(B)
 
@@ -66,8 +67,9 @@ def test_cold_restart_solves_the_exported_problem(d):
     x, r, lo, hi = random_packing(30 if d == 2 else 27, d, rng, spacing=1.0, size_ratio=1.5)
     g = np.zeros(d)
     g[-1] = -50.0
-    sim = ContactDynamics(x, r, dt=0.02, walls=box_walls(lo, hi, mu_wall=0.5), gravity=g, mu=0.5, alert=0.25,
-                          tol=1e-3, rng=rng)
+    sim = ContactDynamics(
+        x, r, dt=0.02, walls=box_walls(lo, hi, mu_wall=0.5), gravity=g, mu=0.5, alert=0.25, tol=1e-3, rng=rng
+    )
     for _ in range(15):
         sim.step()
     _, _, _, kargs = B.timed_steps(sim, 1)

@@ -8,9 +8,12 @@ from granfabric import ContactDataError, ContactSet, MissingFieldError, Particle
 
 def two_contacts(**kw):
     args = dict(
-        id1=[1, 2], id2=[2, 3],
-        branch=[[1.0, 0.0], [0.0, 2.0]], normal=[[1.0, 0.0], [0.0, 1.0]],
-        force=[[3.0, 1.0], [2.0, 0.5]], volume=4.0,
+        id1=[1, 2],
+        id2=[2, 3],
+        branch=[[1.0, 0.0], [0.0, 2.0]],
+        normal=[[1.0, 0.0], [0.0, 1.0]],
+        force=[[3.0, 1.0], [2.0, 0.5]],
+        volume=4.0,
     )
     args.update(kw)
     return ContactSet(**args)

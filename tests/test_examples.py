@@ -18,8 +18,9 @@ def test_there_are_examples():
 @pytest.mark.parametrize("script", SCRIPTS, ids=[s.name for s in SCRIPTS])
 def test_example_runs(script, tmp_path):
     env = dict(os.environ, MPLBACKEND="Agg", GRANFABRIC_OUTPUT=str(tmp_path))
-    r = subprocess.run([sys.executable, str(script), str(tmp_path)], capture_output=True, text=True, cwd=ROOT,
-                       env=env, timeout=120)
+    r = subprocess.run(
+        [sys.executable, str(script), str(tmp_path)], capture_output=True, text=True, cwd=ROOT, env=env, timeout=120
+    )
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip()
     for line in r.stdout.splitlines():

@@ -14,14 +14,32 @@ from granfabric.testing import harmonic_contacts_2d
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 SYN = ROOT / "reference_data" / "synthetic"
-KEYS = ["p", "q", "q_over_p", "q_over_p_predicted", "a", "a_n", "a_t", "a_l", "theta_sigma", "theta_b",
-        "theta_n", "theta_t", "n_contacts", "q_t_over_q"]
+KEYS = [
+    "p",
+    "q",
+    "q_over_p",
+    "q_over_p_predicted",
+    "a",
+    "a_n",
+    "a_t",
+    "a_l",
+    "theta_sigma",
+    "theta_b",
+    "theta_n",
+    "theta_t",
+    "n_contacts",
+    "q_t_over_q",
+]
 
 
 def run_cli(*args):
     # run outside the source tree, so that the installed package (with granfabric.adapters) is imported
-    return subprocess.run([sys.executable, "-m", "granfabric.cli", *map(str, args)], capture_output=True, text=True,
-                          cwd=pathlib.Path(__file__).parent)
+    return subprocess.run(
+        [sys.executable, "-m", "granfabric.cli", *map(str, args)],
+        capture_output=True,
+        text=True,
+        cwd=pathlib.Path(__file__).parent,
+    )
 
 
 def test_csv_round_trip_is_exact(tmp_path):
@@ -48,7 +66,10 @@ HEAD = "# granfabric-contacts 1\n# dim: 2\n# volume: 1.0\nid1,id2,lx,ly,nx,ny,fx
     [
         ("1,2,1,0,1,0,1,0\n1,3,1,0,1,x,1,0\n", r"bad.csv, line 6, column 'ny': non-numeric value 'x'"),
         ("1,2,1,0,1,0,1,0\n1,3,1,0,1,,1,0\n", r"bad.csv, line 6, column 'ny': empty or NaN value"),
-        ("1,2,1,0,1,0,1,0\n1,3,1,0,0,0,1,0\n", r"bad.csv, line 6, column 'normal': normal: zero-length normal at contact 1"),
+        (
+            "1,2,1,0,1,0,1,0\n1,3,1,0,0,0,1,0\n",
+            r"bad.csv, line 6, column 'normal': normal: zero-length normal at contact 1",
+        ),
         ("1,2,1,0,-1,0,1,0\n", r"bad.csv, line 5, column 'normal': normal: points from particle 2 to particle 1"),
     ],
 )
@@ -136,8 +157,15 @@ def test_cli_xi_curve_and_weak_network_keys():
 
 def test_cli_series_on_a_multi_frame_lammps_dump():
     lmp = ROOT / "reference_data" / "lammps"
-    out = run_cli("analyze", lmp / "shear3d_triclinic.atoms_frames.dump.gz",
-                  "--contacts", lmp / "shear3d_triclinic.contacts_frames.dump.gz", "--series", "-q", "--json")
+    out = run_cli(
+        "analyze",
+        lmp / "shear3d_triclinic.atoms_frames.dump.gz",
+        "--contacts",
+        lmp / "shear3d_triclinic.contacts_frames.dump.gz",
+        "--series",
+        "-q",
+        "--json",
+    )
     assert out.returncode == 0, out.stderr
     rows = json.loads(out.stdout)["series"]
     assert [r["step"] for r in rows] == [100000, 120000, 140000, 160000]

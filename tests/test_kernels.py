@@ -15,8 +15,11 @@ FIELDS = ("lf", "l_fn_n", "nn", "fn_nn", "nf", "ell_nn")
 @pytest.mark.parametrize("full_force", [True, False])
 def test_compiled_equals_numpy(monkeypatch, dim, full_force):
     rng = np.random.default_rng(dim)
-    cs = (harmonic_contacts_2d(0.3, 0.2, 0.1, n=5000, rng=rng) if dim == 2
-          else harmonic_contacts_3d(0.3, 0.2, 0.1, n=5000, rng=rng))
+    cs = (
+        harmonic_contacts_2d(0.3, 0.2, 0.1, n=5000, rng=rng)
+        if dim == 2
+        else harmonic_contacts_3d(0.3, 0.2, 0.1, n=5000, rng=rng)
+    )
     if not full_force:
         cs = ContactSet(cs.id1, cs.id2, cs.branch, cs.normal, normal_force=cs.f_n, volume=1.0)
     results = []
@@ -56,8 +59,11 @@ def test_xi_curve_compiled_equals_numpy(monkeypatch, dim, full_force):
     from granfabric import networks
 
     rng = np.random.default_rng(10 + dim)
-    cs = (harmonic_contacts_2d(0.3, 0.2, 0.1, n=4000, rng=rng) if dim == 2
-          else harmonic_contacts_3d(0.3, 0.2, 0.1, n=4000, rng=rng))
+    cs = (
+        harmonic_contacts_2d(0.3, 0.2, 0.1, n=4000, rng=rng)
+        if dim == 2
+        else harmonic_contacts_3d(0.3, 0.2, 0.1, n=4000, rng=rng)
+    )
     if not full_force:
         cs = ContactSet(cs.id1, cs.id2, cs.branch, cs.normal, normal_force=cs.f_n, volume=1.0)
     out = []

@@ -17,16 +17,18 @@ HERE = pathlib.Path(__file__).resolve().parent
 
 def run_cli(*args):
     env = dict(os.environ, MPLBACKEND="Agg")
-    return subprocess.run([sys.executable, "-m", "granfabric.cli", *map(str, args)], capture_output=True, text=True,
-                          env=env, cwd=HERE)
+    return subprocess.run(
+        [sys.executable, "-m", "granfabric.cli", *map(str, args)], capture_output=True, text=True, env=env, cwd=HERE
+    )
 
 
 def test_simulate_biaxial_writes_nscd_frames(tmp_path):
     from granfabric.io import iter_frames, read
 
     out = tmp_path / "run"
-    r = run_cli("simulate", "biaxial", "--n", 30, "--strain", 0.01, "--every", 20, "--inertial", 1e-2,
-                "--seed", 3, "-o", out)
+    r = run_cli(
+        "simulate", "biaxial", "--n", 30, "--strain", 0.01, "--every", 20, "--inertial", 1e-2, "--seed", 3, "-o", out
+    )
     assert r.returncode == 0, r.stderr
     assert "% strain" in r.stderr and "q_p=" in r.stderr and "it=" in r.stderr  # the progress bar
     assert "frames in" in r.stdout and "axial strain 0.01" in r.stdout
@@ -40,8 +42,25 @@ def test_simulate_biaxial_writes_nscd_frames(tmp_path):
 
 def test_simulate_quiet_and_triaxial(tmp_path):
     out = tmp_path / "tri"
-    r = run_cli("simulate", "triaxial", "--n", 20, "--strain", 0.002, "--every", 10, "--inertial", 1e-2,
-                "--max-steps", 40, "--route", "loose", "-q", "-o", out)
+    r = run_cli(
+        "simulate",
+        "triaxial",
+        "--n",
+        20,
+        "--strain",
+        0.002,
+        "--every",
+        10,
+        "--inertial",
+        1e-2,
+        "--max-steps",
+        40,
+        "--route",
+        "loose",
+        "-q",
+        "-o",
+        out,
+    )
     assert r.returncode == 0, r.stderr
     assert r.stderr == ""
     from granfabric.io import iter_frames
@@ -50,13 +69,16 @@ def test_simulate_quiet_and_triaxial(tmp_path):
     assert frames and frames[-1].dim == 3 and frames[-1].metadata["test"] == "triaxial"
 
 
-@pytest.mark.parametrize("args, match", [
-    (["--strain", "2"], "--strain must lie in (0, 1)"),
-    (["--n", "2"], "--n must be at least 4"),
-    (["--inertial", "0"], "--inertial must be positive"),
-    (["--every", "0"], "--every must be a positive"),
-    (["--mu-s", "-1"], "--mu-s must be >= 0"),
-])
+@pytest.mark.parametrize(
+    "args, match",
+    [
+        (["--strain", "2"], "--strain must lie in (0, 1)"),
+        (["--n", "2"], "--n must be at least 4"),
+        (["--inertial", "0"], "--inertial must be positive"),
+        (["--every", "0"], "--every must be a positive"),
+        (["--mu-s", "-1"], "--mu-s must be >= 0"),
+    ],
+)
 def test_simulate_bad_input_is_one_line_exit_2(tmp_path, args, match):
     r = run_cli("simulate", "biaxial", "-o", tmp_path / "x", *args)
     assert r.returncode == 2
@@ -90,8 +112,16 @@ def test_simulate_biaxial_streams_frames_and_calls_progress(tmp_path):
     from granfabric.series import analyze_series
 
     seen = []
-    gen = simulate_biaxial(30, max_strain=0.006, every=15, inertial=1e-2, seed=1, progress=seen.append,
-                           output=None, on_nonconvergence="ignore")
+    gen = simulate_biaxial(
+        30,
+        max_strain=0.006,
+        every=15,
+        inertial=1e-2,
+        seed=1,
+        progress=seen.append,
+        output=None,
+        on_nonconvergence="ignore",
+    )
     df = analyze_series(gen, errors="nan", progress=False)
     assert len(seen) == len(df) >= 2
     assert seen[-1].metadata["axial_strain"] >= 0.006
@@ -103,8 +133,18 @@ def test_simulate_triaxial_writes_when_asked(tmp_path):
     from granfabric.nscd import read_frames
     from granfabric.nscd.cli_support import simulate_triaxial
 
-    frames = list(simulate_triaxial(20, max_strain=0.002, every=20, inertial=1e-2, max_steps=40, seed=2,
-                                    output=tmp_path, on_nonconvergence="ignore"))
+    frames = list(
+        simulate_triaxial(
+            20,
+            max_strain=0.002,
+            every=20,
+            inertial=1e-2,
+            max_steps=40,
+            seed=2,
+            output=tmp_path,
+            on_nonconvergence="ignore",
+        )
+    )
     back = list(read_frames(tmp_path))
     assert len(back) == len(frames) and back[-1].step == frames[-1].step
 
@@ -117,8 +157,13 @@ def test_tqdm_progress_callback():
 
     sink = io.StringIO()
     cb = tqdm_progress(0.1, file=sink)
-    meta = dict(axial_strain=0.05, q_over_p_walls=0.3, solver_mean_iterations=12.0, solver_unconverged_steps=0,
-                inertial_number=1e-3)
+    meta = dict(
+        axial_strain=0.05,
+        q_over_p_walls=0.3,
+        solver_mean_iterations=12.0,
+        solver_unconverged_steps=0,
+        inertial_number=1e-3,
+    )
     cb(SimpleNamespace(metadata=meta))
     assert cb.bar.n == pytest.approx(5.0)
     cb(SimpleNamespace(metadata={**meta, "axial_strain": 0.2}))  # past the end: clamped

@@ -22,8 +22,16 @@ N = 120
 def routes():
     out = {}
     for route in ("dense", "loose"):
-        res = compact(N, 2, route=route, mu_s=0.5, rng=np.random.default_rng(3), dt=0.05, max_steps=6000,
-                      on_nonconvergence="ignore")
+        res = compact(
+            N,
+            2,
+            route=route,
+            mu_s=0.5,
+            rng=np.random.default_rng(3),
+            dt=0.05,
+            max_steps=6000,
+            on_nonconvergence="ignore",
+        )
         out[route] = (res, coordination(frame_from_state(res.sim, box=res.box)))
     return out
 
@@ -59,8 +67,10 @@ def test_a_static_packing_stays_put(routes):
 
 def test_dense_route_is_denser_and_better_connected(routes):
     (d, cd), (lo, cl) = routes["dense"], routes["loose"]
-    print(f"dense: phi={d.solid_fraction:.4f} z*={cd.z_nonrattler:.3f}; loose: phi={lo.solid_fraction:.4f} "
-          f"z*={cl.z_nonrattler:.3f}")
+    print(
+        f"dense: phi={d.solid_fraction:.4f} z*={cd.z_nonrattler:.3f}; loose: phi={lo.solid_fraction:.4f} "
+        f"z*={cl.z_nonrattler:.3f}"
+    )
     assert d.solid_fraction > lo.solid_fraction + 0.01
     assert cd.z_nonrattler > cl.z_nonrattler + 0.3
     assert 3.0 < cd.z_nonrattler < 4.2
@@ -77,23 +87,33 @@ def test_kinetic_damping_approach_is_gentle():
     103 s with the overlap-correcting damped windows) and were still at solid
     fraction 0.67 after 6,000 quenched windowed steps without it; on 60
     disks both routes are short (1,422 / 600 steps)."""
-    res = compact(60, 2, route="dense", mu_s=0.5, rng=np.random.default_rng(4), dt=0.05,
-                  on_nonconvergence="ignore", approach=True)
+    res = compact(
+        60, 2, route="dense", mu_s=0.5, rng=np.random.default_rng(4), dt=0.05, on_nonconvergence="ignore", approach=True
+    )
     assert res.static
     assert 0 < res.approach_steps < res.steps
     r_min = float(res.sim.r.min())
     assert max(i.max_overlap for i in res.sim.history) < 0.05 * r_min
     assert res.sim.dt == 0.05 and res.sim.tol == 1.666e-4  # solver settings restored
-    plain = compact(60, 2, route="dense", mu_s=0.5, rng=np.random.default_rng(4), dt=0.05,
-                    on_nonconvergence="ignore", approach=False)
+    plain = compact(
+        60,
+        2,
+        route="dense",
+        mu_s=0.5,
+        rng=np.random.default_rng(4),
+        dt=0.05,
+        on_nonconvergence="ignore",
+        approach=False,
+    )
     assert plain.static and plain.approach_steps == 0
 
 
 def test_approach_leaves_room_for_the_static_check():
     """By default the approach takes at most half of ``max_steps``, so the
     static criterion is always tested; a run that is cut short says so."""
-    res = compact(60, 2, route="loose", mu_s=0.5, rng=np.random.default_rng(4), dt=0.05, max_steps=60,
-                  on_nonconvergence="ignore")
+    res = compact(
+        60, 2, route="loose", mu_s=0.5, rng=np.random.default_rng(4), dt=0.05, max_steps=60, on_nonconvergence="ignore"
+    )
     assert res.approach_steps <= 30 and res.steps <= 60
     assert not res.static
 
@@ -102,8 +122,16 @@ def test_approach_leaves_room_for_the_static_check():
 def test_step_cap_is_kept_and_a_window_is_checked(max_steps):
     """Found in review: the run could overshoot max_steps, and damped
     windows could eat the whole remainder so that no window was checked."""
-    res = compact(60, 2, route="dense", mu_s=0.5, rng=np.random.default_rng(4), dt=0.05, max_steps=max_steps,
-                  on_nonconvergence="ignore")
+    res = compact(
+        60,
+        2,
+        route="dense",
+        mu_s=0.5,
+        rng=np.random.default_rng(4),
+        dt=0.05,
+        max_steps=max_steps,
+        on_nonconvergence="ignore",
+    )
     check_every = 20  # t_ref / dt
     assert res.steps <= max_steps and res.sim.step_count == res.steps
     assert res.approach_steps <= max_steps // 2

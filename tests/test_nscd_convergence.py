@@ -20,8 +20,17 @@ def wedge(dt, tol, *, mu=0.0, T=0.3):
     s = 2.02
     h = np.sqrt(4.0 - (s / 2) ** 2)
     x = [[-s / 2, 1.0], [s / 2, 1.0], [0.0, 1.0 + h]]
-    sim = ContactDynamics(x, [1.0, 1.0, 1.0], dt=dt, mu=mu, walls=[Wall("bottom", [0, 0], [0, 1], mu=mu)],
-                          gravity=[0, -10.0], tol=tol, max_iter=100000, alert=0.2)
+    sim = ContactDynamics(
+        x,
+        [1.0, 1.0, 1.0],
+        dt=dt,
+        mu=mu,
+        walls=[Wall("bottom", [0, 0], [0, 1], mu=mu)],
+        gravity=[0, -10.0],
+        tol=tol,
+        max_iter=100000,
+        alert=0.2,
+    )
     sim.run(int(round(T / dt)), on_nonconvergence="raise")
     return sim.x.copy()
 

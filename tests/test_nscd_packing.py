@@ -17,7 +17,9 @@ from granfabric.nscd.protocols import _set_stress_walls, biaxial, compact, triax
 def packing(request):
     d = request.param
     n = 50 if d == 2 else 40
-    res = compact(n, d, route="loose", rng=np.random.default_rng(2), dt=0.05, max_steps=1000, on_nonconvergence="ignore")
+    res = compact(
+        n, d, route="loose", rng=np.random.default_rng(2), dt=0.05, max_steps=1000, on_nonconvergence="ignore"
+    )
     return res
 
 
@@ -73,14 +75,16 @@ def test_overlap_below_tolerance(packing):
     ov = np.array([s.max_overlap for s in res.sim.history]) / (2 * res.sim.r.mean())
     assert res.sim.signorini == "IQS"
     assert ov[: res.approach_steps].max() < 1e-2
-    assert ov[res.approach_steps:res.steps].max() < 3e-3
-    assert ov[res.steps - 10:res.steps].max() < 1e-4
+    assert ov[res.approach_steps : res.steps].max() < 3e-3
+    assert ov[res.steps - 10 : res.steps].max() < 1e-4
 
 
 def test_seeded_run_is_bit_for_bit_reproducible():
     runs = []
     for _ in range(2):
-        res = compact(30, 2, route="loose", rng=np.random.default_rng(7), dt=0.05, max_steps=200, on_nonconvergence="ignore")
+        res = compact(
+            30, 2, route="loose", rng=np.random.default_rng(7), dt=0.05, max_steps=200, on_nonconvergence="ignore"
+        )
         runs.append(res.sim)
     a, b = runs
     assert a.x.tobytes() == b.x.tobytes()
@@ -120,8 +124,9 @@ def test_read_frames_errors(tmp_path):
 
 
 def test_biaxial_smoke():
-    prep = compact(60, 2, route="dense", mu_s=0.5, rng=np.random.default_rng(4), dt=0.05, max_steps=800,
-                   on_nonconvergence="ignore")
+    prep = compact(
+        60, 2, route="dense", mu_s=0.5, rng=np.random.default_rng(4), dt=0.05, max_steps=800, on_nonconvergence="ignore"
+    )
     frames = list(biaxial(prep, inertial=1e-2, max_strain=0.02, every=10, on_nonconvergence="ignore"))
     assert len(frames) >= 2
     m = frames[-1].metadata
@@ -138,12 +143,14 @@ def test_biaxial_smoke():
     # the IQS law does not push overlaps apart: unconverged solves let them
     # grow slowly while shearing (measured 1.9e-3 <d> after 2% strain at
     # I = 1e-2, 60 disks); the stated tolerance is 5e-3 <d>
-    shear = prep.sim.history[prep.steps:]
+    shear = prep.sim.history[prep.steps :]
     assert max(s.max_overlap for s in shear) < 5e-3 * 2 * prep.sim.r.mean()
 
 
 def test_triaxial_smoke():
-    prep = compact(40, 3, route="loose", rng=np.random.default_rng(5), dt=0.05, max_steps=300, on_nonconvergence="ignore")
+    prep = compact(
+        40, 3, route="loose", rng=np.random.default_rng(5), dt=0.05, max_steps=300, on_nonconvergence="ignore"
+    )
     frames = list(triaxial(prep, inertial=1e-2, max_strain=0.005, every=50, max_steps=150, on_nonconvergence="ignore"))
     assert frames and frames[-1].dim == 3
     assert frames[-1].metadata["test"] == "triaxial"

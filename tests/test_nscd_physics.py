@@ -27,7 +27,9 @@ def test_resting_particle_carries_its_weight(d):
     x[0, -1] = 0.5
     n = np.zeros(d)
     n[-1] = 1.0
-    sim = ContactDynamics(x, [0.5], dt=1e-3, density=2.0, walls=[Wall("bottom", np.zeros(d), n, mu=0.3)], gravity=_gravity(d))
+    sim = ContactDynamics(
+        x, [0.5], dt=1e-3, density=2.0, walls=[Wall("bottom", np.zeros(d), n, mu=0.3)], gravity=_gravity(d)
+    )
     sim.run(50)
     f = sim.wall_forces()[0]
     w = sim.m[0] * G
@@ -47,8 +49,16 @@ def _incline(d, alpha, mu, *, lock, steps=200, dt=1e-3):
     nrm[0], nrm[-1] = -np.sin(alpha), np.cos(alpha)
     s[0], s[-1] = np.cos(alpha), np.sin(alpha)
     x = nrm[None, :] * 1.0
-    sim = ContactDynamics(x, [1.0], dt=dt, walls=[Wall("plane", np.zeros(d), nrm, mu=mu)], gravity=_gravity(d),
-                          lock_rotation=lock, tol=1e-8, max_iter=200)
+    sim = ContactDynamics(
+        x,
+        [1.0],
+        dt=dt,
+        walls=[Wall("plane", np.zeros(d), nrm, mu=mu)],
+        gravity=_gravity(d),
+        lock_rotation=lock,
+        tol=1e-8,
+        max_iter=200,
+    )
     sim.run(steps)
     t = sim.time
     return float(sim.v[0] @ s) / t, sim
@@ -102,8 +112,16 @@ def _stack(d, n, tol, steps):
     x[:, -1] = 0.5 + np.arange(n) * 1.0
     nrm = np.zeros(d)
     nrm[-1] = 1.0
-    sim = ContactDynamics(x, np.full(n, 0.5), dt=1e-3, mu=0.5, walls=[Wall("bottom", np.zeros(d), nrm, mu=0.5)],
-                          gravity=_gravity(d), tol=tol, rng=np.random.default_rng(3))
+    sim = ContactDynamics(
+        x,
+        np.full(n, 0.5),
+        dt=1e-3,
+        mu=0.5,
+        walls=[Wall("bottom", np.zeros(d), nrm, mu=0.5)],
+        gravity=_gravity(d),
+        tol=tol,
+        rng=np.random.default_rng(3),
+    )
     fn = np.zeros((steps, n))
     for s in range(steps):
         sim.step()
@@ -153,8 +171,17 @@ def test_impact_on_a_wall_is_perfectly_inelastic(d, speed, signorini, theta):
         x[0, -1] = 1.0 + (3 + phase) * speed * h
         v = np.zeros((1, d))
         v[0, -1] = -speed
-        sim = ContactDynamics(x, [1.0], dt=h, walls=[Wall("bottom", np.zeros(d), n)], velocity=v, mu=0.0,
-                              signorini=signorini, tol=1e-10, theta=theta)
+        sim = ContactDynamics(
+            x,
+            [1.0],
+            dt=h,
+            walls=[Wall("bottom", np.zeros(d), n)],
+            velocity=v,
+            mu=0.0,
+            signorini=signorini,
+            tol=1e-10,
+            theta=theta,
+        )
         sim.run(12)
         assert sim.v[0, -1] == pytest.approx(0.0, abs=1e-12), phase
         assert sim.x[0, -1] == pytest.approx(1.0, abs=1e-12), phase

@@ -37,8 +37,17 @@ TOL_AXI = 0.08
 
 @pytest.fixture(scope="module")
 def run():
-    prep = compact(N, 3, route="loose", mu_s=0.5, rng=np.random.default_rng(1), dt=0.05, max_steps=3000,
-                   max_iter=200, on_nonconvergence="ignore")
+    prep = compact(
+        N,
+        3,
+        route="loose",
+        mu_s=0.5,
+        rng=np.random.default_rng(1),
+        dt=0.05,
+        max_steps=3000,
+        max_iter=200,
+        on_nonconvergence="ignore",
+    )
     prep.sim.dt = 0.04
     prep.sim.max_iter = 1000
     frames = list(triaxial(prep, inertial=INERTIAL, max_strain=STRAIN, every=20, on_nonconvergence="ignore"))
@@ -83,9 +92,11 @@ def test_two_fifths_law(run):
     assert len(qp) >= 10
     assert np.all(qp > 0) and np.all(pred > 0)
     r = pred / qp
-    print(f"q/p = {qp.mean():.4f}, 2/5 (a + a_n + a_t) = {pred.mean():.4f}, ratio {pred.mean() / qp.mean():.3f} "
-          f"(frames {r.min():.2f}..{r.max():.2f}, {len(r)} frames); with s3 = (s2 + s3)/2: q/p = {qax.mean():.4f}, "
-          f"ratio {pred.mean() / qax.mean():.3f}")
+    print(
+        f"q/p = {qp.mean():.4f}, 2/5 (a + a_n + a_t) = {pred.mean():.4f}, ratio {pred.mean() / qp.mean():.3f} "
+        f"(frames {r.min():.2f}..{r.max():.2f}, {len(r)} frames); with s3 = (s2 + s3)/2: q/p = {qax.mean():.4f}, "
+        f"ratio {pred.mean() / qax.mean():.3f}"
+    )
     assert abs(pred.mean() - qp.mean()) < TOL * qp.mean()
     # the law describes s1 - (s2 + s3)/2 (measured: 2% short of it)
     assert abs(pred.mean() - qax.mean()) < TOL_AXI * qax.mean()

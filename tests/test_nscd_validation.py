@@ -52,10 +52,22 @@ def test_small_biaxial_towards_the_critical_state():
     for route in ("dense", "loose"):
         prep, frames, df = _run(300, route, 0.3, 40, 2e-3, 1)
         z0 = coordination(frame_from_state(prep.sim, box=prep.box)).z_nonrattler
-        tail = df.iloc[int(0.6 * len(df)):]
-        m = {c: float(np.nanmean(tail[c])) for c in ("q_over_p", "a", "a_n", "a_t", "z_nonrattler", "weak_fraction",
-                                                      "weak_p_share", "sliding_fraction", "q_t_over_q",
-                                                      "solid_fraction")}
+        tail = df.iloc[int(0.6 * len(df)) :]
+        m = {
+            c: float(np.nanmean(tail[c]))
+            for c in (
+                "q_over_p",
+                "a",
+                "a_n",
+                "a_t",
+                "z_nonrattler",
+                "weak_fraction",
+                "weak_p_share",
+                "sliding_fraction",
+                "q_t_over_q",
+                "solid_fraction",
+            )
+        }
         out[route] = (prep, z0, m)
         half = 0.5 * (m["a"] + m["a_n"] + m["a_t"])
         assert abs(half - m["q_over_p"]) < 0.05 * m["q_over_p"]

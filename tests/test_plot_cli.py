@@ -24,8 +24,9 @@ MAGIC = {".png": b"\x89PNG", ".pdf": b"%PDF", ".svg": b"<?xml"}
 def run_cli(*args):
     """The real command in a subprocess (exit code, stdout, stderr)."""
     env = dict(os.environ, MPLBACKEND="Agg")
-    return subprocess.run([sys.executable, "-m", "granfabric.cli", *map(str, args)], capture_output=True, text=True,
-                          env=env, cwd=ROOT)
+    return subprocess.run(
+        [sys.executable, "-m", "granfabric.cli", *map(str, args)], capture_output=True, text=True, env=env, cwd=ROOT
+    )
 
 
 def run_main(capsys, *args):
@@ -40,16 +41,19 @@ def run_main(capsys, *args):
     return types.SimpleNamespace(returncode=code, stdout=out, stderr=err)
 
 
-@pytest.mark.parametrize("kind, data, ext", [
-    ("rose", [SYN], ".png"),
-    ("network", BIAX, ".pdf"),
-    ("xi", BIAX, ".svg"),
-    ("pdf", BIAX, ".png"),
-    ("lambert", SHEAR + ["--axis", "major"], ".png"),
-    ("rose", SHEAR + ["--plane", "xz", "--quantity", "P"], ".svg"),
-    ("states", BIAX_FRAMES + ["--z-min", "3"], ".png"),
-    ("series", BIAX_FRAMES + ["--bootstrap", "30", "--seed", "1"], ".pdf"),
-])
+@pytest.mark.parametrize(
+    "kind, data, ext",
+    [
+        ("rose", [SYN], ".png"),
+        ("network", BIAX, ".pdf"),
+        ("xi", BIAX, ".svg"),
+        ("pdf", BIAX, ".png"),
+        ("lambert", SHEAR + ["--axis", "major"], ".png"),
+        ("rose", SHEAR + ["--plane", "xz", "--quantity", "P"], ".svg"),
+        ("states", BIAX_FRAMES + ["--z-min", "3"], ".png"),
+        ("series", BIAX_FRAMES + ["--bootstrap", "30", "--seed", "1"], ".pdf"),
+    ],
+)
 def test_plot_writes_each_kind(kind, data, ext, tmp_path, capsys):
     out = tmp_path / f"{kind}{ext}"
     r = run_main(capsys, "plot", kind, *data, "-o", out, "-q")
@@ -58,17 +62,20 @@ def test_plot_writes_each_kind(kind, data, ext, tmp_path, capsys):
     assert out.stat().st_size > 2000
 
 
-@pytest.mark.parametrize("args, match", [
-    (["plot", "network", SYN, "-o", "x.png"], "missing field 'particles'"),
-    (["plot", "rose", SYN, "-o", "x.gif"], "unknown figure format '.gif'"),
-    (["plot", "lambert", SYN, "-o", "x.png"], "3D"),
-    (["plot", "rose", *SHEAR, "--plane", "1,0", "-o", "x.png"], "three components"),
-    (["plot", "rose", ROOT / "no_such_file.csv", "-o", "x.png"], "no_such_file"),
-    (["plot", "series", *BIAX_FRAMES, "--critical-state", "-q", "-o", "x.png"], "critical state: 4 rows"),
-    (["analyze", SYN, "--bootstrap", "1"], "at least 2"),
-    (["analyze", SYN, "--bootstrap", "20", "--confidence", "95"], r"\(0, 1\)"),
-    (["analyze", SYN, "--csv", "--pdf", "linear"], "--csv prints one row"),
-])
+@pytest.mark.parametrize(
+    "args, match",
+    [
+        (["plot", "network", SYN, "-o", "x.png"], "missing field 'particles'"),
+        (["plot", "rose", SYN, "-o", "x.gif"], "unknown figure format '.gif'"),
+        (["plot", "lambert", SYN, "-o", "x.png"], "3D"),
+        (["plot", "rose", *SHEAR, "--plane", "1,0", "-o", "x.png"], "three components"),
+        (["plot", "rose", ROOT / "no_such_file.csv", "-o", "x.png"], "no_such_file"),
+        (["plot", "series", *BIAX_FRAMES, "--critical-state", "-q", "-o", "x.png"], "critical state: 4 rows"),
+        (["analyze", SYN, "--bootstrap", "1"], "at least 2"),
+        (["analyze", SYN, "--bootstrap", "20", "--confidence", "95"], r"\(0, 1\)"),
+        (["analyze", SYN, "--csv", "--pdf", "linear"], "--csv prints one row"),
+    ],
+)
 def test_bad_input_exit_code_2_one_line(args, match, capsys):
     r = run_main(capsys, *args)
     assert r.returncode == 2
@@ -85,7 +92,8 @@ def test_subprocess_plot_and_error(tmp_path):
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert r.stderr.strip().splitlines() == [
         "granfabric: error: missing field 'particles': the force network needs it "
-        "(give a Frame with particles, particles=, or contact points)"]
+        "(give a Frame with particles, particles=, or contact points)"
+    ]
 
 
 def test_help_shows_an_example_per_command(capsys):

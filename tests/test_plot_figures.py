@@ -108,8 +108,9 @@ def test_xi_figure_lines_and_labels(biax):
 
 def test_accessible_states_envelope_and_trajectories(biax_series):
     df = biax_series
-    ax = plot.accessible_states(3.0, 4.0, [df, (np.array([3.1, 3.3, 3.5]), np.array([0.0, 0.1, 0.2]))],
-                                labels=["LAMMPS biax2d", "made up"])
+    ax = plot.accessible_states(
+        3.0, 4.0, [df, (np.array([3.1, 3.3, 3.5]), np.array([0.0, 0.1, 0.2]))], labels=["LAMMPS biax2d", "made up"]
+    )
     labels = _labels(ax)
     assert r"$a_{max}(z)$" in labels and "LAMMPS biax2d" in labels and "made up" in labels
     env = [ln for ln in ax.lines if ln.get_label() == r"$a_{max}(z)$"][0]
@@ -137,7 +138,10 @@ def test_series_figure_panels_window_and_bands(biax_series):
     assert len(axes) == 4
     assert axes[-1].get_xlabel() == r"cumulative shear strain $\varepsilon_q$"
     assert [ln.get_label() for ln in axes[0].lines] == [
-        r"$q/p$ measured", r"$q/p$ predicted (first order)", r"$q/p$ predicted (exact)"]
+        r"$q/p$ measured",
+        r"$q/p$ predicted (first order)",
+        r"$q/p$ predicted (exact)",
+    ]
     assert [ln.get_label() for ln in axes[1].lines] == ["$a$", "$a_n$", "$a_t$"]
     np.testing.assert_allclose(axes[0].lines[0].get_xdata(), df["strain_q"])
     # the critical window is shaded on each panel, from the window's first strain

@@ -14,8 +14,9 @@ SETTINGS = settings(max_examples=40, deadline=None)
 
 
 def rotated(cs: ContactSet, R: np.ndarray) -> ContactSet:
-    return ContactSet(cs.id1, cs.id2, cs.branch @ R.T, cs.normal @ R.T, cs.force @ R.T, volume=cs.volume,
-                      normalize=True)
+    return ContactSet(
+        cs.id1, cs.id2, cs.branch @ R.T, cs.normal @ R.T, cs.force @ R.T, volume=cs.volume, normalize=True
+    )
 
 
 @SETTINGS

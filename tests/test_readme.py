@@ -20,6 +20,5 @@ def test_readme_python_block_runs(code, monkeypatch, capsys):
 def test_readme_has_exactly_two_setup_commands():
     text = (ROOT / "README.md").read_text()
     block = re.search(r"```sh\n(.*?)```", text, flags=re.S).group(1).strip().splitlines()
-    assert block == ['pip install . && granfabric demo -o demo',
-                     'pip install ".[test]" && pytest']
+    assert block == ["pip install . && granfabric demo -o demo", 'pip install ".[test]" && pytest']
     assert os.access(ROOT / ".ci" / "run", os.X_OK)

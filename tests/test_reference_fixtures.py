@@ -78,8 +78,14 @@ def _gunzip(path):
 
 def _regenerate(folder, tmp_path, *cases):
     env = dict(os.environ, GF_FIXTURE_OUT=str(tmp_path))
-    subprocess.run(["sh", str(REF / folder / "generate.sh"), *cases], check=True, env=env,
-                   stdout=subprocess.PIPE, stderr=subprocess.STDOUT, timeout=900)
+    subprocess.run(
+        ["sh", str(REF / folder / "generate.sh"), *cases],
+        check=True,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        timeout=900,
+    )
 
 
 def _compare(folder, tmp_path, case, data_files):

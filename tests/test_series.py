@@ -21,8 +21,9 @@ def _frame(i, n=300, seed=0, a=None):
     ids = np.arange(2 * n)
     parts = Particles(ids, np.zeros((2 * n, 2)), radius=np.full(2 * n, 0.5))
     cell = Cell([[30.0 * (1 - 0.01 * i), 0.0], [0.0, 30.0 * (1 + 0.005 * i)]], periodic=(True, True))
-    return Frame(c.with_volume(cell.volume), particles=parts, cell=cell, step=10 * i, time=0.1 * i,
-                 metadata={"mu_s": 0.3})
+    return Frame(
+        c.with_volume(cell.volume), particles=parts, cell=cell, step=10 * i, time=0.1 * i, metadata={"mu_s": 0.3}
+    )
 
 
 def test_rows_and_columns():
@@ -47,8 +48,11 @@ def test_walls_strain():
     for i in range(3):
         c = harmonic_contacts_2d(0.1, 0.1, 0.0, n=50)
         h = 10.0 * (1 - 0.1 * i)
-        w = Walls(["bottom", "top", "left", "right"], [[0, 0], [0, h], [0, 0], [10.0, 0]],
-                  [[0, 1.0], [0, -1.0], [1.0, 0], [-1.0, 0]])
+        w = Walls(
+            ["bottom", "top", "left", "right"],
+            [[0, 0], [0, h], [0, 0], [10.0, 0]],
+            [[0, 1.0], [0, -1.0], [1.0, 0], [-1.0, 0]],
+        )
         frames.append(Frame(c, walls=w, step=i))
     df = analyze_series(frames, progress=False)
     np.testing.assert_allclose(df["strain_v"], [0, np.log(1 / 0.9), np.log(1 / 0.8)])
@@ -98,9 +102,12 @@ def test_dask_local_cluster_on_loopback():
     distributed = pytest.importorskip("distributed")
     frames = [_frame(i, n=100) for i in range(4)]
     serial = analyze_series(frames, progress=False)
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  host="127.0.0.1", dashboard_address=None) as cluster, \
-            distributed.Client(cluster) as client:
+    with (
+        distributed.LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
         par = analyze_series(frames, progress=False, client=client)
     pd.testing.assert_frame_equal(serial, par)
 
@@ -128,15 +135,17 @@ def _synthetic(n=400, noise=0.004, seed=0, plateau=True):
     else:
         qp = 0.1 + 0.5 * eps
         z = 3.35 + 0.4 * np.exp(-eps / 0.05)
-    df = pd.DataFrame({
-        "strain_q": eps,
-        "q_over_p": qp + noise * rng.standard_normal(n),
-        "z": z + 10 * noise * rng.standard_normal(n),
-        "solid_fraction": 0.82 - 0.02 * (1 - np.exp(-eps / 0.05)) + noise * rng.standard_normal(n) / 4,
-        "a": 0.24 * (1 - np.exp(-eps / 0.05)) + noise * rng.standard_normal(n),
-        "a_n": 0.3 + noise * rng.standard_normal(n),
-        "a_t": 0.06 + noise * rng.standard_normal(n),
-    })
+    df = pd.DataFrame(
+        {
+            "strain_q": eps,
+            "q_over_p": qp + noise * rng.standard_normal(n),
+            "z": z + 10 * noise * rng.standard_normal(n),
+            "solid_fraction": 0.82 - 0.02 * (1 - np.exp(-eps / 0.05)) + noise * rng.standard_normal(n) / 4,
+            "a": 0.24 * (1 - np.exp(-eps / 0.05)) + noise * rng.standard_normal(n),
+            "a_n": 0.3 + noise * rng.standard_normal(n),
+            "a_t": 0.06 + noise * rng.standard_normal(n),
+        }
+    )
     df.attrs["dim"] = 2
     return df
 

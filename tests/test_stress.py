@@ -7,13 +7,19 @@ import pytest
 
 from granfabric import ContactSet, InsufficientDataError, MissingFieldError
 from granfabric.stress import (
-    friction_angle, invariants, love_weber_stress, mohr_coulomb_fit, principal, stress_split,
+    friction_angle,
+    invariants,
+    love_weber_stress,
+    mohr_coulomb_fit,
+    principal,
+    stress_split,
 )
 
 
 def hand_set():
-    return ContactSet([1, 2], [2, 3], [[1.0, 0.0], [0.0, 2.0]], [[1.0, 0.0], [0.0, 1.0]],
-                      [[3.0, 1.0], [2.0, 0.5]], volume=4.0)
+    return ContactSet(
+        [1, 2], [2, 3], [[1.0, 0.0], [0.0, 2.0]], [[1.0, 0.0], [0.0, 1.0]], [[3.0, 1.0], [2.0, 0.5]], volume=4.0
+    )
 
 
 def test_love_weber_by_hand():

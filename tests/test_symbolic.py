@@ -53,8 +53,12 @@ def test_first_order_with_angles_is_seed_eq_qa():
 
 @pytest.mark.parametrize(
     "dim, exact, numeric",
-    [(2, True, laws.qp_exact_coaxial_2d), (2, False, laws.qp_half_sum),
-     (3, True, laws.qp_exact_coaxial_3d), (3, False, laws.qp_two_fifths)],
+    [
+        (2, True, laws.qp_exact_coaxial_2d),
+        (2, False, laws.qp_half_sum),
+        (3, True, laws.qp_exact_coaxial_3d),
+        (3, False, laws.qp_two_fifths),
+    ],
 )
 def test_numeric_laws_match_symbolic(dim, exact, numeric):
     f = sp.lambdify((a, a_n, a_t), symbolic.stress_fabric_relation(dim=dim, exact=exact), "numpy")

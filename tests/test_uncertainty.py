@@ -30,8 +30,9 @@ def biax():
 
 @pytest.fixture(scope="module")
 def shear3d():
-    return read(LAMMPS / "shear3d_triclinic.atoms_full.dump.gz",
-                contacts=LAMMPS / "shear3d_triclinic.contacts_full.dump.gz")
+    return read(
+        LAMMPS / "shear3d_triclinic.atoms_full.dump.gz", contacts=LAMMPS / "shear3d_triclinic.contacts_full.dump.gz"
+    )
 
 
 @pytest.mark.parametrize("case", ["biax", "shear3d"])
@@ -77,8 +78,13 @@ def test_interval_width_shrinks_like_one_over_sqrt_n():
 def test_coverage_on_synthetic_sets_with_known_parameters():
     """The 95 % intervals contain the true a, a_n, a_t, p and q/p in about 95 % of seeded repetitions."""
     a, a_n, a_t, n = 0.3, 0.4, 0.1, 600
-    truth = {"a": a, "a_n": a_n, "a_t": a_t, "p": n * (1 + a * a_n / 2) / 2,
-             "q_over_p": (a + a_n + a_t) / (2 + a * a_n)}
+    truth = {
+        "a": a,
+        "a_n": a_n,
+        "a_t": a_t,
+        "p": n * (1 + a * a_n / 2) / 2,
+        "q_over_p": (a + a_n + a_t) / (2 + a * a_n),
+    }
     rng = np.random.default_rng(2024)
     reps = 200
     hits = {k: 0 for k in truth}
@@ -145,8 +151,14 @@ def test_block_bootstrap_covers_the_mean_of_a_correlated_series():
 def test_critical_state_intervals_match_the_window_means():
     rng = np.random.default_rng(5)
     n = 60
-    df = pd.DataFrame({"strain_q": np.linspace(0, 1, n), "q_over_p": 0.25 + 0.01 * rng.standard_normal(n),
-                       "z": 3.9 + 0.02 * rng.standard_normal(n), "a": 0.2 + 0.01 * rng.standard_normal(n)})
+    df = pd.DataFrame(
+        {
+            "strain_q": np.linspace(0, 1, n),
+            "q_over_p": 0.25 + 0.01 * rng.standard_normal(n),
+            "z": 3.9 + 0.02 * rng.standard_normal(n),
+            "a": 0.2 + 0.01 * rng.standard_normal(n),
+        }
+    )
     df.attrs["dim"] = 2
     cs = CriticalState(20, n, 1 / 3, n - 20, ("q_over_p",), 0.02, {}, {})
     res = critical_state_intervals(df, cs, n_boot=400, seed=0)
@@ -161,7 +173,9 @@ def test_critical_state_intervals_match_the_window_means():
 
 
 def test_bootstrap_series_bands():
-    frames = list(iter_frames(LAMMPS / "biax2d.atoms_frames.dump.gz", contacts=LAMMPS / "biax2d.contacts_frames.dump.gz"))
+    frames = list(
+        iter_frames(LAMMPS / "biax2d.atoms_frames.dump.gz", contacts=LAMMPS / "biax2d.contacts_frames.dump.gz")
+    )
     bs = bootstrap_series(frames, n_boot=50, seed=1)
     assert list(bs["frame"]) == [0, 1, 2, 3]
     assert (bs["q_over_p_lo"] < bs["q_over_p_hi"]).all() and (bs["z_lo"] <= bs["z_hi"]).all()

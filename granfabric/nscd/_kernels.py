@@ -190,8 +190,33 @@ def _converged(acc, tol, norm, stats):
 
 
 @njit(cache=True)
-def _gs2(order, c1, c2, nrm, goff, r1, r2, wnn, wtt, mu, P, v, w, vw, im, ii, imw, wall_normal,
-         relax, tol, min_iter, max_iter, check_every, norm, stats):
+def _gs2(
+    order,
+    c1,
+    c2,
+    nrm,
+    goff,
+    r1,
+    r2,
+    wnn,
+    wtt,
+    mu,
+    P,
+    v,
+    w,
+    vw,
+    im,
+    ii,
+    imw,
+    wall_normal,
+    relax,
+    tol,
+    min_iter,
+    max_iter,
+    check_every,
+    norm,
+    stats,
+):
     """Gauss-Seidel sweeps in 2D (the local solve written out for speed)."""
     nc = c1.shape[0]
     acc = np.zeros(8)
@@ -265,8 +290,33 @@ def _gs2(order, c1, c2, nrm, goff, r1, r2, wnn, wtt, mu, P, v, w, vw, im, ii, im
 
 
 @njit(cache=True)
-def _gs3(order, c1, c2, nrm, goff, r1, r2, wnn, wtt, mu, P, v, w, vw, im, ii, imw, wall_normal,
-         relax, tol, min_iter, max_iter, check_every, norm, stats):
+def _gs3(
+    order,
+    c1,
+    c2,
+    nrm,
+    goff,
+    r1,
+    r2,
+    wnn,
+    wtt,
+    mu,
+    P,
+    v,
+    w,
+    vw,
+    im,
+    ii,
+    imw,
+    wall_normal,
+    relax,
+    tol,
+    min_iter,
+    max_iter,
+    check_every,
+    norm,
+    stats,
+):
     """Gauss-Seidel sweeps in 3D (the local solve written out for speed)."""
     nc = c1.shape[0]
     acc = np.zeros(8)
@@ -366,8 +416,12 @@ def _gs3(order, c1, c2, nrm, goff, r1, r2, wnn, wtt, mu, P, v, w, vw, im, ii, im
             ry = 0.5 * (ty + pty)
             rz = 0.5 * (tz + ptz)
             if check:
-                pn_new, dpt2, rt2, rdvt = (pn, dtx * dtx + dty * dty + dtz * dtz, rx * rx + ry * ry + rz * rz,
-                                           rx * dtx + ry * dty + rz * dtz)
+                pn_new, dpt2, rt2, rdvt = (
+                    pn,
+                    dtx * dtx + dty * dty + dtz * dtz,
+                    rx * rx + ry * ry + rz * rz,
+                    rx * dtx + ry * dty + rz * dtz,
+                )
                 _accumulate(acc, wnn[k], wtt[k], pn_old, pn_new, dpt2, rt2, rdvt)
         if check:
             stats[STAT_ITER] = it
@@ -379,9 +433,31 @@ def _gs3(order, c1, c2, nrm, goff, r1, r2, wnn, wtt, mu, P, v, w, vw, im, ii, im
 
 @njit(cache=True)
 def gauss_seidel(
-    d, order, c1, c2, nrm, goff, r1, r2, wnn, wtt, mu, P,
-    v, w, vw, im, ii, imw, wall_normal,
-    relax, tol, min_iter, max_iter, check_every, norm,
+    d,
+    order,
+    c1,
+    c2,
+    nrm,
+    goff,
+    r1,
+    r2,
+    wnn,
+    wtt,
+    mu,
+    P,
+    v,
+    w,
+    vw,
+    im,
+    ii,
+    imw,
+    wall_normal,
+    relax,
+    tol,
+    min_iter,
+    max_iter,
+    check_every,
+    norm,
 ):
     """Non-linear Gauss-Seidel over contacts with the exact diagonal local solve.
 
@@ -409,9 +485,59 @@ def gauss_seidel(
         stats[STAT_CONVERGED] = 1.0
         return stats
     if d == 2:
-        _gs2(order, c1, c2, nrm, goff, r1, r2, wnn, wtt, mu, P, v, w, vw, im, ii, imw, wall_normal,
-             relax, tol, min_iter, max_iter, check_every, norm, stats)
+        _gs2(
+            order,
+            c1,
+            c2,
+            nrm,
+            goff,
+            r1,
+            r2,
+            wnn,
+            wtt,
+            mu,
+            P,
+            v,
+            w,
+            vw,
+            im,
+            ii,
+            imw,
+            wall_normal,
+            relax,
+            tol,
+            min_iter,
+            max_iter,
+            check_every,
+            norm,
+            stats,
+        )
     else:
-        _gs3(order, c1, c2, nrm, goff, r1, r2, wnn, wtt, mu, P, v, w, vw, im, ii, imw, wall_normal,
-             relax, tol, min_iter, max_iter, check_every, norm, stats)
+        _gs3(
+            order,
+            c1,
+            c2,
+            nrm,
+            goff,
+            r1,
+            r2,
+            wnn,
+            wtt,
+            mu,
+            P,
+            v,
+            w,
+            vw,
+            im,
+            ii,
+            imw,
+            wall_normal,
+            relax,
+            tol,
+            min_iter,
+            max_iter,
+            check_every,
+            norm,
+            stats,
+        )
     return stats

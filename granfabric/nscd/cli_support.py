@@ -36,20 +36,57 @@ def tqdm_progress(max_strain: float, **tqdm_kwargs) -> Callable[[Frame], None]:
         m = frame.metadata
         target = min(round(100 * m["axial_strain"], 2), bar.total)
         bar.update(max(0.0, target - bar.n))
-        bar.set_postfix(q_p=f"{m['q_over_p_walls']:.3f}", it=f"{m['solver_mean_iterations']:.0f}",
-                        unconv=m["solver_unconverged_steps"], I=f"{m['inertial_number']:.1e}")
+        bar.set_postfix(
+            q_p=f"{m['q_over_p_walls']:.3f}",
+            it=f"{m['solver_mean_iterations']:.0f}",
+            unconv=m["solver_unconverged_steps"],
+            I=f"{m['inertial_number']:.1e}",
+        )
 
     cb.bar = bar
     return cb
 
 
-def _simulate(dim, shear, *, n, mu_s, route, pressure, inertial, max_strain, every, seed, output, progress,
-              size_ratio, dt, max_steps, on_nonconvergence) -> Iterator[Frame]:
+def _simulate(
+    dim,
+    shear,
+    *,
+    n,
+    mu_s,
+    route,
+    pressure,
+    inertial,
+    max_strain,
+    every,
+    seed,
+    output,
+    progress,
+    size_ratio,
+    dt,
+    max_steps,
+    on_nonconvergence,
+) -> Iterator[Frame]:
     rng = np.random.default_rng(seed)
-    prep = compact(n, dim, pressure=pressure, mu_s=mu_s, route=route, rng=rng, size_ratio=size_ratio, dt=dt,
-                   on_nonconvergence=on_nonconvergence)
-    frames = shear(prep, sigma3=pressure, inertial=inertial, max_strain=max_strain, every=every,
-                   on_nonconvergence=on_nonconvergence, max_steps=max_steps)
+    prep = compact(
+        n,
+        dim,
+        pressure=pressure,
+        mu_s=mu_s,
+        route=route,
+        rng=rng,
+        size_ratio=size_ratio,
+        dt=dt,
+        on_nonconvergence=on_nonconvergence,
+    )
+    frames = shear(
+        prep,
+        sigma3=pressure,
+        inertial=inertial,
+        max_strain=max_strain,
+        every=every,
+        on_nonconvergence=on_nonconvergence,
+        max_steps=max_steps,
+    )
     if output is not None:
         frames = write_frames(frames, output)
     for fr in frames:
@@ -58,27 +95,81 @@ def _simulate(dim, shear, *, n, mu_s, route, pressure, inertial, max_strain, eve
         yield fr
 
 
-def simulate_biaxial(n: int = 500, *, mu_s: float = 0.5, route: str = "dense", pressure: float = 1.0,
-                     inertial: float = 1e-3, max_strain: float = 0.3, every: int = 100, seed: int = 0,
-                     output=None, progress: Callable | None = None, size_ratio: float = 2.0,
-                     dt: float | None = None, max_steps: int | None = None,
-                     on_nonconvergence: str = "warn") -> Iterator[Frame]:
+def simulate_biaxial(
+    n: int = 500,
+    *,
+    mu_s: float = 0.5,
+    route: str = "dense",
+    pressure: float = 1.0,
+    inertial: float = 1e-3,
+    max_strain: float = 0.3,
+    every: int = 100,
+    seed: int = 0,
+    output=None,
+    progress: Callable | None = None,
+    size_ratio: float = 2.0,
+    dt: float | None = None,
+    max_steps: int | None = None,
+    on_nonconvergence: str = "warn",
+) -> Iterator[Frame]:
     """2D biaxial test of ``n`` disks; yields frames (see module docstring).
 
     ``pressure`` is both the compaction pressure and the lateral stress
     ``sigma3``; ``inertial`` the inertial number ``I = eps_dot <d> sqrt(rho/p)``.
     """
-    return _simulate(2, biaxial, n=n, mu_s=mu_s, route=route, pressure=pressure, inertial=inertial,
-                     max_strain=max_strain, every=every, seed=seed, output=output, progress=progress,
-                     size_ratio=size_ratio, dt=dt, max_steps=max_steps, on_nonconvergence=on_nonconvergence)
+    return _simulate(
+        2,
+        biaxial,
+        n=n,
+        mu_s=mu_s,
+        route=route,
+        pressure=pressure,
+        inertial=inertial,
+        max_strain=max_strain,
+        every=every,
+        seed=seed,
+        output=output,
+        progress=progress,
+        size_ratio=size_ratio,
+        dt=dt,
+        max_steps=max_steps,
+        on_nonconvergence=on_nonconvergence,
+    )
 
 
-def simulate_triaxial(n: int = 500, *, mu_s: float = 0.5, route: str = "dense", pressure: float = 1.0,
-                      inertial: float = 1e-3, max_strain: float = 0.3, every: int = 100, seed: int = 0,
-                      output=None, progress: Callable | None = None, size_ratio: float = 2.0,
-                      dt: float | None = None, max_steps: int | None = None,
-                      on_nonconvergence: str = "warn") -> Iterator[Frame]:
+def simulate_triaxial(
+    n: int = 500,
+    *,
+    mu_s: float = 0.5,
+    route: str = "dense",
+    pressure: float = 1.0,
+    inertial: float = 1e-3,
+    max_strain: float = 0.3,
+    every: int = 100,
+    seed: int = 0,
+    output=None,
+    progress: Callable | None = None,
+    size_ratio: float = 2.0,
+    dt: float | None = None,
+    max_steps: int | None = None,
+    on_nonconvergence: str = "warn",
+) -> Iterator[Frame]:
     """3D triaxial test of ``n`` spheres; as :func:`simulate_biaxial`."""
-    return _simulate(3, triaxial, n=n, mu_s=mu_s, route=route, pressure=pressure, inertial=inertial,
-                     max_strain=max_strain, every=every, seed=seed, output=output, progress=progress,
-                     size_ratio=size_ratio, dt=dt, max_steps=max_steps, on_nonconvergence=on_nonconvergence)
+    return _simulate(
+        3,
+        triaxial,
+        n=n,
+        mu_s=mu_s,
+        route=route,
+        pressure=pressure,
+        inertial=inertial,
+        max_strain=max_strain,
+        every=every,
+        seed=seed,
+        output=output,
+        progress=progress,
+        size_ratio=size_ratio,
+        dt=dt,
+        max_steps=max_steps,
+        on_nonconvergence=on_nonconvergence,
+    )

@@ -31,9 +31,20 @@ import numpy as np
 __all__ = ["run_demo"]
 
 
-def run_demo(output, *, n: int = 150, strain: float = 0.3, mu_s: float = 0.5, inertial: float = 2e-3,
-             dt: float = 0.04, every: int = 40, seed: int = 0, route: str = "dense",
-             progress: Callable | None = None, analysis_progress: bool = False) -> dict:
+def run_demo(
+    output,
+    *,
+    n: int = 150,
+    strain: float = 0.3,
+    mu_s: float = 0.5,
+    inertial: float = 2e-3,
+    dt: float = 0.04,
+    every: int = 40,
+    seed: int = 0,
+    route: str = "dense",
+    progress: Callable | None = None,
+    analysis_progress: bool = False,
+) -> dict:
     """Simulate, analyse and plot a small biaxial test; returns the summary dict.
 
     ``dt`` is in units of ``<d> sqrt(rho/p)`` (``<d> = 1``, ``rho = p = 1``).
@@ -62,8 +73,9 @@ def run_demo(output, *, n: int = 150, strain: float = 0.3, mu_s: float = 0.5, in
     frames = []
 
     def stream():
-        for fr in write_frames(biaxial(prep, inertial=inertial, max_strain=strain, every=every,
-                                       on_nonconvergence="ignore"), out / "frames"):
+        for fr in write_frames(
+            biaxial(prep, inertial=inertial, max_strain=strain, every=every, on_nonconvergence="ignore"), out / "frames"
+        ):
             frames.append(fr)
             if progress is not None:
                 progress(fr)
@@ -88,26 +100,50 @@ def run_demo(output, *, n: int = 150, strain: float = 0.3, mu_s: float = 0.5, in
     qp = m("q_over_p")
     half = None if None in (m("a"), m("a_n"), m("a_t")) else 0.5 * (m("a") + m("a_n") + m("a_t"))
     summary = {
-        "n": n, "mu_s": mu_s, "route": route, "inertial_number": inertial, "seed": seed,
-        "frames": len(frames), "final_axial_strain": float(frames[-1].metadata["axial_strain"]) if frames else None,
-        "preparation_static": bool(prep.static), "preparation_steps": int(prep.steps),
-        "solid_fraction_0": float(prep.solid_fraction), "z0_nonrattler": float(z0),
-        "critical_state_found": cs is not None, "critical_state_note": why,
+        "n": n,
+        "mu_s": mu_s,
+        "route": route,
+        "inertial_number": inertial,
+        "seed": seed,
+        "frames": len(frames),
+        "final_axial_strain": float(frames[-1].metadata["axial_strain"]) if frames else None,
+        "preparation_static": bool(prep.static),
+        "preparation_steps": int(prep.steps),
+        "solid_fraction_0": float(prep.solid_fraction),
+        "z0_nonrattler": float(z0),
+        "critical_state_found": cs is not None,
+        "critical_state_note": why,
         "critical_window_start_strain": None if cs is None else cs.start_strain,
         "averaged_over": "critical window" if cs is not None else "last 30% of the frames (no critical window)",
-        "q_over_p": qp, "half_sum_anisotropies": half, "q_over_p_predicted": m("q_over_p_predicted"),
-        "z": m("z_nonrattler"), "a": m("a"), "a_n": m("a_n"), "a_t": m("a_t"),
-        "weak_fraction": m("weak_fraction"), "weak_p_share": m("weak_p_share"),
-        "sliding_fraction": m("sliding_fraction"), "q_t_over_q": m("q_t_over_q"),
-        "seconds_simulation": t_sim, "seconds_preparation": t_prep,
+        "q_over_p": qp,
+        "half_sum_anisotropies": half,
+        "q_over_p_predicted": m("q_over_p_predicted"),
+        "z": m("z_nonrattler"),
+        "a": m("a"),
+        "a_n": m("a_n"),
+        "a_t": m("a_t"),
+        "weak_fraction": m("weak_fraction"),
+        "weak_p_share": m("weak_p_share"),
+        "sliding_fraction": m("sliding_fraction"),
+        "q_t_over_q": m("q_t_over_q"),
+        "seconds_simulation": t_sim,
+        "seconds_preparation": t_prep,
     }
-    seed_vals = {"q_over_p": "= 1/2(a+a_n+a_t)", "half_sum_anisotropies": "= q/p", "z": "3.35", "a": "0.24",
-                 "weak_fraction": "0.58", "weak_p_share": "0.29", "sliding_fraction": "~0.10", "q_t_over_q": "< 0.10",
-                 "z0_nonrattler": "3.7 (dense) / 3.1 (loose)"}
+    seed_vals = {
+        "q_over_p": "= 1/2(a+a_n+a_t)",
+        "half_sum_anisotropies": "= q/p",
+        "z": "3.35",
+        "a": "0.24",
+        "weak_fraction": "0.58",
+        "weak_p_share": "0.29",
+        "sliding_fraction": "~0.10",
+        "q_t_over_q": "< 0.10",
+        "z0_nonrattler": "3.7 (dense) / 3.1 (loose)",
+    }
     rows = ["quantity,measured,seed"]
     for k, sv in seed_vals.items():
         v = summary[k]
-        rows.append(f"{k},{'' if v is None else f'{v:.4g}'},\"{sv}\"")
+        rows.append(f'{k},{"" if v is None else f"{v:.4g}"},"{sv}"')
     (out / "summary.csv").write_text("\n".join(rows) + "\n")
     (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
 
@@ -122,8 +158,9 @@ def run_demo(output, *, n: int = 150, strain: float = 0.3, mu_s: float = 0.5, in
         zmax = max(float(fit.z_max), float(np.nanmax(df["z_nonrattler"])) + 0.05)
     except Exception:
         zmax = 4.0
-    figs["states"] = plot.accessible_states(3.0, zmax, [df.rename(columns={"z": "z_all", "z_nonrattler": "z"})],
-                                            labels=[f"{route}, n={n}"]).figure
+    figs["states"] = plot.accessible_states(
+        3.0, zmax, [df.rename(columns={"z": "z_all", "z_nonrattler": "z"})], labels=[f"{route}, n={n}"]
+    ).figure
     figs["force_pdf"] = plot.force_pdf_figure(last.contacts)
     fig, axes = plt.subplots(1, 3, subplot_kw={"projection": "polar"}, figsize=(10.8, 3.8), layout="constrained")
     for ax, k in zip(axes, ("P", "fn", "ft")):

@@ -191,7 +191,12 @@ def write_frame(frame: Frame, path) -> Path:
     p = frame.particles
     if p is not None:
         arrays.update(p_ids=p.ids, p_position=p.position)
-        for key, val in (("p_radius", p.radius), ("p_velocity", p.velocity), ("p_angvel", p.angular_velocity), ("p_mass", p.mass)):
+        for key, val in (
+            ("p_radius", p.radius),
+            ("p_velocity", p.velocity),
+            ("p_angvel", p.angular_velocity),
+            ("p_mass", p.mass),
+        ):
             if val is not None:
                 arrays[key] = val
     w = frame.walls
@@ -239,33 +244,60 @@ def _read_one(path: Path) -> Frame:
         g = lambda k: z[k] if k in z.files else None  # noqa: E731
         vol = float(z["volume"])
         contacts = ContactSet(
-            id1=z["c_id1"], id2=z["c_id2"], branch=z["c_branch"].reshape(-1, d), normal=z["c_normal"].reshape(-1, d),
+            id1=z["c_id1"],
+            id2=z["c_id2"],
+            branch=z["c_branch"].reshape(-1, d),
+            normal=z["c_normal"].reshape(-1, d),
             force=z["c_force"].reshape(-1, d),
-            contact_point=None if g("c_point") is None or len(z["c_point"]) != len(z["c_id1"]) else z["c_point"].reshape(-1, d),
-            volume=None if np.isnan(vol) else vol, dim=d,
+            contact_point=None
+            if g("c_point") is None or len(z["c_point"]) != len(z["c_id1"])
+            else z["c_point"].reshape(-1, d),
+            volume=None if np.isnan(vol) else vol,
+            dim=d,
         )
         particles = None
         if g("p_ids") is not None:
             particles = Particles(
-                ids=z["p_ids"], position=z["p_position"].reshape(-1, d), radius=g("p_radius"),
-                velocity=g("p_velocity"), angular_velocity=g("p_angvel"), mass=g("p_mass"),
+                ids=z["p_ids"],
+                position=z["p_position"].reshape(-1, d),
+                radius=g("p_radius"),
+                velocity=g("p_velocity"),
+                angular_velocity=g("p_angvel"),
+                mass=g("p_mass"),
             )
         walls = None
         if g("w_names") is not None:
-            walls = Walls(names=tuple(str(s) for s in z["w_names"]), point=z["w_point"].reshape(-1, d),
-                          normal=z["w_normal"].reshape(-1, d), force=g("w_force"))
+            walls = Walls(
+                names=tuple(str(s) for s in z["w_names"]),
+                point=z["w_point"].reshape(-1, d),
+                normal=z["w_normal"].reshape(-1, d),
+                force=g("w_force"),
+            )
         wcs = None
         if g("wc_particle") is not None:
-            wcs = WallContacts(particle=z["wc_particle"], wall=z["wc_wall"], normal=z["wc_normal"].reshape(-1, d),
-                               force=z["wc_force"].reshape(-1, d), branch=g("wc_branch"))
+            wcs = WallContacts(
+                particle=z["wc_particle"],
+                wall=z["wc_wall"],
+                normal=z["wc_normal"].reshape(-1, d),
+                force=z["wc_force"].reshape(-1, d),
+                branch=g("wc_branch"),
+            )
         cell = None
         if g("cell_matrix") is not None:
             cell = Cell(matrix=z["cell_matrix"], origin=z["cell_origin"], periodic=(False,) * d)
         step = int(z["step"])
         t = float(z["time"])
         meta = json.loads(str(z["metadata"]))
-    return Frame(contacts=contacts, particles=particles, cell=cell, walls=walls, wall_contacts=wcs,
-                 step=None if step < 0 else step, time=None if np.isnan(t) else t, metadata=meta)
+    return Frame(
+        contacts=contacts,
+        particles=particles,
+        cell=cell,
+        walls=walls,
+        wall_contacts=wcs,
+        step=None if step < 0 else step,
+        time=None if np.isnan(t) else t,
+        metadata=meta,
+    )
 
 
 def read_frames(path) -> Iterator[Frame]:
@@ -291,7 +323,9 @@ def read_frames(path) -> Iterator[Frame]:
     if path.is_dir():
         files = sorted(path.glob("frame_*.npz"))
         if not files:
-            raise FormatError("no frame_*.npz files in this directory", path=str(path), expected="a granfabric-nscd run directory")
+            raise FormatError(
+                "no frame_*.npz files in this directory", path=str(path), expected="a granfabric-nscd run directory"
+            )
     elif path.is_file():
         files = [path]
     else:

@@ -87,8 +87,9 @@ def box_walls(lo, hi, *, mu_wall: float = 0.0) -> list[Wall]:
     return out
 
 
-def random_radii(n: int, rng: np.random.Generator, *, d_mean: float = 1.0, size_ratio: float = 2.0,
-                 distribution: str = "uniform") -> np.ndarray:
+def random_radii(
+    n: int, rng: np.random.Generator, *, d_mean: float = 1.0, size_ratio: float = 2.0, distribution: str = "uniform"
+) -> np.ndarray:
     """Random radii with ``r_max / r_min = size_ratio``.
 
     ``distribution="uniform"``: radii uniform in ``[r_min, r_max]``;
@@ -110,8 +111,17 @@ def random_radii(n: int, rng: np.random.Generator, *, d_mean: float = 1.0, size_
     return r * (0.5 * d_mean / r.mean())
 
 
-def random_packing(n: int, dim: int, rng: np.random.Generator, *, d_mean: float = 1.0, size_ratio: float = 2.0,
-                   distribution: str = "uniform", aspect: float = 1.0, spacing: float = 1.05):
+def random_packing(
+    n: int,
+    dim: int,
+    rng: np.random.Generator,
+    *,
+    d_mean: float = 1.0,
+    size_ratio: float = 2.0,
+    distribution: str = "uniform",
+    aspect: float = 1.0,
+    spacing: float = 1.05,
+):
     """Positions and radii of ``n`` non-overlapping particles in a box.
 
     Particles are put on a square/cubic lattice of pitch ``spacing * 2 r_max``
@@ -324,11 +334,22 @@ def compact(
     if route not in ("dense", "loose"):
         raise NSCDError(f"route must be 'dense' or 'loose', got {route!r}")
     rng = np.random.default_rng(0) if rng is None else rng
-    x, r, lo, hi = random_packing(n, dim, rng, d_mean=d_mean, size_ratio=size_ratio, distribution=distribution, aspect=aspect)
+    x, r, lo, hi = random_packing(
+        n, dim, rng, d_mean=d_mean, size_ratio=size_ratio, distribution=distribution, aspect=aspect
+    )
     walls = box_walls(lo, hi)
     t_ref = d_mean * np.sqrt(density / pressure)
-    sim = ContactDynamics(x, r, dt=0.02 * t_ref if dt is None else dt, density=density,
-                          mu=0.0 if route == "dense" else mu_s, walls=walls, tol=tol, max_iter=max_iter, rng=rng)
+    sim = ContactDynamics(
+        x,
+        r,
+        dt=0.02 * t_ref if dt is None else dt,
+        density=density,
+        mu=0.0 if route == "dense" else mu_s,
+        walls=walls,
+        tol=tol,
+        max_iter=max_iter,
+        rng=rng,
+    )
     if check_every is None:
         check_every = max(10, int(round(t_ref / sim.dt)))
     box = Box.standard(dim)
@@ -345,10 +366,22 @@ def compact(
     phi_old = _solid_fraction(sim, box)
     approach_steps = 0
     if approach:
-        approach_steps = _approach(sim, box, driven, target, t_ref,
-                                   max_steps // 2 if approach_max_steps is None else min(int(approach_max_steps), max_steps),
-                                   max(sim.dt, min(5.0 * sim.dt, 0.1 * t_ref)) if approach_dt is None else float(approach_dt),
-                                   approach_tol, approach_max_iter, approach_stress, approach_volume, infos, progress, v_ref)
+        approach_steps = _approach(
+            sim,
+            box,
+            driven,
+            target,
+            t_ref,
+            max_steps // 2 if approach_max_steps is None else min(int(approach_max_steps), max_steps),
+            max(sim.dt, min(5.0 * sim.dt, 0.1 * t_ref)) if approach_dt is None else float(approach_dt),
+            approach_tol,
+            approach_max_iter,
+            approach_stress,
+            approach_volume,
+            infos,
+            progress,
+            v_ref,
+        )
         steps = approach_steps
         phi_old = _solid_fraction(sim, box)
     corrected = False
@@ -376,8 +409,12 @@ def compact(
         phi_old = phi
         if progress is not None:
             progress(steps, _rms_velocity(sim) / v_ref, s)
-        if (ke < ke_max and vwall < static_velocity * v_ref and dphi < static_volume
-                and np.all(np.abs(s - pressure) < static_stress * pressure)):
+        if (
+            ke < ke_max
+            and vwall < static_velocity * v_ref
+            and dphi < static_volume
+            and np.all(np.abs(s - pressure) < static_stress * pressure)
+        ):
             static = True
             break
         if quench:
@@ -385,12 +422,22 @@ def compact(
     sim.mu = mu_s
     _quench(sim)
     bad = report_nonconvergence(infos, on_nonconvergence)
-    return CompactionResult(sim, box, static, steps, _solid_fraction(sim, box), _coordination(sim), wall_stress(sim, box), bad,
-                            approach_steps)
+    return CompactionResult(
+        sim,
+        box,
+        static,
+        steps,
+        _solid_fraction(sim, box),
+        _coordination(sim),
+        wall_stress(sim, box),
+        bad,
+        approach_steps,
+    )
 
 
-def _approach(sim, box, driven, target, t_ref, max_steps, dt, tol, max_iter, stress_tol, volume_tol, infos, progress,
-              v_ref):
+def _approach(
+    sim, box, driven, target, t_ref, max_steps, dt, tol, max_iter, stress_tol, volume_tol, infos, progress, v_ref
+):
     """Kinetic-damping compression of :func:`compact`; returns the steps taken.
 
     The solver's ``dt``, ``tol`` and ``max_iter`` are restored on return.
@@ -405,8 +452,9 @@ def _approach(sim, box, driven, target, t_ref, max_steps, dt, tol, max_iter, str
     phi_old = _solid_fraction(sim, box)
     try:
         while steps < max_steps:
-            s, k = _kinetic_damping(sim, box, driven, target, max_steps - steps, infos, dt_max=float(dt),
-                                    duration=window)
+            s, k = _kinetic_damping(
+                sim, box, driven, target, max_steps - steps, infos, dt_max=float(dt), duration=window
+            )
             steps += k
             phi = _solid_fraction(sim, box)
             dphi = abs(phi - phi_old) / phi
@@ -484,8 +532,18 @@ def _quench(sim):
             wl.velocity = 0.0
 
 
-def _shear(prep: CompactionResult, *, sigma3: float | None, inertial: float, max_strain: float, every: int,
-           d_mean: float | None, density: float, on_nonconvergence: str, max_steps: int | None) -> Iterator[Frame]:
+def _shear(
+    prep: CompactionResult,
+    *,
+    sigma3: float | None,
+    inertial: float,
+    max_strain: float,
+    every: int,
+    d_mean: float | None,
+    density: float,
+    on_nonconvergence: str,
+    max_steps: int | None,
+) -> Iterator[Frame]:
     sim, box = prep.sim, prep.box
     d = sim.dim
     ax = d - 1
@@ -570,9 +628,18 @@ def _shear(prep: CompactionResult, *, sigma3: float | None, inertial: float, max
         report_nonconvergence(infos, on_nonconvergence)
 
 
-def biaxial(prep: CompactionResult, *, sigma3: float | None = None, inertial: float = 1e-3, max_strain: float = 0.3,
-            every: int = 100, d_mean: float | None = None, density: float = 1.0, on_nonconvergence: str = "warn",
-            max_steps: int | None = None) -> Iterator[Frame]:
+def biaxial(
+    prep: CompactionResult,
+    *,
+    sigma3: float | None = None,
+    inertial: float = 1e-3,
+    max_strain: float = 0.3,
+    every: int = 100,
+    d_mean: float | None = None,
+    density: float = 1.0,
+    on_nonconvergence: str = "warn",
+    max_steps: int | None = None,
+) -> Iterator[Frame]:
     """2D biaxial compression of a compacted sample; yields frames.
 
     The top wall moves down at ``eps_dot L_y0`` with
@@ -590,13 +657,31 @@ def biaxial(prep: CompactionResult, *, sigma3: float | None = None, inertial: fl
     """
     if prep.sim.dim != 2:
         raise NSCDError("biaxial needs a 2D sample; use triaxial for spheres")
-    return _shear(prep, sigma3=sigma3, inertial=inertial, max_strain=max_strain, every=every, d_mean=d_mean,
-                  density=density, on_nonconvergence=on_nonconvergence, max_steps=max_steps)
+    return _shear(
+        prep,
+        sigma3=sigma3,
+        inertial=inertial,
+        max_strain=max_strain,
+        every=every,
+        d_mean=d_mean,
+        density=density,
+        on_nonconvergence=on_nonconvergence,
+        max_steps=max_steps,
+    )
 
 
-def triaxial(prep: CompactionResult, *, sigma3: float | None = None, inertial: float = 1e-3, max_strain: float = 0.3,
-             every: int = 100, d_mean: float | None = None, density: float = 1.0, on_nonconvergence: str = "warn",
-             max_steps: int | None = None) -> Iterator[Frame]:
+def triaxial(
+    prep: CompactionResult,
+    *,
+    sigma3: float | None = None,
+    inertial: float = 1e-3,
+    max_strain: float = 0.3,
+    every: int = 100,
+    d_mean: float | None = None,
+    density: float = 1.0,
+    on_nonconvergence: str = "warn",
+    max_steps: int | None = None,
+) -> Iterator[Frame]:
     """3D triaxial compression (axial = z); lateral walls at constant ``sigma3``.
 
     As :func:`biaxial`, with ``p = (s1+s2+s3)/3`` and ``q = (s1 - s3)/3``
@@ -604,5 +689,14 @@ def triaxial(prep: CompactionResult, *, sigma3: float | None = None, inertial: f
     """
     if prep.sim.dim != 3:
         raise NSCDError("triaxial needs a 3D sample; use biaxial for disks")
-    return _shear(prep, sigma3=sigma3, inertial=inertial, max_strain=max_strain, every=every, d_mean=d_mean,
-                  density=density, on_nonconvergence=on_nonconvergence, max_steps=max_steps)
+    return _shear(
+        prep,
+        sigma3=sigma3,
+        inertial=inertial,
+        max_strain=max_strain,
+        every=every,
+        d_mean=d_mean,
+        density=density,
+        on_nonconvergence=on_nonconvergence,
+        max_steps=max_steps,
+    )

@@ -154,7 +154,9 @@ class Wall:
         if self.mode not in ("velocity", "force"):
             raise NSCDError(f"wall {self.name!r}: mode must be 'velocity' or 'force', got {self.mode!r}")
         if self.mode == "force" and not (np.isfinite(self.mass) and self.mass > 0):
-            raise NSCDError(f"wall {self.name!r}: a force-controlled wall needs a finite positive mass, got {self.mass!r}")
+            raise NSCDError(
+                f"wall {self.name!r}: a force-controlled wall needs a finite positive mass, got {self.mass!r}"
+            )
 
 
 @dataclasses.dataclass(frozen=True)
@@ -477,9 +479,30 @@ class ContactDynamics:
             K.apply_all(d, c1, c2, nrm, r1, r2, v, w, vw, self.im, self.ii, imw, nm, P)
         order = self.rng.permutation(nc).astype(np.int64)
         stats = K.gauss_seidel(
-            d, order, c1, c2, nrm, goff, r1, r2, wnn, wtt, mu, P,
-            v, w, vw, self.im, self.ii, imw, nm,
-            self.relax, self.tol, self.min_iter, self.max_iter, self.check_every,
+            d,
+            order,
+            c1,
+            c2,
+            nrm,
+            goff,
+            r1,
+            r2,
+            wnn,
+            wtt,
+            mu,
+            P,
+            v,
+            w,
+            vw,
+            self.im,
+            self.ii,
+            imw,
+            nm,
+            self.relax,
+            self.tol,
+            self.min_iter,
+            self.max_iter,
+            self.check_every,
             0 if self.norm == "Quad" else 1,
         )
         # positions
@@ -608,7 +631,9 @@ def delassus_problem(sim: ContactDynamics):
         wl = -c2[isw] - 1
         add(row[isw], p * (d + rd) + wl, np.einsum("ij,ij->i", b[isw], wnorm[wl]))
     Ht = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(nc * d, ndof))
-    minv = np.concatenate([np.column_stack([np.repeat(sim.im[:, None], d, 1), np.repeat(sim.ii[:, None], rd, 1)]).ravel(), imw[:nw]])
+    minv = np.concatenate(
+        [np.column_stack([np.repeat(sim.im[:, None], d, 1), np.repeat(sim.ii[:, None], rd, 1)]).ravel(), imw[:nw]]
+    )
     W = (Ht @ sp.diags(minv) @ Ht.T).tocsr()
     vfree = np.concatenate([np.column_stack([v_free, w_free]).ravel(), vw_free[:nw]])
     q = Ht @ vfree

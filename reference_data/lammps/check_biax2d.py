@@ -1,4 +1,5 @@
 """Recompute the Love-Weber stress of the biax2d snapshot; see check_lammps.py."""
+
 import os
 import sys
 

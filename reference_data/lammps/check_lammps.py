@@ -18,6 +18,7 @@ Reads ``CASE.atoms_full.dump.gz``, ``CASE.contacts_full.dump.gz`` (and the 6-dig
 Throwaway-quality independent code: it shares nothing with granfabric on purpose.
 Exit status 1 if the full-precision stress differs by more than 1e-6 relative.
 """
+
 import gzip
 import json
 import os
@@ -42,7 +43,7 @@ def read_frames(path):
         box_header = lines[k + 4]
         box = [[float(v) for v in lines[k + 5 + r].split()] for r in range(3)]
         cols = lines[k + 8].split()[2:]
-        rows = lines[k + 9:k + 9 + n]
+        rows = lines[k + 9 : k + 9 + n]
         data = np.array([[float(v) for v in r.split()] for r in rows]).reshape(n, len(cols))
         yield step, box_header, box, cols, data
         k += 9 + n
@@ -70,14 +71,15 @@ def branch_vectors(x1, x2, cell, dim):
 
 
 def analyse(case, atoms_file, contacts_file, expected, tag):
-    (step_a, hdr, box, acols, A), = list(read_frames(atoms_file))
-    (step_c, _, _, ccols, C), = list(read_frames(contacts_file))
+    ((step_a, hdr, box, acols, A),) = list(read_frames(atoms_file))
+    ((step_c, _, _, ccols, C),) = list(read_frames(contacts_file))
     assert step_a == step_c == expected["step"], (step_a, step_c, expected["step"])
     dim = expected["dimension"]
     cell = cell_from_header(hdr, box)
     b = expected["box"]
-    cell_json = np.array([[b["xhi"] - b["xlo"], b["xy"], b["xz"]],
-                          [0, b["yhi"] - b["ylo"], b["yz"]], [0, 0, b["zhi"] - b["zlo"]]])
+    cell_json = np.array(
+        [[b["xhi"] - b["xlo"], b["xy"], b["xz"]], [0, b["yhi"] - b["ylo"], b["yz"]], [0, 0, b["zhi"] - b["zlo"]]]
+    )
     a = {c: k for k, c in enumerate(acols)}
     c = {c: k for k, c in enumerate(ccols)}
     ids = A[:, a["id"]].astype(int)
@@ -94,7 +96,7 @@ def analyse(case, atoms_file, contacts_file, expected, tag):
     l = branch_vectors(X[i1], X[i2], cell, dim)
     r = np.linalg.norm(l, axis=1)
     n = l / r[:, None]
-    f = -(fnorm_on1 + ftan_on1)          # force on particle 2 by particle 1
+    f = -(fnorm_on1 + ftan_on1)  # force on particle 2 by particle 1
     out = {"case": case, "precision": tag, "ncontacts": len(C), "natoms": len(X)}
     out["cell_header_vs_json"] = float(np.abs(cell - cell_json).max())
     out["max |dist - |l||"] = float(np.abs(r - dist).max())
@@ -107,7 +109,9 @@ def analyse(case, atoms_file, contacts_file, expected, tag):
         acc = np.zeros_like(X)
         np.add.at(acc, i1, tot)
         np.add.at(acc, i2, -tot)
-        out[f"per-atom force residual, on1 = normal {name} p1..p3 (rel)"] = float(np.abs(acc - Fatom).max() / np.abs(Fatom).max())
+        out[f"per-atom force residual, on1 = normal {name} p1..p3 (rel)"] = float(
+            np.abs(acc - Fatom).max() / np.abs(Fatom).max()
+        )
     V = expected["volume"]
     sigma = np.einsum("ci,cj->ij", l, f) / V
     P = expected["pressure_virial"]
@@ -124,14 +128,16 @@ def analyse(case, atoms_file, contacts_file, expected, tag):
     Ac = 7.5 * (phi - np.trace(phi) / 3 * np.eye(3))
     pref = 1.0 / (nc * (1.0 + np.einsum("ci,ij,cj->c", n, Ac, n)))
     D = np.einsum("c,ci,cj->ij", pref * r, n, n)
-    fn = -np.einsum("ij,ij->i", fnorm_on1, n)            # normal force, repulsive > 0
+    fn = -np.einsum("ij,ij->i", fnorm_on1, n)  # normal force, repulsive > 0
     Xfn = np.einsum("c,ci,cj->ij", pref * fn, n, n)
     Xft = np.einsum("c,ci,cj->ij", pref * ftan_mag, n, n)
     dev = lambda T: T - np.trace(T) / 3 * np.eye(3)
-    mine = {"contact": comp(Ac),
-            "branch": comp(15 / (6 * np.trace(D) / 3) * dev(D)),
-            "force_normal": comp(15 / (6 * np.trace(Xfn) / 3) * dev(Xfn)),
-            "force_tangential": comp(15 / (9 * np.trace(Xfn) / 3) * dev(Xft))}
+    mine = {
+        "contact": comp(Ac),
+        "branch": comp(15 / (6 * np.trace(D) / 3) * dev(D)),
+        "force_normal": comp(15 / (6 * np.trace(Xfn) / 3) * dev(Xfn)),
+        "force_tangential": comp(15 / (9 * np.trace(Xfn) / 3) * dev(Xft)),
+    }
     for k, v in mine.items():
         ref = np.array(expected["fabric"][k])
         out[f"fabric {k} max abs diff"] = float(np.abs(v - ref).max())
@@ -144,8 +150,13 @@ def main(case):
         expected = json.load(fh)
     worst = 0.0
     for tag in ("full", "6digit"):
-        res = analyse(case, os.path.join(HERE, f"{case}.atoms_{tag}.dump.gz"),
-                      os.path.join(HERE, f"{case}.contacts_{tag}.dump.gz"), expected, tag)
+        res = analyse(
+            case,
+            os.path.join(HERE, f"{case}.atoms_{tag}.dump.gz"),
+            os.path.join(HERE, f"{case}.contacts_{tag}.dump.gz"),
+            expected,
+            tag,
+        )
         for k, v in res.items():
             print(f"{tag:7s} {k}: {v}")
         if tag == "full":
@@ -168,16 +179,19 @@ def main(case):
             where = -np.ones(ids.max() + 1, dtype=int)
             where[ids] = np.arange(len(ids))
             X = A[:, [a["x"], a["y"], a["z"]]]
-            l = branch_vectors(X[where[C[:, c["c_pp[1]"]].astype(int)]],
-                               X[where[C[:, c["c_pp[2]"]].astype(int)]], cell, dim)
+            l = branch_vectors(
+                X[where[C[:, c["c_pp[1]"]].astype(int)]], X[where[C[:, c["c_pp[2]"]].astype(int)]], cell, dim
+            )
             f = -(C[:, [c["c_pl[2]"], c["c_pl[3]"], c["c_pl[4]"]]] + C[:, [c["c_pl[5]"], c["c_pl[6]"], c["c_pl[7]"]]])
             vol = np.linalg.det(cell) if dim == 3 else cell[0, 0] * cell[1, 1]
             sigma = np.einsum("ci,cj->ij", l, f) / vol
             P = dict(zip(PAIRS, ref[sa][1:7]))
             scale = max(abs(v) for v in P.values())
             err = max(abs(sigma[i, j] - P[k]) for k, (i, j) in PAIRS.items()) / scale
-            print(f"frame {sa}: {len(C)} contacts, stress rel diff (6 digits, mid-run) = {err:.3e}, "
-                  f"2Nc = {2 * len(C)}, contact/atom sum = {ref[sa][7]:.0f}")
+            print(
+                f"frame {sa}: {len(C)} contacts, stress rel diff (6 digits, mid-run) = {err:.3e}, "
+                f"2Nc = {2 * len(C)}, contact/atom sum = {ref[sa][7]:.0f}"
+            )
     print(f"RESULT {case}: full-precision stress rel diff = {worst:.3e}")
     return 0 if worst < 1e-6 else 1
 

@@ -1,4 +1,5 @@
 """Recompute the Love-Weber stress of the shear3d_triclinic snapshot; see check_lammps.py."""
+
 import os
 import sys
 

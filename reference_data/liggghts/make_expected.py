@@ -5,11 +5,11 @@ digits, so the snapshot values are taken from the thermo line of the final "run 
 input prints with thermo_modify format float %.17g between two marker lines.
 Usage: python3 make_expected.py CASE LOGFILE VERSION
 """
+
 import json
 import sys
 
-KEYS = ("step time atoms ke Pxx Pyy Pzz Pxy Pxz Pyz zsum vol xlo xhi ylo yhi zlo zhi "
-        "Kxx Kyy Kzz Kxy Kxz Kyz").split()
+KEYS = ("step time atoms ke Pxx Pyy Pzz Pxy Pxz Pyz zsum vol xlo xhi ylo yhi zlo zhi Kxx Kyy Kzz Kxy Kxz Kyz").split()
 
 
 def main(case, log, version):
@@ -36,14 +36,14 @@ def main(case, log, version):
         "boundary": "p p f",
         "volume": f["vol"],
         "volume_note": "LIGGGHTS' vol and compute pressure use the simulation box (z from zlo to zhi), "
-                       "not the space between the walls; see README",
+        "not the space between the walls; see README",
         "pressure_virial": {k: f["P" + k] for k in ("xx", "yy", "zz", "xy", "xz", "yz")},
         "pressure_kinetic": {k: f["K" + k] for k in ("xx", "yy", "zz", "xy", "xz", "yz")},
         "kinetic_energy": f["ke"],
         "contact_atom_sum": f["zsum"],
         "coordination_number_contact_atom": f["zsum"] / int(v["atoms"]),
         "source": "thermo line of the final run 0, %.17g; pressure_virial = compute pressure thermo_temp virial, "
-                  "pressure_kinetic = compute pressure thermo_temp ke, contact_atom_sum = reduce sum of compute contact/atom",
+        "pressure_kinetic = compute pressure thermo_temp ke, contact_atom_sum = reduce sum of compute contact/atom",
     }
     with open(f"{case}.expected.json", "w") as fh:
         json.dump(out, fh, indent=2)

@@ -4,6 +4,7 @@ Each wall is a square of two triangles covering exactly the 19.8 mm x 19.8 mm pe
 (x, y from 0 to 19.8 mm), at z = 0 with its normal along +z and at z = 72.6 mm (the top wall's
 starting height) with its normal along -z: both normals point into the sample.
 """
+
 import sys
 
 

@@ -22,13 +22,27 @@ HERE = pathlib.Path(__file__).parent
 a, a_n, a_t, th = 0.3, 0.4, 0.1, math.pi / 3
 N, f0, ell, V = 2000, 10.0, 1.0, 500.0
 cs = harmonic_contacts_2d(a, a_n, a_t, theta_b=th, n=N, f0=f0, length=ell, volume=V)
-write_contacts_csv(cs, HERE / "contacts_2d.csv", metadata={"source": "granfabric.testing.harmonic_contacts_2d (quadrature)"})
+write_contacts_csv(
+    cs, HERE / "contacts_2d.csv", metadata={"source": "granfabric.testing.harmonic_contacts_2d (quadrature)"}
+)
 p = N * ell * f0 / V * (1 + a * a_n / 2) / 2
 qp = (a + a_n + a_t) / (2 + a * a_n)
 answers = {
-    "dim": 2, "n_contacts": N, "volume": V,
-    "a": a, "a_n": a_n, "a_t": a_t, "theta_b": th, "theta_n": th, "theta_t": th, "theta_sigma": th,
-    "p": p, "q": qp * p, "q_over_p": qp, "q_over_p_predicted": (a + a_n + a_t) / 2, "q_over_p_exact": qp,
+    "dim": 2,
+    "n_contacts": N,
+    "volume": V,
+    "a": a,
+    "a_n": a_n,
+    "a_t": a_t,
+    "theta_b": th,
+    "theta_n": th,
+    "theta_t": th,
+    "theta_sigma": th,
+    "p": p,
+    "q": qp * p,
+    "q_over_p": qp,
+    "q_over_p_predicted": (a + a_n + a_t) / 2,
+    "q_over_p_exact": qp,
     "formulas": "p = N l <f> (1 + a a_n/2) / (2 V); q/p = (a + a_n + a_t)/(2 + a a_n); first order (a + a_n + a_t)/2",
 }
 (HERE / "contacts_2d.expected.json").write_text(json.dumps(answers, indent=2) + "\n")
@@ -38,13 +52,24 @@ a, a_n, a_t = 0.25, 0.35, 0.12
 axis = (1.0, 1.0, 1.0)
 cs = harmonic_contacts_3d(a, a_n, a_t, axis=axis, n_azimuth=128, repeats=4, f0=f0, length=ell, volume=1000.0)
 N, V = len(cs), 1000.0
-write_contacts_csv(cs, HERE / "contacts_3d.csv", metadata={"source": "granfabric.testing.harmonic_contacts_3d (quadrature)"})
+write_contacts_csv(
+    cs, HERE / "contacts_3d.csv", metadata={"source": "granfabric.testing.harmonic_contacts_3d (quadrature)"}
+)
 p = N * ell * f0 / V * (1 + 0.8 * a * a_n) / 3
 qp = (0.4 * (a + a_n + a_t) + 8 / 35 * a * a_n + 4 / 35 * a * a_t) / (1 + 0.8 * a * a_n)
 answers = {
-    "dim": 3, "n_contacts": N, "volume": V, "axis": [1 / math.sqrt(3)] * 3,
-    "a": a, "a_n": a_n, "a_t": a_t,
-    "p": p, "q": qp * p, "q_over_p": qp, "q_over_p_predicted": 0.4 * (a + a_n + a_t), "q_over_p_exact": qp,
+    "dim": 3,
+    "n_contacts": N,
+    "volume": V,
+    "axis": [1 / math.sqrt(3)] * 3,
+    "a": a,
+    "a_n": a_n,
+    "a_t": a_t,
+    "p": p,
+    "q": qp * p,
+    "q_over_p": qp,
+    "q_over_p_predicted": 0.4 * (a + a_n + a_t),
+    "q_over_p_exact": qp,
     "formulas": "p = N l <f> (1 + 4 a a_n/5)/(3 V); q = (s1 - s3)/3; q/p = [2/5(a+a_n+a_t) + 8/35 a a_n + 4/35 a a_t]/(1 + 4/5 a a_n)",
 }
 (HERE / "contacts_3d.expected.json").write_text(json.dumps(answers, indent=2) + "\n")

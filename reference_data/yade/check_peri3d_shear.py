@@ -1,4 +1,5 @@
 """Recompute the Love-Weber stress, fabric and coordination of the peri3d_shear snapshot; see check_yade.py."""
+
 import os
 import sys
 

@@ -1,4 +1,5 @@
 """Recompute the Love-Weber stress, fabric and coordination of the walls3d_triax snapshot; see check_yade.py."""
+
 import os
 import sys
 

@@ -15,6 +15,7 @@ From ``CASE.interactions.txt.gz`` (written inside YADE by adapters/yade_export.p
 
 Shares no code with granfabric.  Exit status 1 if the full-precision stress check fails 1e-6.
 """
+
 import gzip
 import json
 import os
@@ -88,15 +89,27 @@ def main(case):
     H = np.array(J["hSize"]) if periodic else np.zeros((3, 3))
     out = {"case": case, "interactions": len(T)}
     l = x2 + cd @ H.T - x1
-    ss = np.isfinite(r1) & np.isfinite(r2)          # sphere-sphere
+    ss = np.isfinite(r1) & np.isfinite(r2)  # sphere-sphere
     out["sphere-sphere interactions"] = int(ss.sum())
     out["sphere-wall interactions"] = int((~ss).sum())
     out["interactions with cellDist != 0"] = int(np.any(cd != 0, axis=1).sum())
-    out["| |l| - (r1 + r2 - pen) | max (sphere-sphere)"] = float(np.abs(np.linalg.norm(l[ss], axis=1) - (r1 + r2 - pen)[ss]).max())
-    out["| n - l/|l| | max (sphere-sphere)"] = float(np.abs(nrm[ss] - l[ss] / np.linalg.norm(l[ss], axis=1)[:, None]).max())
-    out["| n x l | without the cellDist shift, max (sphere-sphere)"] = float(np.abs(np.cross(nrm[ss], (x2 - x1)[ss])).max())
-    out["normalForce . n > 0 (along n = 1 -> 2: repulsive as a force on body 2) fraction"] = float(np.mean(np.einsum("ij,ij->i", fn, nrm) > 0))
-    out["max |shearForce . n| / max |shearForce|"] = float(np.abs(np.einsum("ij,ij->i", fs, nrm)).max() / np.linalg.norm(fs, axis=1).max()) if np.abs(fs).max() > 0 else 0.0
+    out["| |l| - (r1 + r2 - pen) | max (sphere-sphere)"] = float(
+        np.abs(np.linalg.norm(l[ss], axis=1) - (r1 + r2 - pen)[ss]).max()
+    )
+    out["| n - l/|l| | max (sphere-sphere)"] = float(
+        np.abs(nrm[ss] - l[ss] / np.linalg.norm(l[ss], axis=1)[:, None]).max()
+    )
+    out["| n x l | without the cellDist shift, max (sphere-sphere)"] = float(
+        np.abs(np.cross(nrm[ss], (x2 - x1)[ss])).max()
+    )
+    out["normalForce . n > 0 (along n = 1 -> 2: repulsive as a force on body 2) fraction"] = float(
+        np.mean(np.einsum("ij,ij->i", fn, nrm) > 0)
+    )
+    out["max |shearForce . n| / max |shearForce|"] = (
+        float(np.abs(np.einsum("ij,ij->i", fs, nrm)).max() / np.linalg.norm(fs, axis=1).max())
+        if np.abs(fs).max() > 0
+        else 0.0
+    )
     cpg = x1 + nrm * (r1 - pen / 2)[:, None]
     out["contactPoint - (x1 + (r1 - pen/2) n), max (sphere-sphere)"] = float(np.abs(cp - cpg)[ss].max())
     f = fn + fs
@@ -114,14 +127,18 @@ def main(case):
         acc = np.zeros_like(Bf)
         np.add.at(acc, where[ids2], sign * f)
         np.add.at(acc, where[ids1], -sign * f)
-        out[f"per-sphere force residual, f = normalForce + shearForce {name} (rel)"] = rel(acc[sph], Bf[sph]) if sph.any() else None
-    out["bodies.txt State.pos == interactions x1/x2"] = float(max(np.abs(Bx[where[ids1]] - x1).max(), np.abs(Bx[where[ids2]] - x2).max()))
+        out[f"per-sphere force residual, f = normalForce + shearForce {name} (rel)"] = (
+            rel(acc[sph], Bf[sph]) if sph.any() else None
+        )
+    out["bodies.txt State.pos == interactions x1/x2"] = float(
+        max(np.abs(Bx[where[ids1]] - x1).max(), np.abs(Bx[where[ids2]] - x2).max())
+    )
     if periodic:
         V = J["volume"]
         out["volume == det(hSize) (rel)"] = abs(np.linalg.det(H) - V) / V
     else:
         V = J["box_volume"]
-    sig_all = np.einsum("ci,cj->ij", l, f) / V           # granfabric: (1/V) sum l (x) f on 2
+    sig_all = np.einsum("ci,cj->ij", l, f) / V  # granfabric: (1/V) sum l (x) f on 2
     sig_ss = np.einsum("ci,cj->ij", l[ss], f[ss]) / V
     gs = np.array(J["getStress"] if periodic else J["getStress_box_volume"])
     out["getStress vs -sigma^T (force index first, compression negative), all interactions (rel)"] = rel(-sig_all.T, gs)
@@ -131,13 +148,20 @@ def main(case):
         # YADE's branch for a sphere-wall interaction: wall State.pos - sphere State.pos (Box centre)
         gsd = np.array(J["getStress_default_volume"])
         Vd = float(np.prod(J["aabbDim"]))
-        out["getStress() default volume == prod(aabbDim) (rel, via the ratio of the two getStress)"] = rel(gs * V / Vd, gsd)
+        out["getStress() default volume == prod(aabbDim) (rel, via the ratio of the two getStress)"] = rel(
+            gs * V / Vd, gsd
+        )
         # the stress of the box from the wall forces alone
         ws = np.array(J["wall_stress"])
         wp = {w: np.array(x) for w, x in zip(J["wall_ids"], J["wall_pos"])}
         wid = J["triax_wall_ids"]
-        L = np.array([wp[wid["right"]][0] - wp[wid["left"]][0], wp[wid["top"]][1] - wp[wid["bottom"]][1],
-                      wp[wid["front"]][2] - wp[wid["back"]][2]])
+        L = np.array(
+            [
+                wp[wid["right"]][0] - wp[wid["left"]][0],
+                wp[wid["top"]][1] - wp[wid["bottom"]][1],
+                wp[wid["front"]][2] - wp[wid["back"]][2],
+            ]
+        )
         out["box volume == product of wall separations (rel)"] = abs(np.prod(L) - V) / V
         out["walls are always body 1 of their interactions"] = bool(np.all(np.isin(ids1[~ss], J["wall_ids"])))
         # boundary stress from the wall forces: (1/V) sum_walls x_wall (x) (force on the wall)
@@ -145,30 +169,44 @@ def main(case):
         for w in J["wall_ids"]:
             m = ids1 == w
             sig_b += np.outer(wp[w], -f[m].sum(axis=0))
-        out["boundary stress (1/V) sum_walls x_wall (x) F_on_wall (compression positive), diag"] = np.diag(sig_b / V).tolist()
+        out["boundary stress (1/V) sum_walls x_wall (x) F_on_wall (compression positive), diag"] = np.diag(
+            sig_b / V
+        ).tolist()
         # granfabric's stress of the wall box: sphere-sphere l (x) f, plus for a wall contact the
         # branch from the sphere centre to the contact point and the force on the wall
         lwall = cp - x2
         sig_with_walls = (np.einsum("ci,cj->ij", l[ss], f[ss]) + np.einsum("ci,cj->ij", lwall[~ss], -f[~ss])) / V
-        out["sigma incl. wall contacts (sphere centre -> contact point, force on wall), diag"] = np.diag(sig_with_walls).tolist()
+        out["sigma incl. wall contacts (sphere centre -> contact point, force on wall), diag"] = np.diag(
+            sig_with_walls
+        ).tolist()
         out["sigma sphere-sphere only, diag"] = np.diag(sig_ss).tolist()
         out["-getStress(box volume), diag"] = (-np.diag(gs)).tolist()
         out["triax.stress(wall) of left, bottom, back walls (x, y, z components)"] = [
-            float(ws[J["wall_ids"].index(wid["left"])][0]), float(ws[J["wall_ids"].index(wid["bottom"])][1]),
-            float(ws[J["wall_ids"].index(wid["back"])][2])]
+            float(ws[J["wall_ids"].index(wid["left"])][0]),
+            float(ws[J["wall_ids"].index(wid["bottom"])][1]),
+            float(ws[J["wall_ids"].index(wid["back"])][2]),
+        ]
     # fabric
     nn = np.einsum("ci,cj->ij", nrm, nrm) / len(nrm)
     nn_ss = np.einsum("ci,cj->ij", nrm[ss], nrm[ss]) / ss.sum()
     F = np.array(J["fabricTensor"][0])
     out["fabricTensor vs <n n> over all interactions (abs)"] = float(np.abs(nn - F).max())
     out["fabricTensor vs <n n> over sphere-sphere (abs)"] = float(np.abs(nn_ss - F).max())
-    fnn = np.einsum("ij,ij->i", fn, nrm)                  # > 0 repulsive (force on body 2 along n)
+    fnn = np.einsum("ij,ij->i", fn, nrm)  # > 0 repulsive (force on body 2 along n)
     strong = fnn > fnn.mean()
     S, W = (np.array(t) for t in J["fabricTensor_splitTensor"])
-    out["fabricTensor(splitTensor) strong vs sum_{fn > <fn>} n n / N_c (abs)"] = float(np.abs(np.einsum("ci,cj->ij", nrm[strong], nrm[strong]) / len(nrm) - S).max())
-    out["fabricTensor(splitTensor) weak vs sum_{fn <= <fn>} n n / N_c (abs)"] = float(np.abs(np.einsum("ci,cj->ij", nrm[~strong], nrm[~strong]) / len(nrm) - W).max())
-    out["fabricTensor(splitTensor) strong vs <n n>_strong (abs)"] = float(np.abs(np.einsum("ci,cj->ij", nrm[strong], nrm[strong]) / strong.sum() - S).max())
-    out["fabricTensor(splitTensor) weak vs <n n>_weak (abs)"] = float(np.abs(np.einsum("ci,cj->ij", nrm[~strong], nrm[~strong]) / (~strong).sum() - W).max())
+    out["fabricTensor(splitTensor) strong vs sum_{fn > <fn>} n n / N_c (abs)"] = float(
+        np.abs(np.einsum("ci,cj->ij", nrm[strong], nrm[strong]) / len(nrm) - S).max()
+    )
+    out["fabricTensor(splitTensor) weak vs sum_{fn <= <fn>} n n / N_c (abs)"] = float(
+        np.abs(np.einsum("ci,cj->ij", nrm[~strong], nrm[~strong]) / len(nrm) - W).max()
+    )
+    out["fabricTensor(splitTensor) strong vs <n n>_strong (abs)"] = float(
+        np.abs(np.einsum("ci,cj->ij", nrm[strong], nrm[strong]) / strong.sum() - S).max()
+    )
+    out["fabricTensor(splitTensor) weak vs <n n>_weak (abs)"] = float(
+        np.abs(np.einsum("ci,cj->ij", nrm[~strong], nrm[~strong]) / (~strong).sum() - W).max()
+    )
     # coordination
     nsph = J["nspheres"]
     out["avgNumInteractions vs 2 N_c / N_spheres (all interactions)"] = [J["avgNumInteractions"], 2 * len(T) / nsph]
@@ -176,7 +214,7 @@ def main(case):
     out["2 N_c(all) / N_bodies (walls counted)"] = 2 * len(T) / J["nbodies"]
     if periodic:
         ns, ts = (np.array(t) for t in J["normalShearStressTensors"])
-        r = r1 + r2                   # YADE uses the sum of the radii (its doc says the current distance)
+        r = r1 + r2  # YADE uses the sum of the radii (its doc says the current distance)
         fnv = np.einsum("ij,ij->i", fn, nrm)
         sn = np.einsum("c,ci,cj->ij", r * fnv, nrm, nrm) / V
         tt = fs / np.where(np.linalg.norm(fs, axis=1) > 0, np.linalg.norm(fs, axis=1), 1)[:, None]
@@ -184,7 +222,9 @@ def main(case):
         out["normalShearStressTensors normal vs +(1/V) sum (r1 + r2) f_n n n (rel)"] = rel(sn, ns)
         out["normalShearStressTensors shear vs +(1/V) sum (r1 + r2) |f_s| sym(n t) (rel)"] = rel((st + st.T) / 2, ts)
         out["normal + shear parts vs -getStress (rel)"] = rel(ns + ts, -gs)
-        out["normal + shear parts vs sym(sigma) with (r1 + r2) n instead of l (rel)"] = rel(ns + ts, (sn + (st + st.T) / 2))
+        out["normal + shear parts vs sym(sigma) with (r1 + r2) n instead of l (rel)"] = rel(
+            ns + ts, (sn + (st + st.T) / 2)
+        )
     # the 6-digit exporters
     with gzip.open(os.path.join(HERE, f"{case}.export_text.txt.gz"), "rt") as fh:
         tx = np.loadtxt(fh, comments="#")
@@ -215,6 +255,7 @@ def main(case):
     # VTKRecorder (XML, ascii=True) spheres file of the same final step
     import glob
     import xml.etree.ElementTree as ET
+
     (vtu,) = glob.glob(os.path.join(HERE, f"{case}.vtkrec-spheres.*.vtu.gz"))
     with gzip.open(vtu, "rt") as fh:
         root = ET.fromstring(fh.read())
@@ -226,7 +267,9 @@ def main(case):
     out["VTKRecorder spheres: points vs unwrapped State.pos (rel)"] = rel(pts, Bx[sph])
     if periodic:
         out["VTKRecorder spheres: points vs wrapped State.pos (rel)"] = rel(pts, wrapped)
-    out["VTKRecorder spheres: radii vs r (rel)"] = rel(arrays["radii"], np.array([float(r[b["r"]]) for r in brows])[sph])
+    out["VTKRecorder spheres: radii vs r (rel)"] = rel(
+        arrays["radii"], np.array([float(r[b["r"]]) for r in brows])[sph]
+    )
     ok = out["getStress vs -sigma^T (force index first, compression negative), all interactions (rel)"]
     for k, v in out.items():
         print(f"{k}: {v}")

@@ -8,8 +8,8 @@ import math
 import os
 import sys
 
-sys.path.insert(0, os.getcwd())          # generate.sh copies adapters/yade_export.py here
-from yade import pack, export, utils      # noqa: E402
+sys.path.insert(0, os.getcwd())  # generate.sh copies adapters/yade_export.py here
+from yade import pack, export, utils  # noqa: E402
 from yade_export import export_interactions, export_bodies  # noqa: E402
 
 CASE = "peri3d_shear"
@@ -24,11 +24,19 @@ sp.toSimulation(material="grains")
 O.engines = [
     ForceResetter(),
     InsertionSortCollider([Bo1_Sphere_Aabb()]),
-    InteractionLoop([Ig2_Sphere_Sphere_ScGeom()], [Ip2_FrictMat_FrictMat_FrictPhys()],
-                    [Law2_ScGeom_FrictPhys_CundallStrack()]),
-    PeriTriaxController(label="triax", goal=(-1e5, -1e5, -1e5), stressMask=7, dynCell=True,
-                        maxStrainRate=(2, 2, 2), maxUnbalanced=0.005, relStressTol=1e-3,
-                        doneHook="compressed()"),
+    InteractionLoop(
+        [Ig2_Sphere_Sphere_ScGeom()], [Ip2_FrictMat_FrictMat_FrictPhys()], [Law2_ScGeom_FrictPhys_CundallStrack()]
+    ),
+    PeriTriaxController(
+        label="triax",
+        goal=(-1e5, -1e5, -1e5),
+        stressMask=7,
+        dynCell=True,
+        maxStrainRate=(2, 2, 2),
+        maxUnbalanced=0.005,
+        relStressTol=1e-3,
+        doneHook="compressed()",
+    ),
     NewtonIntegrator(damping=0.3),
 ]
 O.dt = 0.5 * PWaveTimeStep()
@@ -53,15 +61,29 @@ O.cell.velGrad = Matrix3(0, gamma_dot, 0, 0, 0, 0, 0, 0, 0)
 for k in range(20):
     O.run(steps // 20, True)
     O.cell.velGrad[0, 1] = gamma_dot
-    print("shear", k, "iter", O.iter, "xy", O.cell.hSize[0, 1] / O.cell.hSize[1, 1], "stress diag",
-          utils.getStress()[0, 0], utils.getStress()[1, 1], utils.getStress()[2, 2], "sxy", utils.getStress()[0, 1])
+    print(
+        "shear",
+        k,
+        "iter",
+        O.iter,
+        "xy",
+        O.cell.hSize[0, 1] / O.cell.hSize[1, 1],
+        "stress diag",
+        utils.getStress()[0, 0],
+        utils.getStress()[1, 1],
+        utils.getStress()[2, 2],
+        "sxy",
+        utils.getStress()[0, 1],
+    )
 triax.dead = True
 O.cell.velGrad = Matrix3.Zero
 print("sheared at iter", O.iter, "hSize", O.cell.hSize, "stress", utils.getStress())
 # one more step with velGrad = 0 so that the exported forces belong to the exported positions
 # VTKRecorder (XML VTK) placed last, so that it records the state of that same final step
 # (its "intr" recorder segfaults in this periodic scene after writing its file, so only spheres here)
-O.engines = O.engines + [VTKRecorder(fileName="peri3d_shear.vtkrec-", recorders=["spheres", "velocity", "id"], iterPeriod=1, ascii=True)]
+O.engines = O.engines + [
+    VTKRecorder(fileName="peri3d_shear.vtkrec-", recorders=["spheres", "velocity", "id"], iterPeriod=1, ascii=True)
+]
 O.run(1, True)
 
 
@@ -101,9 +123,12 @@ with open(f"{CASE}.expected.json", "w") as fh:
 export_interactions(f"{CASE}.interactions.txt")
 export_bodies(f"{CASE}.bodies.txt")
 export.text(f"{CASE}.export_text.txt")
-export.textExt(f"{CASE}.export_textExt.txt", format="x_y_z_r_attrs",
-               attrs=["b.id", "b.state.vel", "O.forces.f(b.id)"],
-               comment="id vx vy vz fx fy fz")
+export.textExt(
+    f"{CASE}.export_textExt.txt",
+    format="x_y_z_r_attrs",
+    attrs=["b.id", "b.state.vel", "O.forces.f(b.id)"],
+    comment="id vx vy vz fx fy fz",
+)
 vtk = export.VTKExporter(f"{CASE}.vtk")
 vtk.exportSpheres(what=dict(id="b.id", vel="b.state.vel"), numLabel=0)
 # (an integer vector such as i.cellDist in `what` gives "wrong 'what' parameter" and is dropped)

@@ -10,8 +10,8 @@ import math
 import os
 import sys
 
-sys.path.insert(0, os.getcwd())          # generate.sh copies adapters/yade_export.py here
-from yade import pack, export, utils      # noqa: E402
+sys.path.insert(0, os.getcwd())  # generate.sh copies adapters/yade_export.py here
+from yade import pack, export, utils  # noqa: E402
 from yade_export import export_interactions, export_bodies  # noqa: E402
 
 CASE = "walls3d_triax"
@@ -25,14 +25,22 @@ sp = pack.SpherePack()
 sp.makeCloud(mn, mx, rMean=0.001, rRelFuzz=0.3, num=600, periodic=False, seed=1)
 sp.toSimulation(material="spheres")
 
-triax = TriaxialStressController(maxMultiplier=1.0 + 2e4 / young, finalMaxMultiplier=1.0 + 2e3 / young,
-                                 thickness=0, stressMask=7, internalCompaction=False)
+triax = TriaxialStressController(
+    maxMultiplier=1.0 + 2e4 / young,
+    finalMaxMultiplier=1.0 + 2e3 / young,
+    thickness=0,
+    stressMask=7,
+    internalCompaction=False,
+)
 triax.goal1 = triax.goal2 = triax.goal3 = -1e5
 O.engines = [
     ForceResetter(),
     InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Box_Aabb()]),
-    InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Box_Sphere_ScGeom()], [Ip2_FrictMat_FrictMat_FrictPhys()],
-                    [Law2_ScGeom_FrictPhys_CundallStrack()]),
+    InteractionLoop(
+        [Ig2_Sphere_Sphere_ScGeom(), Ig2_Box_Sphere_ScGeom()],
+        [Ip2_FrictMat_FrictMat_FrictPhys()],
+        [Law2_ScGeom_FrictPhys_CundallStrack()],
+    ),
     GlobalStiffnessTimeStepper(active=1, timeStepUpdateInterval=100, timestepSafetyCoefficient=0.8),
     triax,
     NewtonIntegrator(damping=0.2),
@@ -51,7 +59,7 @@ print("compressed at iter", O.iter, "meanStress", triax.meanStress, "unbalanced"
 triax.stressMask = 5
 triax.goal1 = triax.goal3 = -1e5
 triax.goal2 = -1.0
-e0 = triax.strain[1]           # TriaxialStressController.strain: compression negative
+e0 = triax.strain[1]  # TriaxialStressController.strain: compression negative
 for k in range(200):
     O.run(1000, True)
     if not e0 - triax.strain[1] < 0.05:
@@ -61,7 +69,11 @@ for k in range(200):
 triax.goal2 = 0.0
 # VTKRecorder (XML VTK) placed last, so that it records the state of that same final step
 # (its "intr" recorder segfaults in this build right after writing its file, so no interactions here)
-O.engines = O.engines + [VTKRecorder(fileName="walls3d_triax.vtkrec-", recorders=["spheres", "velocity", "id", "boxes"], iterPeriod=1, ascii=True)]
+O.engines = O.engines + [
+    VTKRecorder(
+        fileName="walls3d_triax.vtkrec-", recorders=["spheres", "velocity", "id", "boxes"], iterPeriod=1, ascii=True
+    )
+]
 O.run(1, True)
 
 
@@ -97,9 +109,11 @@ expected = {
     "triax_strain": vec(triax.strain),
     "triax_porosity": triax.porosity,
     "ninteractions_real": sum(1 for i in O.interactions if i.isReal),
-    "ninteractions_real_sphere_sphere": sum(1 for i in O.interactions if i.isReal and
-                                            isinstance(O.bodies[i.id1].shape, Sphere) and
-                                            isinstance(O.bodies[i.id2].shape, Sphere)),
+    "ninteractions_real_sphere_sphere": sum(
+        1
+        for i in O.interactions
+        if i.isReal and isinstance(O.bodies[i.id1].shape, Sphere) and isinstance(O.bodies[i.id2].shape, Sphere)
+    ),
     "getStress_box_volume": mat(utils.getStress(box_volume)),
     "getStress_default_volume": mat(utils.getStress()),
     "aabbDim": vec(utils.aabbDim()),
@@ -109,7 +123,7 @@ expected = {
     "avgNumInteractions_skipFree": utils.avgNumInteractions(skipFree=True),
     "unbalancedForce": utils.unbalancedForce(),
     "notes": "getStress_triax_volume = utils.getStress(box_volume), the box between the walls; "
-             "getStress_default_volume = utils.getStress() (volume from utils.aabbDim()); floats in repr precision",
+    "getStress_default_volume = utils.getStress() (volume from utils.aabbDim()); floats in repr precision",
 }
 with open(f"{CASE}.expected.json", "w") as fh:
     json.dump(expected, fh, indent=2)
@@ -118,9 +132,12 @@ with open(f"{CASE}.expected.json", "w") as fh:
 export_interactions(f"{CASE}.interactions.txt")
 export_bodies(f"{CASE}.bodies.txt")
 export.text(f"{CASE}.export_text.txt")
-export.textExt(f"{CASE}.export_textExt.txt", format="x_y_z_r_attrs",
-               attrs=["b.id", "b.state.vel", "O.forces.f(b.id)"],
-               comment="id vx vy vz fx fy fz")
+export.textExt(
+    f"{CASE}.export_textExt.txt",
+    format="x_y_z_r_attrs",
+    attrs=["b.id", "b.state.vel", "O.forces.f(b.id)"],
+    comment="id vx vy vz fx fy fz",
+)
 vtk = export.VTKExporter(f"{CASE}.vtk")
 vtk.exportSpheres(what=dict(id="b.id", vel="b.state.vel"), numLabel=0)
 vtk.exportInteractions(what=dict(normalForce="i.phys.normalForce", shearForce="i.phys.shearForce"), numLabel=0)
