@@ -12,11 +12,7 @@ import json
 import os
 import sys
 
-from .errors import GranfabricError
-
-
-class UsageError(ValueError, GranfabricError):
-    """A command-line argument that does not make sense (exit code 2)."""
+from .errors import GranfabricError, UsageError
 
 
 __all__ = ["main"]

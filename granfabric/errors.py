@@ -12,6 +12,11 @@ __all__ = [
     "MissingFieldError",
     "InsufficientDataError",
     "FormatError",
+    "OptionError",
+    "InputTypeError",
+    "UsageError",
+    "NSCDError",
+    "NSCDConvergenceWarning",
 ]
 
 
@@ -108,3 +113,74 @@ class FormatError(ValueError, GranfabricError):
         self.line = line
         self.column = column
         self.expected = expected
+
+
+class OptionError(ValueError, GranfabricError):
+    """An argument of a public function has a value it does not accept.
+
+    Raised for a choice outside the documented ones (``method="bogus"``), a
+    number out of its range (a non-positive volume) or options that
+    contradict each other.  The message names the argument, the value and
+    the valid choices.
+
+    Attributes
+    ----------
+    option : str or None
+        Name of the argument.
+    value : object
+        The value given.
+    choices : tuple or None
+        The accepted values, when they are a finite set.
+    """
+
+    def __init__(self, message: str, *, option: str | None = None, value=None, choices=None):
+        super().__init__(message)
+        self.option = option
+        self.value = value
+        self.choices = None if choices is None else tuple(choices)
+
+
+class InputTypeError(TypeError, GranfabricError):
+    """An argument of a public function is of a type it does not take.
+
+    For example a plain array where a :class:`~granfabric.ContactSet` or a
+    :class:`~granfabric.Frame` is expected.
+
+    Attributes
+    ----------
+    option : str or None
+        Name of the argument.
+    """
+
+    def __init__(self, message: str, *, option: str | None = None):
+        super().__init__(message)
+        self.option = option
+
+
+class UsageError(OptionError):
+    """A command-line argument that does not make sense (the command exits with code 2)."""
+
+
+class NSCDError(ValueError, GranfabricError):
+    """Invalid input to the contact-dynamics solver (:mod:`granfabric.nscd`)."""
+
+
+class NSCDConvergenceWarning(UserWarning):
+    """Some Gauss-Seidel solves of the contact-dynamics solver stopped at the iteration cap unconverged."""
+
+
+def check_choice(option: str, value, choices) -> None:
+    """Raise :class:`OptionError` unless ``value`` is one of ``choices``.
+
+    The message reads ``method must be one of 'exact', 'linear'; got 'bogus'``.
+    """
+    choices = tuple(choices)
+    try:
+        ok = value in choices
+    except TypeError:  # unhashable or incomparable value
+        ok = False
+    if not ok:
+        listed = ", ".join(repr(c) for c in choices)
+        raise OptionError(
+            f"{option} must be one of {listed}; got {value!r}", option=option, value=value, choices=choices
+        )

@@ -85,7 +85,7 @@ from typing import Sequence
 import numpy as np
 from scipy.spatial import cKDTree
 
-from ..errors import GranfabricError
+from ..errors import NSCDConvergenceWarning, NSCDError
 from . import _kernels as K
 
 __all__ = [
@@ -95,14 +95,6 @@ __all__ = [
     "NSCDConvergenceWarning",
     "NSCDError",
 ]
-
-
-class NSCDError(ValueError, GranfabricError):
-    """Invalid input to the contact-dynamics solver."""
-
-
-class NSCDConvergenceWarning(UserWarning):
-    """Some Gauss–Seidel solves stopped at the iteration cap unconverged."""
 
 
 @dataclasses.dataclass
