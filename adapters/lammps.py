@@ -55,8 +55,8 @@ import io
 import math
 import os
 import zlib
+from collections.abc import Iterator, Mapping
 from contextlib import closing
-from typing import Iterator, Mapping
 
 import numpy as np
 
@@ -68,8 +68,8 @@ __all__ = [
     "GRANULAR_PAIR_LOCAL",
     "DumpBlock",
     "iter_dump",
-    "read_frame",
     "iter_frames",
+    "read_frame",
     "sniff",
 ]
 
@@ -210,7 +210,8 @@ class _Lines:
 
     def fill(self) -> int:
         """Move the unread bytes to the front of the buffer and read more after them
-        (growing the buffer only when it is full of one unfinished line); 0 at end of file."""
+        (growing the buffer only when it is full of one unfinished line); 0 at end of file.
+        """
         if self.eof:
             return 0
         k = self.end - self.pos
@@ -273,7 +274,8 @@ class _Lines:
 
     def block(self, n: int) -> tuple:
         """The next ``n`` lines as a list of bytes pieces (copied out of the buffer, not joined),
-        and how many lines they hold (fewer at end of file)."""
+        and how many lines they hold (fewer at end of file).
+        """
         parts = []
         need = n
         while need:
@@ -330,7 +332,8 @@ _MIN_PIECE = 1 << 20  # bytes of text per parsing thread, at least
 
 def _pow5_128():
     """5**q for q in [-342, 308] as the 128-bit truncated (q >= 0) or rounded-up reciprocal
-    (q < 0) significands of fast_float's table, split into high and low words."""
+    (q < 0) significands of fast_float's table, split into high and low words.
+    """
     hi, lo = np.empty(651, np.uint64), np.empty(651, np.uint64)
     for k, q in enumerate(range(-342, 309)):
         if q < 0:
@@ -387,7 +390,7 @@ def _clz(w):
 
 @_jit(inline="always")
 def _to_double(w, q):
-    """w * 10**q correctly rounded, for 0 < w < 10**19; NaN when left to float()."""
+    """W * 10**q correctly rounded, for 0 < w < 10**19; NaN when left to float()."""
     if q >= -22 and q <= 22 and w <= _TWO53:
         v = float(w)
         return v * _P10[q] if q >= 0 else v / _P10[-q]
@@ -688,7 +691,8 @@ def _n_threads() -> int:
 
 def _pieces(parts, nthreads):
     """Split the text in ``parts`` at line starts into at most ``nthreads`` lists of spans
-    ``(bytes, start, end)``.  ``parts`` is emptied: the spans then hold the only references."""
+    ``(bytes, start, end)``.  ``parts`` is emptied: the spans then hold the only references.
+    """
     total = sum(len(p) for p in parts)
     cuts = []  # (part index, offset) where a piece starts
     acc, j = 0, 0
@@ -754,7 +758,9 @@ def _fast_parse(parts, n, columns):
     kw = {"sep": " ", "header": None, "names": names, "engine": "c", **EXACT_FLOATS}
     if trailing:
         kw.update(
-            dtype={**{c: np.float64 for c in columns}, _TRAIL: object}, keep_default_na=False, na_values={_TRAIL: [""]}
+            dtype={**dict.fromkeys(columns, np.float64), _TRAIL: object},
+            keep_default_na=False,
+            na_values={_TRAIL: [""]},
         )
     else:
         kw["dtype"] = np.float64
@@ -896,7 +902,8 @@ def _locate_bad_row(path, lines, columns, first_line):
 
 def _check_finite(data, path, first_line) -> None:
     """Raise FormatError at the first NaN or infinite value of a parsed frame
-    (both parsers take "nan" and "inf" tokens; a dump holding one is broken)."""
+    (both parsers take "nan" and "inf" tokens; a dump holding one is broken).
+    """
     for c in data.columns:
         col = data[c].to_numpy()
         if col.dtype.kind == "f" and not np.isfinite(col).all():
@@ -916,7 +923,8 @@ def iter_dump(path) -> Iterator[DumpBlock]:
 
 def _iter_dump(path, keep=None) -> Iterator[DumpBlock]:
     """:func:`iter_dump`; with ``keep`` (column names), the blocks' data may hold only those
-    of the file's columns (every column is still checked)."""
+    of the file's columns (every column is still checked).
+    """
     path = os.fspath(path)
     fh, raw = _open_binary(path)
     rd = _Lines(path, fh)
@@ -1115,7 +1123,8 @@ def _mapped(block: DumpBlock, mapping: Mapping, key: str):
 
 def _force(block: DumpBlock, mapping: Mapping) -> np.ndarray:
     """The force columns of the mapping (``force``, or ``force_normal`` + ``force_tangential``),
-    three columns filled one by one (no temporary (n, 3) arrays)."""
+    three columns filled one by one (no temporary (n, 3) arrays).
+    """
     keys = ["force"] if "force" in mapping else [k for k in ("force_normal", "force_tangential") if k in mapping]
     if any(isinstance(mapping[k], str) or len(mapping[k]) != 3 for k in keys):
         f = _mapped(block, mapping, keys[0])
@@ -1133,7 +1142,8 @@ def _force(block: DumpBlock, mapping: Mapping) -> np.ndarray:
 
 def _mapped_columns(mapping: Mapping) -> set:
     """The column names a contact mapping refers to (None, all columns, for a malformed one:
-    its error is raised where it was)."""
+    its error is raised where it was).
+    """
     out = set()
     for key, v in mapping.items():
         if key != "force_on":
@@ -1196,7 +1206,8 @@ def _index_table(particles: Particles):
 
 def _minimum_image(cell: Cell, dx: np.ndarray) -> np.ndarray:
     """``cell.minimum_image(dx)``, elementwise for a periodic orthogonal cell (the same numbers:
-    the off-diagonal products are exact zeros), in place on ``dx``."""
+    the off-diagonal products are exact zeros), in place on ``dx``.
+    """
     H = cell.matrix
     if all(cell.periodic) and not np.count_nonzero(H - np.diag(np.diag(H))):
         inv = np.diag(np.linalg.inv(H))
@@ -1211,7 +1222,8 @@ def _contacts(
     block: DumpBlock, particles: Particles, cell: Cell, dim: int, mapping: Mapping, release: bool = False
 ) -> ContactSet:
     """The contact set of a dump local block; with ``release``, the block's data is dropped
-    as soon as its columns are extracted (the block must then not be used again)."""
+    as soon as its columns are extracted (the block must then not be used again).
+    """
     _check_mapping(mapping, block.path)
     id1, id2 = _ids(block, mapping["id1"]), _ids(block, mapping["id2"])
     n = len(id1)

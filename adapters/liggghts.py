@@ -37,8 +37,8 @@ is reused).  What is specific, verified on ``reference_data/liggghts``
 from __future__ import annotations
 
 import os
+from collections.abc import Iterator, Sequence
 from contextlib import closing
-from typing import Iterator, Sequence
 
 import numpy as np
 
@@ -47,7 +47,7 @@ from granfabric.errors import ContactDataError, FormatError
 
 from .lammps import DumpBlock, _cell_dim, _detect_dim, _ids, _particles, _sphere_contacts, iter_dump
 
-__all__ = ["PAIR_KEYWORDS", "column_layout", "read_frame", "iter_frames"]
+__all__ = ["PAIR_KEYWORDS", "column_layout", "iter_frames", "read_frame"]
 
 #: The keywords of the contact recipe in the README, and the only ones whose
 #: placement was verified against LIGGGHTS 3.8.0 output.

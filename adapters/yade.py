@@ -80,25 +80,25 @@ import io
 import math
 import os
 import zlib
-from typing import Mapping
+from collections.abc import Mapping
 
 import numpy as np
 
-from granfabric.contacts import Cell, ContactSet, Frame, Particles, Walls, WallContacts
+from granfabric.contacts import Cell, ContactSet, Frame, Particles, WallContacts, Walls
 from granfabric.errors import ContactDataError, FormatError, MissingFieldError
 
 __all__ = [
-    "COLUMNS",
     "BODY_COLUMNS",
+    "COLUMNS",
+    "kind_of",
+    "read",
+    "read_bodies",
     "read_frame",
     "read_interactions",
-    "read_bodies",
+    "read_periodic_cell",
     "read_text",
     "read_vtk",
     "read_vtu",
-    "read_periodic_cell",
-    "read",
-    "kind_of",
     "sniff",
     "sniff_table",
     "sniff_text",
@@ -447,7 +447,8 @@ def _spheres_only(volume=None, **frame) -> Frame:
 
 def _no_contacts(volume=None) -> ContactSet:
     """An empty contact set *without force vectors*: a file without interactions gives a
-    MissingFieldError('force') for the stress, never a zero."""
+    MissingFieldError('force') for the stress, never a zero.
+    """
     z = np.zeros((0, 3))
     return ContactSet(
         np.zeros(0, np.int64),
@@ -462,7 +463,8 @@ def _no_contacts(volume=None) -> ContactSet:
 
 def _box_from_walls(wall_pos: Mapping[int, np.ndarray], path) -> tuple[float, dict]:
     """Volume and inward normals of the box of six axis-aligned walls (paired by the one
-    coordinate in which their positions differ)."""
+    coordinate in which their positions differ).
+    """
     ids = sorted(wall_pos)
     if len(ids) != 6:
         raise FormatError(
@@ -744,7 +746,8 @@ def read_interactions(
 
 def _walls(wall_pos, wall_shape, wall_force, wc, path) -> Walls | None:
     """Walls (in body-id order) with inward normals: from the box rule when six walls form an
-    axis-aligned box, else the mean contact normal; forces by the spheres on each wall."""
+    axis-aligned box, else the mean contact normal; forces by the spheres on each wall.
+    """
     ids = sorted(wall_pos)
     try:
         _v, normals = _box_from_walls(wall_pos, path)

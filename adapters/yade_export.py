@@ -138,7 +138,8 @@ BODY_COLUMNS = "id shape x y z r vx vy vz wx wy wz fx fy fz".split()
 
 def export_bodies(path, O=None):
     """Write every body (unwrapped ``State.pos``, radius or nan, velocities, resultant force on
-    the body from the force container) to ``path``; return the row count."""
+    the body from the force container) to ``path``; return the row count.
+    """
     O = _omega(O)
 
     rows = 0

@@ -234,7 +234,6 @@ def _rss(key):
 
 def mem_child(mode, atoms, contacts):
     import pandas  # noqa: F401  (baseline includes the imports)
-
     from granfabric.adapters import lammps
     from granfabric.adapters.lammps import iter_dump, iter_frames
 

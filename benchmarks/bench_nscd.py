@@ -220,7 +220,8 @@ def natural_residual(W, q, mu, r, d=2):
 def local_basis(nrm):
     """Local contact frames, shape (N, d, d), rows ``[n, t]`` / ``[n, t1, t2]``:
     the frames of :func:`granfabric.nscd.solver.delassus_problem` (checked
-    against it in :func:`run_problem`)."""
+    against it in :func:`run_problem`).
+    """
     nrm = np.asarray(nrm, dtype=np.float64)
     if nrm.shape[1] == 2:
         return np.stack([nrm, np.column_stack((-nrm[:, 1], nrm[:, 0]))], axis=1)
@@ -233,7 +234,8 @@ def local_basis(nrm):
 def moment_tensor(nrm, gap, r1, r2, c2, basis, r, dt):
     """``sum_c l_c (x) f_c`` for local impulses ``r`` (flat, d per contact):
     ``l = (R1 + R2 + g) n`` between centres, ``R1 n`` to a wall's contact
-    point; ``f = P / h`` with the global impulse ``P = basis^T r``."""
+    point; ``f = P / h`` with the global impulse ``P = basis^T r``.
+    """
     d = nrm.shape[1]
     P = np.einsum("kij,ki->kj", basis, np.asarray(r).reshape(-1, d))
     length = np.where(c2 >= 0, r1 + r2 + gap, r1)
@@ -278,7 +280,8 @@ def build(dim, particles, warmup, rng):
 
 def timed_steps(sim, steps):
     """Run warm-started steps; returns (updates, total time, kernel time, the
-    copied arguments of the last kernel call)."""
+    copied arguments of the last kernel call).
+    """
     upd = 0
     t_total = 0.0
     t_kernel = 0.0
@@ -309,7 +312,8 @@ def cold_args(sim, args):
     """The captured kernel arguments with the warm start undone: P = 0 and
     the free velocities of the step (``sim._free``, saved before
     ``apply_all``).  Checks that applying the captured warm-start impulses
-    to those free velocities gives back the captured velocities."""
+    to those free velocities gives back the captured velocities.
+    """
     (d, order, c1, c2, nrm, goff, r1, r2, wnn, wtt, mu, P, v, w, vw, im, ii, imw, nm, *rest) = args
     v0, w0, vw0 = (np.array(a, copy=True) for a in sim._free[:3])
     vv, ww, vvw = v0.copy(), w0.copy(), vw0.copy()
@@ -321,7 +325,8 @@ def cold_args(sim, args):
 
 def our_solve(args, tol, max_iter, repeat=1):
     """Our kernel from the (cold) arguments ``args`` at tolerance ``tol``;
-    returns (P, stats, best time of ``repeat`` identical solves)."""
+    returns (P, stats, best time of ``repeat`` identical solves).
+    """
     best = np.inf
     for _ in range(repeat):
         a = list(args)

@@ -11,10 +11,10 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-from granfabric import plot  # noqa: E402
-from granfabric.io import iter_frames  # noqa: E402
-from granfabric.series import analyze_series  # noqa: E402
-from granfabric.states import a_max, classify_states, critical_point, fit_accessible_states  # noqa: E402
+from granfabric import plot
+from granfabric.io import iter_frames
+from granfabric.series import analyze_series
+from granfabric.states import a_max, classify_states, critical_point, fit_accessible_states
 
 DATA = pathlib.Path(__file__).resolve().parents[1] / "reference_data" / "lammps"
 out = pathlib.Path(sys.argv[1] if len(sys.argv) > 1 else os.environ.get("GRANFABRIC_OUTPUT", "."))

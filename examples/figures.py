@@ -10,10 +10,10 @@ import sys
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.pyplot as plt
 
-from granfabric import plot  # noqa: E402
-from granfabric.io import read  # noqa: E402
+from granfabric import plot
+from granfabric.io import read
 
 DATA = pathlib.Path(__file__).resolve().parents[1] / "reference_data" / "lammps"
 out = pathlib.Path(sys.argv[1] if len(sys.argv) > 1 else os.environ.get("GRANFABRIC_OUTPUT", "."))

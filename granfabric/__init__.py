@@ -19,8 +19,9 @@ if (
     and _os.path.isfile(_os.path.join(_root, "adapters", "__init__.py"))
     and _os.path.isfile(_os.path.join(_root, "pyproject.toml"))
 ):
-    __path__.append(_root)  # noqa: F821 - the package's own search path
+    __path__.append(_root)
 
+from . import analysis, fabric, laws, networks, states, stress  # noqa: E402
 from .contacts import Cell, ContactSet, Frame, Particles, WallContacts, Walls  # noqa: E402
 from .errors import (  # noqa: E402
     ContactDataError,
@@ -29,30 +30,28 @@ from .errors import (  # noqa: E402
     InsufficientDataError,
     MissingFieldError,
 )
-
 from .io import iter_frames, read  # noqa: E402
-from . import analysis, fabric, laws, networks, states, stress  # noqa: E402
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "read",
-    "iter_frames",
-    "analysis",
-    "fabric",
-    "laws",
-    "networks",
-    "states",
-    "stress",
     "Cell",
-    "ContactSet",
-    "Frame",
-    "Particles",
-    "WallContacts",
-    "Walls",
     "ContactDataError",
+    "ContactSet",
     "FormatError",
+    "Frame",
     "GranfabricError",
     "InsufficientDataError",
     "MissingFieldError",
+    "Particles",
+    "WallContacts",
+    "Walls",
+    "analysis",
+    "fabric",
+    "iter_frames",
+    "laws",
+    "networks",
+    "read",
+    "states",
+    "stress",
 ]

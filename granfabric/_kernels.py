@@ -15,7 +15,7 @@ then added), which keeps the round-off of sums over 10^7 contacts near
 from __future__ import annotations
 
 import dataclasses
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 
@@ -48,7 +48,7 @@ def _names(d: int, has_force: bool) -> list[str]:
     )
 
 
-@lru_cache(maxsize=None)
+@cache
 def _compiled_kernel(d: int, has_force: bool):
     """Generate and compile a moment kernel for dimension ``d``.
 
@@ -141,7 +141,8 @@ class ContactMoments:
 
 def contact_moments(branch, normal, force, normal_force, fn_out, ell_out) -> ContactMoments:
     """One pass: fills ``fn_out`` (f . n, or copies ``normal_force``) and
-    ``ell_out`` (|l|) and returns the moment sums."""
+    ``ell_out`` (|l|) and returns the moment sums.
+    """
     n, d = branch.shape
     has_force = force is not None
     if USE_NUMBA and n >= COMPILE_MIN:
@@ -209,7 +210,7 @@ def binned_columns(d: int, has_force: bool) -> int:
     return 1 + 2 * d * d + 2 * nsym + (nsym if has_force else 0)
 
 
-@lru_cache(maxsize=None)
+@cache
 def _compiled_binned_kernel(d: int, has_force: bool):
     """Generated kernel: per-bin sums of the per-contact tensors in one pass.
 

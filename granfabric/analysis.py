@@ -11,7 +11,7 @@ from .fabric import Anisotropies, anisotropies
 from .laws import predicted_q_over_p
 from .stress import StressInvariants, StressSplit, invariants, stress_split
 
-__all__ = ["analyze", "Analysis"]
+__all__ = ["Analysis", "analyze"]
 
 
 @dataclasses.dataclass(frozen=True)

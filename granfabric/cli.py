@@ -14,7 +14,6 @@ import sys
 
 from .errors import GranfabricError, UsageError
 
-
 __all__ = ["main"]
 
 EPILOG_ANALYZE = """examples:

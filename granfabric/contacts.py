@@ -20,16 +20,17 @@ object is immutable and validated once on construction.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping
 from functools import cached_property
 from types import MappingProxyType
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
 from ._kernels import ContactMoments, contact_moments
 from .errors import ContactDataError, MissingFieldError
 
-__all__ = ["ContactSet", "Particles", "Cell", "Walls", "WallContacts", "Frame"]
+__all__ = ["Cell", "ContactSet", "Frame", "Particles", "WallContacts", "Walls"]
 
 #: Default tolerance on ``| |n| - 1 |`` for normals given as unit vectors.
 UNIT_TOL = 1e-6
@@ -105,7 +106,8 @@ def _readonly(arr: np.ndarray) -> np.ndarray:
 
 class _Picklable:
     """Pickling that keeps arrays read-only and metadata a read-only mapping
-    (frames travel to worker processes in :mod:`granfabric.series`)."""
+    (frames travel to worker processes in :mod:`granfabric.series`).
+    """
 
     def __getstate__(self):
         state = dict(self.__dict__)
@@ -279,7 +281,7 @@ class ContactSet(_Picklable):
                     )
 
     @classmethod
-    def empty(cls, dim: int, *, volume: float | None = None) -> "ContactSet":
+    def empty(cls, dim: int, *, volume: float | None = None) -> ContactSet:
         """A valid contact set with no contacts."""
         z = np.zeros((0, dim))
         return cls(np.zeros(0, np.int64), np.zeros(0, np.int64), z, z, z, volume=volume, dim=dim)
@@ -365,7 +367,7 @@ class ContactSet(_Picklable):
         return _readonly(np.sqrt(_rowdot(self.branch, self.branch)))
 
     # ----------------------------------------------------------- manipulation
-    def subset(self, index) -> "ContactSet":
+    def subset(self, index) -> ContactSet:
         """Contacts selected by a boolean mask or an integer index array."""
         idx = np.asarray(index)
         if idx.dtype == bool and idx.shape != (len(self),):
@@ -386,11 +388,11 @@ class ContactSet(_Picklable):
             copy=False,
         )
 
-    def with_volume(self, volume: float) -> "ContactSet":
+    def with_volume(self, volume: float) -> ContactSet:
         """The same contacts with another control volume."""
         return dataclasses.replace(self, volume=volume, check_orientation=False, unit_tol=np.inf, copy=False)
 
-    def swapped(self, mask=None) -> "ContactSet":
+    def swapped(self, mask=None) -> ContactSet:
         """Swap particles 1 and 2 of the selected contacts (l, n, f -> -l, -n, -f).
 
         The physics is unchanged by this relabelling; it is offered for tests
@@ -446,7 +448,7 @@ class ContactSet(_Picklable):
         return df
 
     @classmethod
-    def from_dataframe(cls, df, *, dim: int | None = None, volume: float | None = None, **kwargs) -> "ContactSet":
+    def from_dataframe(cls, df, *, dim: int | None = None, volume: float | None = None, **kwargs) -> ContactSet:
         """Build a contact set from a neutral table (see :meth:`to_dataframe`).
 
         The dimension is read from the columns (``lz`` present -> 3D) unless

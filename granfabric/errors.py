@@ -7,16 +7,16 @@ exceptions (``ValueError``) so that generic handlers keep working.
 from __future__ import annotations
 
 __all__ = [
-    "GranfabricError",
     "ContactDataError",
-    "MissingFieldError",
-    "InsufficientDataError",
     "FormatError",
-    "OptionError",
+    "GranfabricError",
     "InputTypeError",
-    "UsageError",
-    "NSCDError",
+    "InsufficientDataError",
+    "MissingFieldError",
     "NSCDConvergenceWarning",
+    "NSCDError",
+    "OptionError",
+    "UsageError",
 ]
 
 

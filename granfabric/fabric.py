@@ -54,12 +54,12 @@ from .contacts import ContactSet
 from .errors import InsufficientDataError
 
 __all__ = [
+    "Anisotropies",
+    "FourierFit",
+    "anisotropies",
     "fabric_tensor",
     "force_tensors",
-    "anisotropies",
-    "Anisotropies",
     "fourier_fit",
-    "FourierFit",
     "reference_direction",
 ]
 

@@ -21,7 +21,7 @@ from __future__ import annotations
 import importlib
 import io as _io
 import os
-from typing import Iterator
+from collections.abc import Iterator
 
 import numpy as np
 
@@ -29,7 +29,7 @@ from ._pandas import EXACT_FLOATS
 from .contacts import ContactSet, Frame
 from .errors import ContactDataError, FormatError
 
-__all__ = ["read_contacts_csv", "write_contacts_csv", "read", "iter_frames", "FORMATS", "detect_format"]
+__all__ = ["FORMATS", "detect_format", "iter_frames", "read", "read_contacts_csv", "write_contacts_csv"]
 
 MAGIC = "# granfabric-contacts"
 
@@ -37,7 +37,7 @@ MAGIC = "# granfabric-contacts"
 def _read_header(path) -> tuple[dict, int]:
     meta: dict = {}
     n = 0
-    with open(path, "r", encoding="utf-8", errors="strict") as fh:
+    with open(path, encoding="utf-8", errors="strict") as fh:
         for line in fh:
             if not line.startswith("#"):
                 break

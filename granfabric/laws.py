@@ -27,13 +27,13 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = [
-    "qp_with_angles",
-    "qp_half_sum",
-    "qp_exact_coaxial_2d",
-    "qp_exact_2d",
-    "qp_two_fifths",
-    "qp_exact_coaxial_3d",
     "predicted_q_over_p",
+    "qp_exact_2d",
+    "qp_exact_coaxial_2d",
+    "qp_exact_coaxial_3d",
+    "qp_half_sum",
+    "qp_two_fifths",
+    "qp_with_angles",
 ]
 
 

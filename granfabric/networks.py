@@ -55,20 +55,20 @@ from .errors import ContactDataError, InsufficientDataError, MissingFieldError
 from .fabric import _invert_2d, _invert_3d_axi, _tangential_2d, _tangential_3d
 
 __all__ = [
-    "mean_normal_force",
-    "subnetwork_mask",
-    "xi_curve",
-    "XiCurve",
-    "weak_strong",
-    "WeakStrong",
-    "SubnetworkAnisotropies",
-    "force_pdf",
-    "ForcePDF",
-    "sliding",
-    "Sliding",
-    "coordination",
     "Coordination",
+    "ForcePDF",
+    "Sliding",
+    "SubnetworkAnisotropies",
+    "WeakStrong",
+    "XiCurve",
+    "coordination",
+    "force_pdf",
+    "mean_normal_force",
     "remove_rattlers",
+    "sliding",
+    "subnetwork_mask",
+    "weak_strong",
+    "xi_curve",
 ]
 
 _CHUNK = 1 << 16
@@ -158,7 +158,7 @@ class _Sums:
     fnnn: np.ndarray  # (K, d, d)  sum f_n n (x) n
     nf: np.ndarray | None  # (K, d, d)  sum sym(n (x) f)
 
-    def __sub__(self, other: "_Sums") -> "_Sums":
+    def __sub__(self, other: _Sums) -> _Sums:
         return _Sums(
             self.count - other.count,
             self.sfn - other.sfn,

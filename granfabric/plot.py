@@ -12,16 +12,16 @@ from .contacts import ContactSet
 from .fabric import FourierFit, fourier_fit
 
 __all__ = [
-    "PALETTE",
     "NETWORK_GREYS",
+    "PALETTE",
+    "accessible_states",
+    "direction_density",
+    "force_network",
+    "force_pdf_figure",
     "fourier_fit_figure",
     "rose",
-    "force_network",
-    "xi_figure",
-    "accessible_states",
     "series_figure",
-    "force_pdf_figure",
-    "direction_density",
+    "xi_figure",
 ]
 
 #: Okabe-Ito colour-blind-safe palette.

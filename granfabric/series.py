@@ -28,14 +28,14 @@ from __future__ import annotations
 import collections
 import dataclasses
 import math
-from typing import Iterable
+from collections.abc import Iterable
 
 import numpy as np
 
 from .contacts import Frame
 from .errors import GranfabricError, InsufficientDataError
 
-__all__ = ["frame_row", "analyze_series", "critical_state", "CriticalState", "SERIES_COLUMNS"]
+__all__ = ["SERIES_COLUMNS", "CriticalState", "analyze_series", "critical_state", "frame_row"]
 
 #: Columns of :func:`analyze_series`, in order.
 SERIES_COLUMNS = (
@@ -144,7 +144,7 @@ def frame_row(
         raise ValueError(f"errors must be 'raise' or 'nan', got {errors!r}")
     c = frame.contacts
     vol = frame.volume
-    row: dict = {k: None for k in SERIES_COLUMNS}
+    row: dict = dict.fromkeys(SERIES_COLUMNS)
     notes = []
     row.update(
         step=frame.step,
@@ -578,7 +578,7 @@ def critical_state(
         return np.maximum(np.abs(slope) * span, halves) / scale
 
     start = None
-    for s in range(0, n - min_len + 1):
+    for s in range(n - min_len + 1):
         if np.all(drift(s) <= tol):
             start = s
             break

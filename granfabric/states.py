@@ -43,14 +43,14 @@ import numpy as np
 from .errors import InsufficientDataError
 
 __all__ = [
-    "a_max",
-    "critical_point",
-    "classify_states",
     "INSIDE",
     "LIMIT",
     "OUTSIDE",
-    "fit_accessible_states",
     "AccessibleStatesFit",
+    "a_max",
+    "classify_states",
+    "critical_point",
+    "fit_accessible_states",
 ]
 
 #: Labels returned by :func:`classify_states`.

@@ -21,15 +21,15 @@ from .contacts import ContactSet
 from .errors import InsufficientDataError, MissingFieldError
 
 __all__ = [
-    "love_weber_stress",
-    "stress_split",
-    "StressSplit",
-    "invariants",
-    "StressInvariants",
-    "principal",
-    "friction_angle",
-    "mohr_coulomb_fit",
     "MohrCoulombFit",
+    "StressInvariants",
+    "StressSplit",
+    "friction_angle",
+    "invariants",
+    "love_weber_stress",
+    "mohr_coulomb_fit",
+    "principal",
+    "stress_split",
 ]
 
 
@@ -269,7 +269,8 @@ class StressInvariants:
         """3D intermediate principal stress ratio ``b = (s2 - s3)/(s1 - s3)``
         (0 in axisymmetric compression, 1 in extension).
 
-        Raises :class:`InsufficientDataError` in 2D or when ``s1 = s3``."""
+        Raises :class:`InsufficientDataError` in 2D or when ``s1 = s3``.
+        """
         if self.dim != 3:
             raise InsufficientDataError("b = (s2 - s3)/(s1 - s3) is defined in 3D only")
         s1, s2, s3 = self.principal_values

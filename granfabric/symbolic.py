@@ -27,16 +27,16 @@ Where the derivation and the seed disagree
 
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 
 import sympy as sp
 
 __all__ = [
-    "symbols",
+    "accessible_states_envelope",
+    "force_moments",
     "stress_components",
     "stress_fabric_relation",
-    "force_moments",
-    "accessible_states_envelope",
+    "symbols",
 ]
 
 a, a_n, a_t = sp.symbols("a a_n a_t", real=True)
@@ -70,7 +70,7 @@ def _sign(tangential_sign: str) -> int:
     raise ValueError(f"tangential_sign must be 'granfabric' or 'seed', got {tangential_sign!r}")
 
 
-@lru_cache(maxsize=None)
+@cache
 def stress_components(dim: int = 2, *, coaxial: bool = True, tangential_sign: str = "granfabric") -> dict:
     r"""Stress components from the harmonic forms, per unit ``n_b <l> <f>``.
 
@@ -125,7 +125,7 @@ def _first_order(expr):
     return sp.simplify(sp.series(e, _eps, 0, 2).removeO().subs(_eps, 1))
 
 
-@lru_cache(maxsize=None)
+@cache
 def stress_fabric_relation(
     dim: int = 2, exact: bool = True, *, angles: bool = False, tangential_sign: str = "granfabric"
 ):
@@ -176,7 +176,7 @@ def stress_fabric_relation(
     return sp.factor(lin) if not angles else sp.simplify(sp.expand_trig(lin))
 
 
-@lru_cache(maxsize=None)
+@cache
 def force_moments(dim: int = 2) -> dict:
     r"""Moments of the harmonic forms that the moment method inverts.
 
@@ -219,7 +219,7 @@ def force_moments(dim: int = 2) -> dict:
     raise ValueError(f"dim must be 2 or 3, got {dim!r}")
 
 
-@lru_cache(maxsize=None)
+@cache
 def accessible_states_envelope() -> dict:
     r"""Derive the accessible-states envelope from the state function (seed eq. E).
 

@@ -22,7 +22,7 @@ import numpy as np
 
 from .contacts import ContactSet
 
-__all__ = ["harmonic_contacts_2d", "harmonic_contacts_3d", "rotation_2d", "random_rotation_3d"]
+__all__ = ["harmonic_contacts_2d", "harmonic_contacts_3d", "random_rotation_3d", "rotation_2d"]
 
 
 def rotation_2d(angle: float) -> np.ndarray:
@@ -40,7 +40,7 @@ def random_rotation_3d(rng: np.random.Generator) -> np.ndarray:
 
 
 def _inverse_cdf_2d(u, a, theta_b):
-    """theta in [0, pi) with CDF(theta) = u for P = (1 + a cos 2(theta - theta_b))/pi."""
+    """Theta in [0, pi) with CDF(theta) = u for P = (1 + a cos 2(theta - theta_b))/pi."""
     t = u * np.pi
     for _ in range(60):
         F = (t + 0.5 * a * (np.sin(2 * (t - theta_b)) + np.sin(2 * theta_b))) / np.pi - u

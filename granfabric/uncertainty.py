@@ -49,10 +49,10 @@ from .networks import _iu, _unpack_sym
 __all__ = [
     "QUANTITIES",
     "Intervals",
-    "bootstrap",
     "block_bootstrap_mean",
-    "critical_state_intervals",
+    "bootstrap",
     "bootstrap_series",
+    "critical_state_intervals",
 ]
 
 #: Quantities of :func:`bootstrap`, in order (``z`` only when particles are known).

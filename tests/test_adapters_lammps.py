@@ -6,11 +6,11 @@ import pathlib
 
 import numpy as np
 import pytest
+from granfabric.adapters import lammps
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from granfabric import FormatError
-from granfabric.adapters import lammps
 from granfabric.fabric import fabric_tensor
 from granfabric.io import detect_format, iter_frames, read
 from granfabric.stress import love_weber_stress
@@ -47,7 +47,7 @@ def test_stress_equals_lammps_virial_pressure(case, tag, tol):
 
 @pytest.mark.parametrize("case", CASES)
 def test_fabric_equals_lammps_compute_fabric(case):
-    """compute fabric contact = 15/2 (F - I/3) in 3D (with 2D frames LAMMPS still uses 3D factors)."""
+    """Compute fabric contact = 15/2 (F - I/3) in 3D (with 2D frames LAMMPS still uses 3D factors)."""
     exp = expected(case)
     fr = read(files(case, "full")[0], contacts=files(case, "full")[1])
     F = np.zeros((3, 3))
@@ -102,7 +102,8 @@ def test_triclinic_branch_vectors_cross_the_boundary():
 @pytest.fixture(params=["pandas", "compiled"])
 def parser(request, monkeypatch):
     """Run a test through pandas' parser, or through the compiled one with a tiny read
-    buffer (rows split across reads) and three threads (pieces parsed at once, then placed)."""
+    buffer (rows split across reads) and three threads (pieces parsed at once, then placed).
+    """
     if request.param == "compiled":
         monkeypatch.setattr(lammps, "NUMBA_MIN_VALUES", 0)
         monkeypatch.setattr(lammps, "_CHUNK", 256)
@@ -241,7 +242,8 @@ def test_atom_dump_alone_has_unknown_contacts():
 # --------------------------------------------------------- compiled parser
 def float_tokens(rng):
     """Decimal strings that stress correct rounding: halfway cases between doubles, 6 and 17
-    significant digits, shortest reprs of random doubles, subnormals, overflow, long mantissas."""
+    significant digits, shortest reprs of random doubles, subnormals, overflow, long mantissas.
+    """
     from decimal import Decimal
 
     toks = []
@@ -387,7 +389,8 @@ def test_compiled_parser_unterminated_last_line_and_truncation(tmp_path, monkeyp
 def test_compiled_parser_falls_back_on_rows_it_does_not_take(tmp_path, monkeypatch, gz):
     """'inf' and a comma are outside the compiled parser's grammar: the frame is read again and
     parsed by pandas, later frames too; the comma names its line, and so does the inf once the
-    frame is checked for finite values (switched off for the first part)."""
+    frame is checked for finite values (switched off for the first part).
+    """
     monkeypatch.setattr(lammps, "NUMBA_MIN_VALUES", 0)
     check = lammps._check_finite
     monkeypatch.setattr(lammps, "_check_finite", lambda *a: None)
@@ -413,7 +416,8 @@ def test_compiled_parser_falls_back_on_rows_it_does_not_take(tmp_path, monkeypat
 
 def test_iterating_holds_two_frames_not_their_text(tmp_path, monkeypatch):
     """The frame's text is read into one reused buffer: while a frame is parsed, traced memory
-    holds the caller's previous frame, the new frame's array and the buffer, no text copies."""
+    holds the caller's previous frame, the new frame's array and the buffer, no text copies.
+    """
     import tracemalloc
 
     monkeypatch.setattr(lammps, "NUMBA_MIN_VALUES", 0)
@@ -474,7 +478,8 @@ def test_force_mapping_one_triple(parser_kind, monkeypatch):
 )
 def test_bad_token_is_named_by_line_and_column(tmp_path, monkeypatch, compiled, token, what):
     """Found in review: both parsers took 'inf'/'nan' into the raw block, and
-    '1_000' (which float() takes) ended in an error naming only the frame."""
+    '1_000' (which float() takes) ended in an error naming only the frame.
+    """
     rows = ["%d 1 %g %g 0.5 0.25" % (i + 1, 0.1 * i, 0.2 * i) for i in range(40)]
     rows[23] = "24 1 %s 4.6 0.5 0.25" % token
     path = tmp_path / "bad.dump"

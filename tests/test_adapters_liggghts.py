@@ -6,10 +6,10 @@ import pathlib
 
 import numpy as np
 import pytest
-
-from granfabric import FormatError
 from granfabric.adapters import liggghts
 from granfabric.adapters.lammps import iter_dump
+
+from granfabric import FormatError
 from granfabric.io import iter_frames, read
 from granfabric.stress import love_weber_stress
 

@@ -6,9 +6,9 @@ import pathlib
 
 import numpy as np
 import pytest
+from granfabric.adapters import yade
 
 from granfabric import FormatError
-from granfabric.adapters import yade
 from granfabric.contacts import Cell
 from granfabric.errors import MissingFieldError
 from granfabric.fabric import fabric_tensor
@@ -34,7 +34,7 @@ def rel(a, b):
 
 
 def yade_stress(case):
-    """getStress with the volume of the comparison (cell volume, or the box between the walls)."""
+    """GetStress with the volume of the comparison (cell volume, or the box between the walls)."""
     e = exp(case)
     return np.array(e["getStress"] if case == "peri3d_shear" else e["getStress_box_volume"])
 

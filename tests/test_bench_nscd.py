@@ -1,5 +1,6 @@
 """The measures of benchmarks/bench_nscd.py (natural-map residual, local
-frames, cold restart of the kernel); no Siconos needed."""
+frames, cold restart of the kernel); no Siconos needed.
+"""
 
 from __future__ import annotations
 

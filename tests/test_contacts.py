@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from granfabric import ContactDataError, ContactSet, MissingFieldError, Particles, Cell, Frame
+from granfabric import Cell, ContactDataError, ContactSet, Frame, MissingFieldError, Particles
 
 
 def two_contacts(**kw):

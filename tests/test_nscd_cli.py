@@ -1,5 +1,6 @@
 """`granfabric simulate` and `granfabric demo` as subprocesses (run from the
-tests directory, tiny sizes), and the cli_support generators they use."""
+tests directory, tiny sizes), and the cli_support generators they use.
+"""
 
 import json
 import os

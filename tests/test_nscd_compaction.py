@@ -11,9 +11,9 @@ import pytest
 
 pytest.importorskip("numba")
 
-from granfabric.networks import coordination  # noqa: E402
-from granfabric.nscd.frames import frame_from_state  # noqa: E402
-from granfabric.nscd.protocols import compact, wall_stress  # noqa: E402
+from granfabric.networks import coordination
+from granfabric.nscd.frames import frame_from_state
+from granfabric.nscd.protocols import compact, wall_stress
 
 N = 120
 
@@ -50,7 +50,8 @@ def test_compaction_is_static(routes, route):
 
 def test_a_static_packing_stays_put(routes):
     """Restarted from rest with the same wall forces, the packing keeps its
-    solid fraction and gains no kinetic energy to speak of."""
+    solid fraction and gains no kinetic energy to speak of.
+    """
     from granfabric.nscd.protocols import _set_stress_walls, _solid_fraction
 
     res, _ = routes["dense"]
@@ -86,7 +87,8 @@ def test_kinetic_damping_approach_is_gentle():
     law throughout got static in 2,943 steps (42 s) with it (4,383 steps /
     103 s with the overlap-correcting damped windows) and were still at solid
     fraction 0.67 after 6,000 quenched windowed steps without it; on 60
-    disks both routes are short (1,422 / 600 steps)."""
+    disks both routes are short (1,422 / 600 steps).
+    """
     res = compact(
         60, 2, route="dense", mu_s=0.5, rng=np.random.default_rng(4), dt=0.05, on_nonconvergence="ignore", approach=True
     )
@@ -110,7 +112,8 @@ def test_kinetic_damping_approach_is_gentle():
 
 def test_approach_leaves_room_for_the_static_check():
     """By default the approach takes at most half of ``max_steps``, so the
-    static criterion is always tested; a run that is cut short says so."""
+    static criterion is always tested; a run that is cut short says so.
+    """
     res = compact(
         60, 2, route="loose", mu_s=0.5, rng=np.random.default_rng(4), dt=0.05, max_steps=60, on_nonconvergence="ignore"
     )
@@ -121,7 +124,8 @@ def test_approach_leaves_room_for_the_static_check():
 @pytest.mark.parametrize("max_steps", [80, 101, 130])
 def test_step_cap_is_kept_and_a_window_is_checked(max_steps):
     """Found in review: the run could overshoot max_steps, and damped
-    windows could eat the whole remainder so that no window was checked."""
+    windows could eat the whole remainder so that no window was checked.
+    """
     res = compact(
         60,
         2,
@@ -142,9 +146,9 @@ def test_step_cap_is_kept_and_a_window_is_checked(max_steps):
 def test_changing_dt_keeps_the_last_forces():
     """Impulses are forces times dt: a new dt rescales the stored impulses
     (found in review: the compaction's stress was off by the approach's
-    step ratio)."""
+    step ratio).
+    """
     from granfabric.nscd import ContactDynamics
-
     from granfabric.nscd.protocols import box_walls
 
     sim = ContactDynamics([[0.0, 0.5]], [0.5], dt=0.01, gravity=[0, -1.0], walls=box_walls([-1, 0], [1, 2]))

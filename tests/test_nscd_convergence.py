@@ -13,7 +13,7 @@ import pytest
 
 pytest.importorskip("numba")
 
-from granfabric.nscd import ContactDynamics, Wall  # noqa: E402
+from granfabric.nscd import ContactDynamics, Wall
 
 
 def wedge(dt, tol, *, mu=0.0, T=0.3):

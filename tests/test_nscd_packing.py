@@ -1,16 +1,17 @@
 """NSCD solver on small packings: stress consistency, reproducibility,
-overlaps, frames and their on-disk format, biaxial/triaxial smoke runs."""
+overlaps, frames and their on-disk format, biaxial/triaxial smoke runs.
+"""
 
 import numpy as np
 import pytest
 
 pytest.importorskip("numba")
 
-from granfabric import ContactSet, Frame  # noqa: E402
-from granfabric.errors import FormatError  # noqa: E402
-from granfabric.nscd import read_frames, write_frames  # noqa: E402
-from granfabric.nscd.frames import frame_from_state  # noqa: E402
-from granfabric.nscd.protocols import _set_stress_walls, biaxial, compact, triaxial, wall_stress  # noqa: E402
+from granfabric import ContactSet, Frame
+from granfabric.errors import FormatError
+from granfabric.nscd import read_frames, write_frames
+from granfabric.nscd.frames import frame_from_state
+from granfabric.nscd.protocols import _set_stress_walls, biaxial, compact, triaxial, wall_stress
 
 
 @pytest.fixture(scope="module", params=[2, 3], ids=["2d", "3d"])
@@ -24,9 +25,10 @@ def packing(request):
 
 
 def _love_weber(frame: Frame) -> np.ndarray:
-    """sigma = (1/V) [sum_pp l (x) f + sum_wall a (x) f_wall] with l centre 1 -> 2,
+    """Sigma = (1/V) [sum_pp l (x) f + sum_wall a (x) f_wall] with l centre 1 -> 2,
     f by 1 on 2, a particle centre -> wall contact point, f_wall by the
-    particle on the wall (compression positive)."""
+    particle on the wall (compression positive).
+    """
     c, wc = frame.contacts, frame.wall_contacts
     sig = np.einsum("ci,cj->ij", c.branch, c.force)
     sig += np.einsum("ci,cj->ij", wc.branch, wc.force)
@@ -37,7 +39,8 @@ def test_love_weber_equals_wall_stress(packing):
     """Time-averaged over 200 steps under stress-controlled walls, the
     particle-centred Love-Weber stress equals the wall stress within 1%
     (measured: ~1e-4).  The particle-particle sum alone is smaller by
-    O(<d>/L) (the wall-contact lever arms), so wall contacts are included."""
+    O(<d>/L) (the wall-contact lever arms), so wall contacts are included.
+    """
     sim, box = packing.sim, packing.box
     d = sim.dim
     lw = np.zeros((d, d))
@@ -70,7 +73,8 @@ def test_overlap_below_tolerance(packing):
     (measured up to 1.5e-3 <d> in 2D, 3.7e-3 <d> in 3D) that the IQS law
     never pushes apart; the damped windows after it correct them (gap law):
     the packing ends with overlaps near round-off of the solve (measured
-    2e-5 <d>)."""
+    2e-5 <d>).
+    """
     res = packing
     ov = np.array([s.max_overlap for s in res.sim.history]) / (2 * res.sim.r.mean())
     assert res.sim.signorini == "IQS"

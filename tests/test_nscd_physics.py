@@ -9,7 +9,7 @@ import pytest
 
 pytest.importorskip("numba")
 
-from granfabric.nscd import ContactDynamics, Wall  # noqa: E402
+from granfabric.nscd import ContactDynamics, Wall
 
 G = 9.81
 
@@ -85,7 +85,8 @@ def test_locked_particle_on_incline(d, tan_a):
 def test_rolling_on_incline(d, factor, ratio, frac):
     """Free disk: rolls at (2/3) g sin a while tan a <= 3 mu; sphere at
     (5/7) g sin a while tan a <= 7/2 mu; beyond, it slides with
-    a = g (sin a - mu cos a)."""
+    a = g (sin a - mu cos a).
+    """
     mu = 0.2
     tan_a = frac * ratio * mu
     a = np.arctan(tan_a)
@@ -135,13 +136,14 @@ def _stack(d, n, tol, steps):
 
 @pytest.mark.parametrize("d", [2, 3])
 def test_vertical_stack_carries_cumulative_weight(d):
-    """n equal particles stacked on a wall: contact k (from the bottom)
+    """N equal particles stacked on a wall: contact k (from the bottom)
     carries the weight of the n - k particles above it.
 
     With a tight tolerance this holds at every step; with LMGC90's default
     (Quad, 1.666e-4) the instantaneous forces fluctuate by a few per cent
     (the NLGS "effective elasticity" of chains), but their time average is
-    the weight (momentum balance)."""
+    the weight (momentum balance).
+    """
     n = 6
     expected = n - np.arange(n)
     sim, fn = _stack(d, n, 1e-8, 100)
@@ -162,7 +164,8 @@ def test_impact_on_a_wall_is_perfectly_inelastic(d, speed, signorini, theta):
     any phase of the impact within the step and any theta: the velocity
     Signorini law of contact dynamics (LMGC90's IQS_CLB / GAP_SGR_CLB: the
     gap enters as ``g/h``).  A ``g/(h theta)`` offset once made it rebound at
-    up to (1 - theta)/theta of the impact speed (all of it at theta = 1/2)."""
+    up to (1 - theta)/theta of the impact speed (all of it at theta = 1/2).
+    """
     n = np.zeros(d)
     n[-1] = 1.0
     h = 0.01
@@ -191,7 +194,8 @@ def test_impact_on_a_wall_is_perfectly_inelastic(d, speed, signorini, theta):
 def test_overlap_correction_of_the_gap_law(d):
     """An initial overlap delta: the ``gap`` law (GAP_SGR_CLB) halves it in
     one step (theta = 1/2), leaving the particle receding at delta/h (the
-    next step's predicted gap is zero); the ``IQS`` law leaves it in place."""
+    next step's predicted gap is zero); the ``IQS`` law leaves it in place.
+    """
     n = np.zeros(d)
     n[-1] = 1.0
     h, delta = 0.01, 1e-3

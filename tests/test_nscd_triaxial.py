@@ -26,9 +26,9 @@ import pytest
 
 pytest.importorskip("numba")
 
-from granfabric.analysis import analyze  # noqa: E402
-from granfabric.laws import qp_two_fifths  # noqa: E402
-from granfabric.nscd.protocols import compact, triaxial  # noqa: E402
+from granfabric.analysis import analyze
+from granfabric.laws import qp_two_fifths
+from granfabric.nscd.protocols import compact, triaxial
 
 N, STRAIN, INERTIAL = 150, 0.10, 1e-2
 TOL = 0.25

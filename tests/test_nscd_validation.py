@@ -1,16 +1,17 @@
 """The theory on the solver's own data: a tiny biaxial run (CI) and a small
 run towards the critical state (``slow``).  The 2,000-disk table is made
-by ``benchmarks/validate_nscd.py`` (see ``reference_data/nscd/``)."""
+by ``benchmarks/validate_nscd.py`` (see ``reference_data/nscd/``).
+"""
 
 import numpy as np
 import pytest
 
 pytest.importorskip("numba")
 
-from granfabric.networks import coordination  # noqa: E402
-from granfabric.nscd.frames import frame_from_state  # noqa: E402
-from granfabric.nscd.protocols import biaxial, compact  # noqa: E402
-from granfabric.series import analyze_series  # noqa: E402
+from granfabric.networks import coordination
+from granfabric.nscd.frames import frame_from_state
+from granfabric.nscd.protocols import biaxial, compact
+from granfabric.series import analyze_series
 
 
 def _run(n, route, strain, every, inertial, seed, dt=0.04):

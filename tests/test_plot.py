@@ -4,13 +4,13 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
+import numpy as np
+import pytest
 
-from granfabric import ContactSet, MissingFieldError  # noqa: E402
-from granfabric.fabric import fourier_fit  # noqa: E402
-from granfabric.plot import fourier_fit_figure, rose  # noqa: E402
-from granfabric.testing import harmonic_contacts_2d  # noqa: E402
+from granfabric import ContactSet, MissingFieldError
+from granfabric.fabric import fourier_fit
+from granfabric.plot import fourier_fit_figure, rose
+from granfabric.testing import harmonic_contacts_2d
 
 
 def test_fourier_fit_figure(tmp_path):

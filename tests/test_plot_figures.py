@@ -7,17 +7,22 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+import pytest
 
-from granfabric import ContactSet, Frame, MissingFieldError, Particles  # noqa: E402
-from granfabric import plot  # noqa: E402
-from granfabric.io import iter_frames, read  # noqa: E402
-from granfabric.networks import force_pdf, xi_curve  # noqa: E402
-from granfabric.series import analyze_series  # noqa: E402
-from granfabric.states import fit_accessible_states  # noqa: E402
-from granfabric.testing import harmonic_contacts_2d, harmonic_contacts_3d  # noqa: E402
+from granfabric import (
+    ContactSet,
+    Frame,
+    MissingFieldError,
+    Particles,
+    plot,
+)
+from granfabric.io import iter_frames, read
+from granfabric.networks import force_pdf, xi_curve
+from granfabric.series import analyze_series
+from granfabric.states import fit_accessible_states
+from granfabric.testing import harmonic_contacts_2d, harmonic_contacts_3d
 
 LAMMPS = pathlib.Path(__file__).resolve().parents[1] / "reference_data" / "lammps"
 

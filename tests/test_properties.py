@@ -7,8 +7,8 @@ from hypothesis import strategies as st
 from granfabric import ContactSet
 from granfabric.analysis import analyze
 from granfabric.fabric import anisotropies, fabric_tensor
-from granfabric.stress import love_weber_stress
 from granfabric.strategies import contact_sets, rotations
+from granfabric.stress import love_weber_stress
 
 SETTINGS = settings(max_examples=40, deadline=None)
 

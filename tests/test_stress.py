@@ -64,7 +64,8 @@ def test_invariants_2d_and_3d():
 
 def test_axisymmetric_deviator_and_b():
     """q_axisymmetric averages the two minor stresses; it equals q when
-    s2 = s3; b = (s2 - s3)/(s1 - s3)."""
+    s2 = s3; b = (s2 - s3)/(s1 - s3).
+    """
     inv = invariants(np.diag([1.0, 3.0, 1.0]))
     assert inv.q_axisymmetric == pytest.approx(inv.q) and inv.b == 0.0
     inv = invariants(np.diag([0.9, 4.0, 1.1]))

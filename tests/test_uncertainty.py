@@ -87,7 +87,7 @@ def test_coverage_on_synthetic_sets_with_known_parameters():
     }
     rng = np.random.default_rng(2024)
     reps = 200
-    hits = {k: 0 for k in truth}
+    hits = dict.fromkeys(truth, 0)
     for r in range(reps):
         cs = harmonic_contacts_2d(a, a_n, a_t, n=n, rng=rng)
         res = bootstrap(cs, n_boot=200, seed=r)

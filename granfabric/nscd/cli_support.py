@@ -11,7 +11,7 @@ instance :func:`tqdm_progress`) is called with each frame.
 
 from __future__ import annotations
 
-from typing import Callable, Iterator
+from collections.abc import Callable, Iterator
 
 import numpy as np
 

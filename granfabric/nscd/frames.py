@@ -47,15 +47,15 @@ from __future__ import annotations
 
 import json
 import os
+from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
-from typing import Iterable, Iterator, Mapping
 
 import numpy as np
 
 from ..contacts import Cell, ContactSet, Frame, Particles, WallContacts, Walls
 from ..errors import FormatError
 
-__all__ = ["frame_from_state", "write_frame", "write_frames", "read_frames", "FORMAT", "VERSION"]
+__all__ = ["FORMAT", "VERSION", "frame_from_state", "read_frames", "write_frame", "write_frames"]
 
 FORMAT = "granfabric-nscd"
 VERSION = 1

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-from typing import Callable, Iterator
+from collections.abc import Callable, Iterator
 
 import numpy as np
 
@@ -33,14 +33,14 @@ from .solver import ContactDynamics, NSCDError, Wall, report_nonconvergence
 
 __all__ = [
     "Box",
-    "random_radii",
-    "random_packing",
-    "compact",
     "CompactionResult",
     "biaxial",
+    "compact",
+    "inertial_number",
+    "random_packing",
+    "random_radii",
     "triaxial",
     "wall_stress",
-    "inertial_number",
 ]
 
 _NAMES = {2: (("left", "right"), ("bottom", "top")), 3: (("left", "right"), ("back", "front"), ("bottom", "top"))}
@@ -54,7 +54,7 @@ class Box:
     pairs: tuple
 
     @classmethod
-    def standard(cls, dim: int) -> "Box":
+    def standard(cls, dim: int) -> Box:
         return cls(dim, tuple((2 * a, 2 * a + 1) for a in range(dim)))
 
     def bounds(self, points: np.ndarray):
@@ -198,8 +198,9 @@ def _coordination(sim):
 
 
 def _backbone_vrms(sim):
-    """rms velocity of the particles with at least 2 force-carrying contacts
-    (rattlers keep their velocity between collisions and are left out)."""
+    """Rms velocity of the particles with at least 2 force-carrying contacts
+    (rattlers keep their velocity between collisions and are left out).
+    """
     if sim.c1.size == 0:
         return float(np.sqrt((sim.v**2).sum(1).mean()))
     pn = np.einsum("ij,ij->i", sim.P, sim.normal)
@@ -481,7 +482,8 @@ def _kinetic_damping(sim, box, driven, target, n_steps, infos, dt_max=None, dura
     law keeps and the gap law pushes apart violently: seen with a fixed
     ``0.1 t_ref`` on 2,000 disks and the earlier g/(h theta) law, rms
     velocity 9 v_ref).  With ``duration``
-    the run stops early once that much simulated time has passed."""
+    the run stops early once that much simulated time has passed.
+    """
     s = np.zeros(sim.dim)
     e_old = 0.0
     t_end = None if duration is None else sim.time + duration
@@ -513,7 +515,8 @@ def _signorini_law(sim, law: str):
 
 def _stress_controlled_step(sim, box, target, infos) -> np.ndarray:
     """One step with every driven wall carrying ``target * A``; returns the
-    wall stresses after it."""
+    wall stresses after it.
+    """
     _set_stress_walls(sim, box, target, range(sim.dim))
     infos.append(sim.step())
     return wall_stress(sim, box)

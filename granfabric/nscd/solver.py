@@ -80,7 +80,7 @@ from __future__ import annotations
 
 import dataclasses
 import warnings
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -89,11 +89,11 @@ from ..errors import NSCDConvergenceWarning, NSCDError
 from . import _kernels as K
 
 __all__ = [
-    "Wall",
-    "StepInfo",
     "ContactDynamics",
     "NSCDConvergenceWarning",
     "NSCDError",
+    "StepInfo",
+    "Wall",
 ]
 
 
@@ -360,7 +360,8 @@ class ContactDynamics:
         """Time step ``h``.  Changing it rescales the stored impulses of the
         last step by ``h_new / h_old``, so that :meth:`contact_forces`,
         :meth:`wall_forces` and the next warm start keep the last step's
-        forces (the impulses are forces times ``h``)."""
+        forces (the impulses are forces times ``h``).
+        """
         return self._dt
 
     @dt.setter
@@ -393,7 +394,8 @@ class ContactDynamics:
 
     def detect(self, x: np.ndarray, wall_point: np.ndarray):
         """Candidate contacts at positions ``x``: pairs and particle-wall pairs
-        whose gap is at most the alert distance (cKDTree, linear in P)."""
+        whose gap is at most the alert distance (cKDTree, linear in P).
+        """
         rmax = float(self.r.max())
         tree = cKDTree(x)
         pairs = tree.query_pairs(2.0 * rmax + self.alert, output_type="ndarray")
@@ -531,7 +533,8 @@ class ContactDynamics:
 
     def run(self, n_steps: int, *, on_nonconvergence: str = "warn") -> list[StepInfo]:
         """Advance ``n_steps`` steps; warn (or raise, or ignore) once if any
-        step did not converge.  Returns the steps' records."""
+        step did not converge.  Returns the steps' records.
+        """
         out = [self.step() for _ in range(int(n_steps))]
         report_nonconvergence(out, on_nonconvergence)
         return out
@@ -539,7 +542,8 @@ class ContactDynamics:
     # --------------------------------------------------------- diagnostics
     def max_overlap(self) -> float:
         """Largest interpenetration at the current positions among the last
-        step's candidate contacts (0 when none overlap)."""
+        step's candidate contacts (0 when none overlap).
+        """
         if self.c1.size == 0:
             return 0.0
         nc = self.c1.size

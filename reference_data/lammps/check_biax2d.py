@@ -4,7 +4,7 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from check_lammps import main as _main  # noqa: E402
+from check_lammps import main as _main
 
 
 def main():

@@ -11,8 +11,8 @@ import os
 import sys
 
 sys.path.insert(0, os.getcwd())  # generate.sh copies adapters/yade_export.py here
-from yade import pack, export, utils  # noqa: E402
-from yade_export import export_interactions, export_bodies  # noqa: E402
+from yade import export, pack, utils
+from yade_export import export_bodies, export_interactions
 
 CASE = "walls3d_triax"
 young = 5e7
