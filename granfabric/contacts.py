@@ -27,8 +27,8 @@ from typing import Any
 
 import numpy as np
 
-from ._kernels import ContactMoments, contact_moments
 from .errors import ContactDataError, MissingFieldError
+from .moments import ContactMoments, contact_moments
 
 __all__ = ["Cell", "ContactSet", "Frame", "Particles", "WallContacts", "Walls"]
 
@@ -356,7 +356,7 @@ class ContactSet(_Picklable):
         """
         n = len(self)
         fn, ell = np.empty(n), np.empty(n)
-        m = contact_moments(self.branch, self.normal, self.force, self.normal_force, fn, ell)
+        m = contact_moments(self, fn, ell)
         self.__dict__.setdefault("f_n", _readonly(fn))
         self.__dict__.setdefault("branch_length", _readonly(ell))
         return m

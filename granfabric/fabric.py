@@ -51,7 +51,8 @@ import dataclasses
 import numpy as np
 
 from .contacts import ContactSet
-from .errors import InsufficientDataError
+from .errors import InsufficientDataError, OptionError, check_choice
+from .moments import FRAMES, METHODS, anisotropies_from_sums, moment_sums
 
 __all__ = [
     "Anisotropies",
@@ -67,6 +68,13 @@ __all__ = [
 def _require_contacts(contacts: ContactSet, what: str) -> None:
     if len(contacts) == 0:
         raise InsufficientDataError(f"{what} undefined: the contact set is empty")
+
+
+def _require_positive_force(sfn: float) -> None:
+    if not sfn > 0:
+        raise InsufficientDataError(
+            f"force anisotropies undefined: the sum of normal forces is {sfn:g} (needs a positive mean normal force)"
+        )
 
 
 def fabric_tensor(contacts: ContactSet, *, order: int = 2) -> np.ndarray:
@@ -92,7 +100,7 @@ def fabric_tensor(contacts: ContactSet, *, order: int = 2) -> np.ndarray:
         d = contacts.dim
         nn = np.einsum("ci,cj->cij", n, n).reshape(len(n), d * d)
         return ((nn.T @ nn) / len(n)).reshape(d, d, d, d)
-    raise ValueError(f"order must be 2 or 4, got {order!r}")
+    raise OptionError(f"order must be 2 or 4, got {order!r}", option="order", value=order, choices=(2, 4))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -126,10 +134,7 @@ def force_tensors(contacts: ContactSet) -> ForceTensors:
     _require_contacts(contacts, "force tensors")
     mom = contacts.moments
     sfn, sl, n = mom.sum_fn, mom.sum_ell, mom.n
-    if not sfn > 0:
-        raise InsufficientDataError(
-            f"force anisotropies undefined: the sum of normal forces is {sfn:g} (needs a positive mean normal force)"
-        )
+    _require_positive_force(sfn)
     chi_t = None
     if mom.nf is not None:
         chi_t = (0.5 * (mom.nf + mom.nf.T) - mom.fn_nn) / sfn
@@ -152,56 +157,13 @@ def reference_direction(contacts: ContactSet) -> np.ndarray:
     _require_contacts(contacts, "the principal stress direction")
     mom = contacts.moments
     s = mom.lf if mom.lf is not None else mom.l_fn_n
-    w, v = np.linalg.eigh(0.5 * (s + s.T))
+    _w, v = np.linalg.eigh(0.5 * (s + s.T))
     return v[:, -1]
-
-
-# ------------------------------------------------------------------ 2D algebra
-def _devvec2(x: np.ndarray) -> np.ndarray:
-    """(x_xx - x_yy, 2 x_xy) of a symmetric 2x2 tensor."""
-    return np.array([x[0, 0] - x[1, 1], x[0, 1] + x[1, 0]])
 
 
 def _mag_angle(v: np.ndarray) -> tuple[float, float]:
     """Magnitude and angle in [0, pi) of a 2D harmonic vector a (cos 2t, sin 2t)."""
     return float(np.hypot(v[0], v[1])), float(np.mod(0.5 * np.arctan2(v[1], v[0]), np.pi))
-
-
-def _invert_2d(A, D, exact):
-    """Harmonic 2-vector X from D = 2 devvec(chi), chi built from P(A) and the weight form X.
-
-    Arrays of shape (..., 2) (also used on whole xi grids by :mod:`granfabric.networks`).
-    """
-    if not exact:
-        return D - A
-    dot = lambda x, y: np.sum(x * y, axis=-1, keepdims=True)  # noqa: E731
-    return (D - A) + 0.5 * D * dot(A, D - A) / (1.0 - 0.5 * dot(A, D))
-
-
-def _tangential_2d(A, An, Dt, exact):
-    """A_t from D_t = 2 devvec(chi_t): exact ``D_t (2 + A.A_n)/2`` or first order ``D_t``; (..., 2)."""
-    if not exact:
-        return Dt
-    return 0.5 * Dt * (2 + np.sum(A * An, axis=-1, keepdims=True))
-
-
-# ------------------------------------------------------------------ 3D algebra
-def _dev(x):
-    return x - np.trace(x) / 3 * np.eye(3)
-
-
-def _invert_3d_axi(a, dmm, exact):
-    """a_n (or a_l) from m.dev(chi).m = dmm, exact for the axisymmetric forms (elementwise)."""
-    if not exact:
-        return 15.0 / 4.0 * dmm - a
-    return (dmm - 4 * a / 15) / (4 / 15 + 16 * a / 105 - 4 * a * dmm / 5)
-
-
-def _tangential_3d(a, an, tmm, exact):
-    """a_t from m.chi_t.m = tmm, exact for the axisymmetric forms (elementwise)."""
-    if not exact:
-        return 15.0 / 4.0 * tmm
-    return tmm * (1 + 0.8 * a * an) / (4 / 15 + 8 * a / 105)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -247,6 +209,7 @@ class Anisotropies:
     mean_normal_force: float
     mean_branch_length: float
     fabric: np.ndarray
+    frame: str = "normal"
 
     def require_a_t(self) -> float:
         from .errors import MissingFieldError
@@ -256,7 +219,7 @@ class Anisotropies:
         return self.a_t
 
 
-def anisotropies(contacts: ContactSet, *, method: str = "exact", direction=None) -> Anisotropies:
+def anisotropies(contacts: ContactSet, *, method: str = "exact", direction=None, frame: str = "normal") -> Anisotropies:
     r"""Fabric, normal-force, tangential-force and branch anisotropies (moment method).
 
     2D, with harmonic 2-vectors :math:`\mathbf A = a(\cos 2\theta_b, \sin 2\theta_b)`
@@ -291,6 +254,11 @@ def anisotropies(contacts: ContactSet, *, method: str = "exact", direction=None)
     direction : array_like (d,) or float, optional
         Reference (major principal stress) direction: a unit vector, or in
         2D an angle in radians.  Default: :func:`reference_direction`.
+    frame : {"normal", "branch"}
+        Directions of the moments: the contact normals (default), or the
+        unit branch vectors, with ``f_n`` and ``f_t`` then taken along and
+        across the branch (the branch frame of non-circular particles; for
+        disks and spheres both frames coincide).
 
     Returns
     -------
@@ -299,101 +267,57 @@ def anisotropies(contacts: ContactSet, *, method: str = "exact", direction=None)
     Raises
     ------
     InsufficientDataError
-        Empty contact set or non-positive mean normal force.
+        Empty contact set, non-positive mean normal force, or an inversion
+        that is not finite.
+    OptionError
+        Unknown ``method`` or ``frame``, or a bad ``direction``.
     """
-    if method not in ("exact", "linear"):
-        raise ValueError(f"method must be 'exact' or 'linear', got {method!r}")
-    exact = method == "exact"
-    t = force_tensors(contacts)
+    check_choice("method", method, METHODS)
+    check_choice("frame", frame, FRAMES)
+    _require_contacts(contacts, "anisotropies")
     d = contacts.dim
+    mom = contacts.moments
+    sums = mom.sums if frame == "normal" else moment_sums(contacts, frame=frame)
+    _require_positive_force(float(sums.sum_fn[0]))
     if direction is None:
         m = reference_direction(contacts)
     elif np.ndim(direction) == 0:
         if d != 2:
-            raise ValueError("an angle as direction is only meaningful in 2D; pass a unit vector")
+            raise OptionError("an angle as direction is only meaningful in 2D; pass a unit vector", option="direction")
         m = np.array([np.cos(direction), np.sin(direction)])
     else:
         m = np.asarray(direction, dtype=float)
         if m.shape != (d,) or not np.isclose(np.linalg.norm(m), 1):
-            raise ValueError(f"direction must be a unit vector of shape ({d},)")
-    if d == 2:
-        th_ref = float(np.mod(np.arctan2(m[1], m[0]), np.pi))
-        e_ref = np.array([np.cos(2 * th_ref), np.sin(2 * th_ref)])
-        A = 2 * _devvec2(t.fabric)
-        An = _invert_2d(A, 2 * _devvec2(t.normal), exact)
-        Al = _invert_2d(A, 2 * _devvec2(t.branch), exact)
-        At = None if t.tangential is None else _tangential_2d(A, An, 2 * _devvec2(t.tangential), exact)
-        (a, tb), (an, tn), (al, tl) = _mag_angle(A), _mag_angle(An), _mag_angle(Al)
-        at, tt = _mag_angle(At) if At is not None else (None, None)
-        return Anisotropies(
-            2,
-            method,
-            len(contacts),
-            m,
-            a,
-            an,
-            at,
-            al,
-            float(A @ e_ref),
-            float(An @ e_ref),
-            None if At is None else float(At @ e_ref),
-            float(Al @ e_ref),
-            th_ref,
-            tb,
-            tn,
-            tt,
-            tl,
-            A,
-            An,
-            At,
-            Al,
-            t.mean_normal_force,
-            t.mean_branch_length,
-            t.fabric,
+            raise OptionError(f"direction must be a unit vector of shape ({d},)", option="direction")
+    r = anisotropies_from_sums(sums, m, method=method)
+    if not r.defined[0]:
+        raise InsufficientDataError(
+            f"anisotropies undefined: the {method} inversion of the moment tensors is not finite"
         )
-    # 3D
-    tA = 7.5 * _dev(t.fabric)
-    tAn = 7.5 * _dev(t.normal) - tA
-    tAl = 7.5 * _dev(t.branch) - tA
-    tAt = None if t.tangential is None else 7.5 * t.tangential
-    dF = m @ _dev(t.fabric) @ m
-    a = 15 / 4 * dF if exact else 0.5 * m @ tA @ m
-    if not exact:
-        # first order, eigen form a = 5/2 (F1 - F3) is the axisymmetric special case of the projection
-        an = 0.5 * m @ tAn @ m
-        al = 0.5 * m @ tAl @ m
-        at = None if tAt is None else 0.5 * m @ tAt @ m
-    else:
-        an = _invert_3d_axi(a, m @ _dev(t.normal) @ m, True)
-        al = _invert_3d_axi(a, m @ _dev(t.branch) @ m, True)
-        at = None if t.tangential is None else _tangential_3d(a, an, m @ t.tangential @ m, True)
-    f = lambda x: None if x is None else float(x)  # noqa: E731
+
+    def one(x):
+        return None if x is None else float(x[0])
+
+    def arr(x):
+        return None if x is None else x[0]
+
+    if d == 2:
+        return Anisotropies(
+            2, method, len(contacts), m,
+            one(r.a_abs), one(r.a_n_abs), one(r.a_t_abs), one(r.a_l_abs),
+            one(r.a), one(r.a_n), one(r.a_t), one(r.a_l),
+            one(r.theta_ref), one(r.theta_b), one(r.theta_n), one(r.theta_t), one(r.theta_l),
+            arr(r.vec_a), arr(r.vec_a_n), arr(r.vec_a_t), arr(r.vec_a_l),
+            one(r.mean_normal_force), one(r.mean_branch_length), arr(r.fabric), frame,
+        )  # fmt: skip
     return Anisotropies(
-        3,
-        method,
-        len(contacts),
-        m,
-        f(a),
-        f(an),
-        f(at),
-        f(al),
-        f(a),
-        f(an),
-        f(at),
-        f(al),
-        None,
-        None,
-        None,
-        None,
-        None,
-        tA,
-        tAn,
-        tAt,
-        tAl,
-        t.mean_normal_force,
-        t.mean_branch_length,
-        t.fabric,
-    )
+        3, method, len(contacts), m,
+        one(r.a), one(r.a_n), one(r.a_t), one(r.a_l),
+        one(r.a), one(r.a_n), one(r.a_t), one(r.a_l),
+        None, None, None, None, None,
+        arr(r.vec_a), arr(r.vec_a_n), arr(r.vec_a_t), arr(r.vec_a_l),
+        one(r.mean_normal_force), one(r.mean_branch_length), arr(r.fabric), frame,
+    )  # fmt: skip
 
 
 # ------------------------------------------------------------------ Fourier fit
@@ -510,7 +434,7 @@ def fourier_fit(contacts: ContactSet, *, bins: int = 36, order: int = 2) -> Four
     if contacts.dim != 2:
         raise ValueError("fourier_fit is 2D; in 3D use anisotropies() (spherical-harmonic/tensor form)")
     if order not in (2, 4):
-        raise ValueError(f"order must be 2 or 4, got {order!r}")
+        raise OptionError(f"order must be 2 or 4, got {order!r}", option="order", value=order, choices=(2, 4))
     ncoef = order + 1
     if bins < ncoef + 1:
         raise ValueError(f"bins must be at least {ncoef + 1} for order {order}, got {bins}")

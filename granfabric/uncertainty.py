@@ -41,10 +41,9 @@ import math
 import numpy as np
 
 from .contacts import ContactSet, Frame
-from .errors import InsufficientDataError
-from .fabric import _invert_2d, _invert_3d_axi, _tangential_2d, _tangential_3d
+from .errors import InputTypeError, InsufficientDataError, OptionError, check_choice
 from .laws import qp_exact_2d, qp_exact_coaxial_3d, qp_half_sum, qp_two_fifths
-from .networks import _iu, _unpack_sym
+from .moments import METHODS, MomentSums, anisotropies_from_sums, features, principal_directions
 
 __all__ = [
     "QUANTITIES",
@@ -129,9 +128,9 @@ class Intervals:
 
 def _check_options(n_boot, confidence):
     if int(n_boot) != n_boot or int(n_boot) < 2:
-        raise ValueError(f"n_boot must be an integer of at least 2, got {n_boot!r}")
+        raise OptionError(f"n_boot must be an integer of at least 2, got {n_boot!r}", option="n_boot", value=n_boot)
     if not 0 < float(confidence) < 1:
-        raise ValueError(f"confidence must be in (0, 1), got {confidence!r}")
+        raise OptionError(f"confidence must be in (0, 1), got {confidence!r}", option="confidence", value=confidence)
     return int(n_boot), float(confidence)
 
 
@@ -153,66 +152,27 @@ def _summarise(estimates, reps, confidence):
 # --------------------------------------------------------------------------
 # contacts
 # --------------------------------------------------------------------------
-def _features(c: ContactSet) -> tuple[np.ndarray, dict]:
-    """Per-contact tensor components (N, k) and the column layout."""
-    d = c.dim
-    l, n, fn = c.branch, c.normal, c.f_n
-    f = c.require_force("the bootstrap of the stress and a_t")
-    iu = _iu(d)
-    cols, lay = [], {}
+def _quantities(sums: MomentSums, V: float, method: str) -> dict:
+    """Every quantity of :data:`QUANTITIES` but z from B replicates' moment sums; vectorised over B.
 
-    def add(name, arrs):
-        lay[name] = slice(len(cols), len(cols) + len(arrs))
-        cols.extend(arrs)
-
-    add("lf", [l[:, i] * f[:, j] for i in range(d) for j in range(d)])
-    add("nn", [n[:, i] * n[:, j] for i, j in iu])
-    add("fnnn", [fn * n[:, i] * n[:, j] for i, j in iu])
-    add("nf", [0.5 * (n[:, i] * f[:, j] + n[:, j] * f[:, i]) for i, j in iu])
-    add("sfn", [fn])
-    return np.column_stack(cols), lay
-
-
-def _quantities(S: np.ndarray, lay: dict, count: np.ndarray, d: int, V: float, exact: bool):
-    """Every quantity of :data:`QUANTITIES` from summed moments S (B, k); vectorised over B.
-
-    Mirrors :func:`granfabric.analysis.analyze` (tested to agree to round-off).
+    Mirrors :func:`granfabric.analysis.analyze` (tested to agree to round-off);
+    NaN where a replicate cannot support a quantity.
     """
-    B = S.shape[0]
-    lf = S[:, lay["lf"]].reshape(B, d, d)
-    sym = 0.5 * (lf + np.swapaxes(lf, 1, 2)) / V
-    w, v = np.linalg.eigh(sym)  # ascending
+    d = sums.dim
+    w = principal_directions(sums)[0] / V  # descending
     p = w.mean(axis=1)
-    q = (w[:, -1] - w[:, 0]) / (2 if d == 2 else 3)
-    m = v[:, :, -1]  # major principal direction (B, d)
-    cnt = count[:, None, None]
-    sfn = S[:, lay["sfn"]][:, 0]
+    q = (w[:, 0] - w[:, -1]) / (2 if d == 2 else 3)
+    an = anisotropies_from_sums(sums, method=method)  # along each replicate's own major principal direction
+    if d == 2:
+        a, a_n, a_t = an.a_abs, an.a_n_abs, an.a_t_abs
+        pred = qp_half_sum(an.a, an.a_n, an.a_t)
+        exact_qp = qp_exact_2d(an.vec_a, an.vec_a_n, an.vec_a_t)
+    else:
+        a, a_n, a_t = an.a, an.a_n, an.a_t
+        pred = qp_two_fifths(a, a_n, a_t)
+        exact_qp = qp_exact_coaxial_3d(a, a_n, a_t)
     with np.errstate(divide="ignore", invalid="ignore"):
-        F = _unpack_sym(S[:, lay["nn"]], d) / cnt
-        chin = _unpack_sym(S[:, lay["fnnn"]], d) / sfn[:, None, None]
-        chit = (_unpack_sym(S[:, lay["nf"]], d) - _unpack_sym(S[:, lay["fnnn"]], d)) / sfn[:, None, None]
-        if d == 2:
-            dv = lambda x: np.stack([x[:, 0, 0] - x[:, 1, 1], x[:, 0, 1] + x[:, 1, 0]], axis=-1)  # noqa: E731
-            dot = lambda x, y: np.sum(x * y, axis=-1)  # noqa: E731
-            A = 2 * dv(F)
-            An = _invert_2d(A, 2 * dv(chin), exact)
-            At = _tangential_2d(A, An, 2 * dv(chit), exact)
-            th = np.arctan2(m[:, 1], m[:, 0])
-            e = np.stack([np.cos(2 * th), np.sin(2 * th)], axis=-1)
-            a, an, at = (np.hypot(X[:, 0], X[:, 1]) for X in (A, An, At))
-            pred = qp_half_sum(dot(A, e), dot(An, e), dot(At, e))
-            exact_qp = qp_exact_2d(A, An, At)
-        else:
-            dev = lambda x: x - np.trace(x, axis1=1, axis2=2)[:, None, None] / 3 * np.eye(3)  # noqa: E731
-            proj = lambda x: np.einsum("bi,bij,bj->b", m, x, m)  # noqa: E731
-            dF, dn, tmm = proj(dev(F)), proj(dev(chin)), proj(chit)
-            a = 15 / 4 * dF
-            an = _invert_3d_axi(a, dn, exact)
-            at = _tangential_3d(a, an, tmm, exact)
-            pred = qp_two_fifths(a, an, at)
-            exact_qp = qp_exact_coaxial_3d(a, an, at)
         qp = np.where(p > 0, q / np.where(p > 0, p, 1.0), np.nan)
-    ok = (count > 0) & (sfn > 0)
     out = {
         "p": p,
         "q": q,
@@ -220,10 +180,14 @@ def _quantities(S: np.ndarray, lay: dict, count: np.ndarray, d: int, V: float, e
         "q_over_p_predicted": pred,
         "q_over_p_exact": exact_qp,
         "a": a,
-        "a_n": an,
-        "a_t": at,
+        "a_n": a_n,
+        "a_t": a_t,
     }
-    return {k: np.where(ok & np.isfinite(x), x, np.nan) for k, x in out.items()}
+    ok = (sums.count > 0) & (sums.sum_fn > 0)
+    return {
+        k: np.where((ok if k in ("p", "q", "q_over_p") else an.defined) & np.isfinite(x), x, np.nan)
+        for k, x in out.items()
+    }
 
 
 def bootstrap(
@@ -281,19 +245,20 @@ def bootstrap(
 
     Notes
     -----
-    Cost: one pass to build the (N, k) per-contact components (k = 17 in
-    2D, 34 in 3D), then ``n_boot`` x N x k multiply-adds; about 0.1 s for
-    10^4 contacts and 1000 replicates.
+    Cost: one pass to build the (N, k) per-contact moment columns of
+    :func:`granfabric.moments.features` (k = 23 in 2D, 45 in 3D), then
+    ``n_boot`` x N x k multiply-adds.
     """
     from .networks import coordination
 
-    if method not in ("exact", "linear"):
-        raise ValueError(f"method must be 'exact' or 'linear', got {method!r}")
+    check_choice("method", method, METHODS)
     n_boot, confidence = _check_options(n_boot, confidence)
     frame = contacts if isinstance(contacts, Frame) else None
     c = contacts.contacts if frame is not None else contacts
     if not isinstance(c, ContactSet):
-        raise TypeError(f"bootstrap: expected a ContactSet or a Frame, got {type(contacts).__name__}")
+        raise InputTypeError(
+            f"bootstrap: expected a ContactSet or a Frame, got {type(contacts).__name__}", option="contacts"
+        )
     if particles is None and frame is not None:
         particles = frame.particles
     if len(c) == 0:
@@ -302,10 +267,10 @@ def bootstrap(
     if V is None:
         V = c.require_volume("the bootstrap of the stress")
     V = float(V)
-    X, lay = _features(c)
+    c.require_force("the bootstrap of the stress and a_t")
+    X = features(c)
     N = len(c)
-    exact = method == "exact"
-    full = _quantities(X.sum(axis=0)[None, :], lay, np.array([float(N)]), c.dim, V, exact)
+    full = _quantities(c.moments.sums, V, method)
     estimates = {k: float(v[0]) for k, v in full.items()}
     degree = None
     if particles is not None:
@@ -322,8 +287,7 @@ def bootstrap(
         idx = rng.integers(0, N, size=(b, N))
         idx += (np.arange(b) * N)[:, None]
         W = np.bincount(idx.ravel(), minlength=b * N).reshape(b, N).astype(float)
-        S = W @ X
-        for k, v in _quantities(S, lay, np.full(b, float(N)), c.dim, V, exact).items():
+        for k, v in _quantities(MomentSums(c.dim, "normal", True, W @ X), V, method).items():
             reps[k][b0 : b0 + b] = v
     if degree is not None:
         P = degree.size
@@ -349,10 +313,14 @@ def _block_means(values: np.ndarray, block: int, n_boot: int, rng) -> np.ndarray
 
 def _default_block(T: int, block) -> int:
     if block is None:
-        return max(1, int(round(T ** (1 / 3))))
+        return max(1, round(T ** (1 / 3)))
     b = int(block)
     if b != block or not 1 <= b <= T:
-        raise ValueError(f"block must be an integer between 1 and the number of frames {T}, got {block!r}")
+        raise OptionError(
+            f"block must be an integer between 1 and the number of frames {T}, got {block!r}",
+            option="block",
+            value=block,
+        )
     return b
 
 
@@ -398,7 +366,7 @@ def block_bootstrap_mean(
     else:
         Y = np.asarray(values, float)
         if Y.ndim != 1:
-            raise ValueError(f"values must be 1D (or a mapping of columns), got shape {Y.shape}")
+            raise OptionError(f"values must be 1D (or a mapping of columns), got shape {Y.shape}", option="values")
         names = ["mean"]
         Y = Y[:, None]
     T = Y.shape[0]
@@ -527,7 +495,11 @@ def bootstrap_series(
 
     unknown = [q for q in quantities if q not in QUANTITIES]
     if unknown:
-        raise ValueError(f"unknown quantities {unknown}; choose from {', '.join(QUANTITIES)}")
+        raise OptionError(
+            f"unknown quantities {unknown}; choose from {', '.join(QUANTITIES)}",
+            option="quantities",
+            choices=QUANTITIES,
+        )
     ss = np.random.SeedSequence(seed)
     rows = []
     for k, fr in enumerate(frames):

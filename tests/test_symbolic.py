@@ -5,7 +5,8 @@ import pytest
 import sympy as sp
 
 from granfabric import laws, symbolic
-from granfabric.fabric import _invert_2d, _invert_3d_axi
+from granfabric.moments import invert_2d as _invert_2d
+from granfabric.moments import invert_3d_axi as _invert_3d_axi
 
 S = symbolic.symbols()
 a, a_n, a_t = S["a"], S["a_n"], S["a_t"]

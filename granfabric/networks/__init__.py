@@ -1,0 +1,40 @@
+r"""Force networks (seed sections 4 and 6), one job per module.
+
+* :mod:`~granfabric.networks.threshold`: the mean normal force and the
+  threshold subnetworks :math:`\mathcal S(\xi) = \{c : f_n < \xi\langle f_n\rangle\}`;
+* :mod:`~granfabric.networks.xi`: partial stresses and anisotropies of
+  :math:`\mathcal S(\xi)` on a grid of thresholds, in one pass (Fig. qxi);
+* :mod:`~granfabric.networks.weak_strong`: the weak/strong split (eq. sigw);
+* :mod:`~granfabric.networks.pdf`: force distributions, their fits and moments;
+* :mod:`~granfabric.networks.sliding`: sliding contacts and friction mobilisation;
+* :mod:`~granfabric.networks.coordination`: coordination numbers, P(k), rattlers.
+
+Every public name is available from :mod:`granfabric.networks` itself.
+"""
+
+from .coordination import Coordination, coordination, remove_rattlers
+from .pdf import LOG_FLOOR, ForcePDF, force_pdf
+from .sliding import Sliding, sliding
+from .threshold import contacts_of as _contacts_of  # noqa: F401 - the old private name, used by granfabric.plot
+from .threshold import mean_normal_force, subnetwork_mask
+from .weak_strong import WeakStrong, weak_strong
+from .xi import SubnetworkAnisotropies, XiCurve, subnetwork_anisotropies, xi_curve
+
+__all__ = [
+    "LOG_FLOOR",
+    "Coordination",
+    "ForcePDF",
+    "Sliding",
+    "SubnetworkAnisotropies",
+    "WeakStrong",
+    "XiCurve",
+    "coordination",
+    "force_pdf",
+    "mean_normal_force",
+    "remove_rattlers",
+    "sliding",
+    "subnetwork_anisotropies",
+    "subnetwork_mask",
+    "weak_strong",
+    "xi_curve",
+]
