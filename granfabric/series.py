@@ -34,6 +34,7 @@ import numpy as np
 
 from .contacts import Frame
 from .errors import GranfabricError, InsufficientDataError
+from .stress import sin_friction_angle
 
 __all__ = ["SERIES_COLUMNS", "CriticalState", "analyze_series", "critical_state", "frame_row"]
 
@@ -485,8 +486,7 @@ class CriticalState:
 
 
 def _mu_from_qp(qp, dim):
-    s = qp if dim == 2 else 3 * qp / (2 + qp)
-    s = np.clip(s, -1.0, 1.0)
+    s = np.clip(sin_friction_angle(qp, dim=dim), -1.0, 1.0)
     with np.errstate(divide="ignore"):
         return np.tan(np.arcsin(s))
 

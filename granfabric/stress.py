@@ -18,7 +18,7 @@ import numpy as np
 
 from ._kernels import outer_sum
 from .contacts import ContactSet
-from .errors import InsufficientDataError, MissingFieldError
+from .errors import InsufficientDataError, MissingFieldError, check_choice
 
 __all__ = [
     "MohrCoulombFit",
@@ -26,6 +26,7 @@ __all__ = [
     "StressSplit",
     "friction_angle",
     "invariants",
+    "sin_friction_angle",
     "love_weber_stress",
     "mohr_coulomb_fit",
     "principal",
@@ -281,8 +282,7 @@ class StressInvariants:
     @property
     def sin_phi(self) -> float:
         """``sin(phi)``: 2D ``q/p``; 3D ``3q/(2p + q)`` (seed section 1)."""
-        qp = self.q_over_p
-        return qp if self.dim == 2 else 3 * qp / (2 + qp)
+        return float(sin_friction_angle(self.q_over_p, dim=self.dim))
 
     @property
     def phi(self) -> float:
@@ -343,10 +343,23 @@ def invariants(sigma: np.ndarray) -> StressInvariants:
     )
 
 
+def sin_friction_angle(q_over_p, *, dim: int):
+    r"""Sine of the internal friction angle from ``q/p`` (seed section 1); scalars or arrays.
+
+    2D: :math:`\sin\varphi = q/p` with ``q = (s1 - s2)/2``, ``p = (s1 + s2)/2``;
+    3D: :math:`\sin\varphi = 3(q/p)/(2 + q/p)` with the seed's ``q = (s1 - s3)/3``
+    and ``p = (s1 + s2 + s3)/3`` (exact for ``s2 = s3``).  Values outside
+    [-1, 1] (a tensile principal stress) are returned as they are; callers
+    that need an angle decide what to do with them.
+    """
+    check_choice("dim", dim, (2, 3))
+    qp = np.asarray(q_over_p, dtype=float) if np.ndim(q_over_p) else float(q_over_p)
+    return qp if dim == 2 else 3 * qp / (2 + qp)
+
+
 def friction_angle(q_over_p: float, *, dim: int) -> float:
     """Friction angle (radians) from ``q/p``: 2D ``asin(q/p)``; 3D ``asin(3(q/p)/(2 + q/p))``."""
-    qp = float(q_over_p)
-    s = qp if dim == 2 else 3 * qp / (2 + qp)
+    s = float(sin_friction_angle(q_over_p, dim=dim))
     if not -1 <= s <= 1:
         raise InsufficientDataError(f"no friction angle: sin(phi) = {s:g} is outside [-1, 1]")
     return float(np.arcsin(s))

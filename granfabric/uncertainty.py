@@ -44,6 +44,7 @@ from .contacts import ContactSet, Frame
 from .errors import InputTypeError, InsufficientDataError, OptionError, check_choice
 from .laws import qp_exact_2d, qp_exact_coaxial_3d, qp_half_sum, qp_two_fifths
 from .moments import METHODS, MomentSums, anisotropies_from_sums, features, principal_directions
+from .stress import sin_friction_angle
 
 __all__ = [
     "QUANTITIES",
@@ -445,7 +446,7 @@ def critical_state_intervals(
     if "q_over_p" in win and win["q_over_p"].notna().all():
         qp = win["q_over_p"].to_numpy(float)
         d = dim or df.attrs.get("dim", 2)
-        s = np.clip(qp if d == 2 else 3 * qp / (2 + qp), -1.0, 1.0)
+        s = np.clip(sin_friction_angle(qp, dim=d), -1.0, 1.0)
         cols["mu"] = np.tan(np.arcsin(s))
     wanted = CRITICAL_COLUMNS if columns is None else tuple(columns)
     out = {}
