@@ -64,40 +64,6 @@ def contact_geometry(d, c1, c2, x, r, wall_point, wall_normal, nrm, gap, r1, r2)
 
 
 @njit(cache=True)
-def _cross_into(d, w, b, a, out):
-    """``out = w[b] x a`` (2D: ``w`` scalar, result ``w (-a_y, a_x)``)."""
-    if d == 2:
-        out[0] = -w[b, 0] * a[1]
-        out[1] = w[b, 0] * a[0]
-    else:
-        out[0] = w[b, 1] * a[2] - w[b, 2] * a[1]
-        out[1] = w[b, 2] * a[0] - w[b, 0] * a[2]
-        out[2] = w[b, 0] * a[1] - w[b, 1] * a[0]
-
-
-@njit(cache=True)
-def _relative_velocity(d, k, c1, c2, nrm, r1, r2, v, w, vw, wall_normal, u, arm, tmp):
-    """``u`` = velocity of body 2 minus velocity of body 1 at the contact point."""
-    i = c1[k]
-    j = c2[k]
-    for a in range(d):
-        arm[a] = r1[k] * nrm[k, a]
-    _cross_into(d, w, i, arm, tmp)
-    for a in range(d):
-        u[a] = -(v[i, a] + tmp[a])
-    if j >= 0:
-        for a in range(d):
-            arm[a] = -r2[k] * nrm[k, a]
-        _cross_into(d, w, j, arm, tmp)
-        for a in range(d):
-            u[a] += v[j, a] + tmp[a]
-    else:
-        wl = -j - 1
-        for a in range(d):
-            u[a] += vw[wl] * wall_normal[wl, a]
-
-
-@njit(cache=True)
 def _apply_impulse(d, k, c1, c2, nrm, r1, r2, v, w, vw, im, ii, imw, wall_normal, dp, arm):
     """Add impulse ``dp`` to body 2 and ``-dp`` to body 1 (velocities in place)."""
     i = c1[k]

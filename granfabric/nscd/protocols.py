@@ -197,23 +197,6 @@ def _coordination(sim):
     return 2.0 * pp.sum() / sim.n_particles
 
 
-def _backbone_vrms(sim):
-    """Rms velocity of the particles with at least 2 force-carrying contacts
-    (rattlers keep their velocity between collisions and are left out).
-    """
-    if sim.c1.size == 0:
-        return float(np.sqrt((sim.v**2).sum(1).mean()))
-    pn = np.einsum("ij,ij->i", sim.P, sim.normal)
-    act = pn > 0
-    cnt = np.bincount(sim.c1[act], minlength=sim.n_particles)
-    pp = act & (sim.c2 >= 0)
-    cnt += np.bincount(sim.c2[pp], minlength=sim.n_particles)
-    keep = cnt >= 2
-    if not keep.any():
-        return float(np.sqrt((sim.v**2).sum(1).mean()))
-    return float(np.sqrt((sim.v[keep] ** 2).sum(1).mean()))
-
-
 def _set_stress_walls(sim, box, stresses, driven_axes):
     A = box.face_areas(sim)
     for a in driven_axes:
