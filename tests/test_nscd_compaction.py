@@ -52,16 +52,16 @@ def test_a_static_packing_stays_put(routes):
     """Restarted from rest with the same wall forces, the packing keeps its
     solid fraction and gains no kinetic energy to speak of.
     """
-    from granfabric.nscd.protocols import _set_stress_walls, _solid_fraction
+    from granfabric.nscd.walls import set_wall_stress, solid_fraction
 
     res, _ = routes["dense"]
     sim, box = res.sim, res.box
     sim.mu = 0.0
-    phi0 = _solid_fraction(sim, box)
+    phi0 = solid_fraction(sim, box)
     for _ in range(20):
-        _set_stress_walls(sim, box, np.ones(2), range(2))
+        set_wall_stress(sim, box, np.ones(2), range(2))
         sim.step()
-    assert abs(_solid_fraction(sim, box) - phi0) / phi0 < 1e-4
+    assert abs(solid_fraction(sim, box) - phi0) / phi0 < 1e-4
     assert np.sqrt(2 * sim.kinetic_energy() / sim.m.sum()) < 3e-3
     sim.mu = 0.5
 

@@ -11,7 +11,8 @@ from granfabric import ContactSet, Frame
 from granfabric.errors import FormatError
 from granfabric.nscd import read_frames, write_frames
 from granfabric.nscd.frames import frame_from_state
-from granfabric.nscd.protocols import _set_stress_walls, biaxial, compact, triaxial, wall_stress
+from granfabric.nscd.protocols import biaxial, compact, triaxial, wall_stress
+from granfabric.nscd.walls import set_wall_stress
 
 
 @pytest.fixture(scope="module", params=[2, 3], ids=["2d", "3d"])
@@ -48,7 +49,7 @@ def test_love_weber_equals_wall_stress(packing):
     ws = np.zeros(d)
     k = 200
     for _ in range(k):
-        _set_stress_walls(sim, box, np.ones(d), range(d))
+        set_wall_stress(sim, box, np.ones(d), range(d))
         sim.step()
         fr = frame_from_state(sim, box=box)
         lw += _love_weber(fr) / k

@@ -98,7 +98,7 @@ from numpy.typing import ArrayLike
 from ..errors import NSCDConvergenceWarning, NSCDError
 from . import _kernels as K
 from . import bodies
-from ._checks import as_float, as_float_array
+from ._checks import as_float, as_float_array, check_rng
 from .delassus import FreeState, delassus_problem, diagonal_blocks
 from .detection import candidate_contacts
 from .laws import SIGNORINI_LAWS, contact_friction, signorini_offset
@@ -242,6 +242,8 @@ class ContactDynamics:
         ``damping``, ``theta``, ``relax``, ``max_iter`` or ``check_every``
         out of range, an unknown ``norm`` or ``signorini``, or walls of
         another dimension.
+    InputTypeError
+        If ``rng`` is not a :class:`numpy.random.Generator`.
 
     Attributes
     ----------
@@ -373,7 +375,7 @@ class ContactDynamics:
         self.check_every = int(check_every)
         self.relax = float(relax)
         self.damping = float(damping)
-        self.rng = np.random.default_rng(0) if rng is None else rng
+        self.rng = check_rng(rng)
         self.step_count = 0
         self.time = 0.0
         self.history: list[StepInfo] = []

@@ -1,0 +1,241 @@
+"""Boundary-driven shear tests of a compacted sample: :func:`biaxial` (2D) and :func:`triaxial` (3D).
+
+The top wall (the last axis) moves down at a constant velocity; the upper
+lateral walls carry a constant stress ``sigma3``; the lower walls are fixed.
+Both are generators of :class:`~granfabric.Frame` objects.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Iterator
+from typing import Any
+
+import numpy as np
+
+from ...contacts import Frame
+from ...errors import InputTypeError, NSCDError
+from .._checks import as_count, settings_from
+from ..frames import frame_from_state
+from ..solver import StepInfo, check_on_nonconvergence, report_nonconvergence
+from ..walls import set_wall_stress, solid_fraction, wall_stress
+from ._state import mean_coordination
+from .compaction import CompactionResult
+
+__all__ = ["ShearSettings", "biaxial", "inertial_number", "triaxial"]
+
+
+def inertial_number(strain_rate: float, d_mean: float, pressure: float, density: float) -> float:
+    """Inertial number ``I = eps_dot <d> sqrt(rho / p)``."""
+    return float(strain_rate * d_mean * np.sqrt(density / pressure))
+
+
+@dataclasses.dataclass(frozen=True)
+class ShearSettings:
+    """Settings of :func:`biaxial` and :func:`triaxial`; every field is also a keyword of those functions.
+
+    Raises
+    ------
+    NSCDError
+        On construction, for a non-positive ``sigma3``, ``inertial``,
+        ``d_mean`` or ``density``, ``every < 1``, a negative ``max_steps`` or
+        an unknown ``on_nonconvergence``.
+    """
+
+    sigma3: float | None = None
+    """Lateral stress; the mean wall stress of the prepared sample when None."""
+    inertial: float = 1e-3
+    """Nominal inertial number ``I``: the axial strain rate is ``eps_dot = I / (<d> sqrt(rho / sigma3))``."""
+    max_strain: float = 0.3
+    """Axial strain at which the test stops."""
+    every: int = 100
+    """Steps between frames."""
+    d_mean: float | None = None
+    """Mean diameter ``<d>`` in the strain rate and the inertial number; the sample's when None."""
+    density: float = 1.0
+    """Particle density ``rho`` in the strain rate and the inertial number."""
+    on_nonconvergence: str = "warn"
+    """``"warn"``, ``"raise"`` or ``"ignore"``: what to do at the end if a Gauss–Seidel solve stopped at its
+    cap."""
+    max_steps: int | None = None
+    """Cap on the steps of the test; none when None."""
+
+    def __post_init__(self) -> None:
+        for name in ("sigma3", "inertial", "d_mean", "density"):
+            value = getattr(self, name)
+            if value is not None and not value > 0:
+                raise NSCDError(f"{name} must be positive, got {value!r}")
+        as_count("every", self.every, 1)
+        if self.max_steps is not None:
+            as_count("max_steps", self.max_steps, 0)
+        check_on_nonconvergence(self.on_nonconvergence)
+
+
+def _shear(prep: CompactionResult, cfg: ShearSettings) -> Iterator[Frame]:
+    sim, box = prep.sim, prep.box
+    d = sim.dim
+    ax = d - 1
+    sigma3 = float(prep.stress.mean()) if cfg.sigma3 is None else cfg.sigma3
+    d_mean = float(2 * sim.r.mean()) if cfg.d_mean is None else cfg.d_mean
+    inertial, density, every = cfg.inertial, cfg.density, cfg.every
+    rate = inertial / (d_mean * np.sqrt(density / sigma3))
+    L0 = box.lengths(sim).copy()
+    V0 = float(np.prod(L0))
+    top = sim.walls[box.pairs[ax][1]]
+    top.mode, top.velocity = "velocity", rate * L0[ax]
+    for wl in sim.walls:
+        if wl is not top and wl.mode == "velocity":
+            wl.velocity = 0.0
+    lateral = [a for a in range(d) if a != ax]
+    stresses = np.full(d, sigma3)
+    step0 = sim.step_count
+    infos: list[StepInfo] = []
+    window: list[StepInfo] = []
+    s_sum = np.zeros(d)
+
+    def make_frame() -> Frame:
+        L = box.lengths(sim)
+        s_now = wall_stress(sim, box)
+        s = s_sum / max(len(window), 1) if window else s_now
+        s_sum[:] = 0.0
+        eps1 = float((L0[ax] - L[ax]) / L0[ax])
+        eps_v = float((V0 - np.prod(L)) / V0)
+        p = float(s.mean())
+        if d == 2:
+            q = 0.5 * (s[ax] - s[lateral[0]])
+        else:
+            q = (s[ax] - np.mean(s[lateral])) / 3.0
+        its = [i.iterations for i in window]
+        meta = {
+            "test": "biaxial" if d == 2 else "triaxial",
+            "axial_strain": eps1,
+            "volumetric_strain": eps_v,
+            "strain_rate": rate,
+            "inertial_number": inertial_number(rate, d_mean, p if p > 0 else sigma3, density),
+            "inertial_number_nominal": inertial,
+            "sigma3": sigma3,
+            "wall_stress": s_now.tolist(),
+            "wall_stress_window": s.tolist(),
+            "p_walls": p,
+            "q_walls": float(q),
+            "q_over_p_walls": float(q / p) if p > 0 else float("nan"),
+            "solid_fraction": solid_fraction(sim, box),
+            "coordination_all": mean_coordination(sim),
+            "preparation_static": prep.static,
+            "solver_mean_iterations": float(np.mean(its)) if its else 0.0,
+            "solver_max_iterations": int(max(its)) if its else 0,
+            "solver_unconverged_steps": int(sum(not i.converged for i in window)),
+            "solver_steps_in_window": len(window),
+            "density": density,
+            "d_mean": d_mean,
+            "mu_s": float(sim.mu),
+        }
+        window.clear()
+        return frame_from_state(sim, box=box, metadata=meta)
+
+    strain = 0.0
+    try:
+        while strain < cfg.max_strain:
+            if cfg.max_steps is not None and sim.step_count - step0 >= cfg.max_steps:
+                break
+            set_wall_stress(sim, box, stresses, lateral)
+            info = sim.step()
+            infos.append(info)
+            window.append(info)
+            s_sum += wall_stress(sim, box)
+            L = box.lengths(sim)
+            strain = (L0[ax] - L[ax]) / L0[ax]
+            if (sim.step_count - step0) % every == 0:
+                yield make_frame()
+        if window:
+            yield make_frame()
+    finally:
+        report_nonconvergence(infos, cfg.on_nonconvergence)
+
+
+def _start(prep: object, dim: int, caller: str, settings: ShearSettings | None, overrides: dict) -> Iterator[Frame]:
+    cfg = settings_from(ShearSettings, settings, overrides, caller)
+    if not isinstance(prep, CompactionResult):
+        raise InputTypeError(
+            f"{caller}: prep must be a CompactionResult (from compact), got {type(prep).__name__}", option="prep"
+        )
+    if prep.sim.dim != dim:
+        other = "use triaxial for spheres" if dim == 2 else "use biaxial for disks"
+        raise NSCDError(f"{caller} needs a {dim}D sample; {other}")
+    if cfg.sigma3 is None and not prep.stress.mean() > 0:
+        raise NSCDError(f"{caller}: the prepared sample carries no wall stress; give sigma3")
+    return _shear(prep, cfg)
+
+
+def biaxial(prep: CompactionResult, *, settings: ShearSettings | None = None, **overrides: Any) -> Iterator[Frame]:
+    """2D biaxial compression of a compacted sample; yields frames.
+
+    The top wall moves down at ``eps_dot L_y0`` with
+    ``eps_dot = I / (<d> sqrt(rho / sigma3))``; the right wall carries
+    ``sigma3 * L_y`` (the current height), left and bottom are fixed.  A
+    frame (:func:`~granfabric.nscd.frames.frame_from_state`) is yielded every
+    ``every`` steps and at the end; its metadata hold the axial and
+    volumetric strains, wall stresses (``wall_stress``: at the frame's
+    step; ``wall_stress_window``: averaged over the steps since the previous
+    frame), ``p_walls``, ``q_walls`` and ``q_over_p_walls`` from the window
+    average (``p = (s1+s2)/2``, ``q = (s1-s2)/2``; rigid-particle wall
+    forces fluctuate strongly from step to step), the inertial number and the
+    solver statistics since the previous frame.  Stops at ``max_strain``
+    (axial) or ``max_steps``.
+
+    Parameters
+    ----------
+    prep : CompactionResult
+        A 2D sample from :func:`~granfabric.nscd.protocols.compact`; its
+        simulation is advanced in place.
+    settings : ShearSettings, optional
+        The settings; the defaults of :class:`ShearSettings` when omitted.
+    **overrides
+        Fields of :class:`ShearSettings` (``sigma3``, ``inertial``,
+        ``max_strain``, ``every``, ``d_mean``, ``density``,
+        ``on_nonconvergence``, ``max_steps``) replacing those of ``settings``.
+
+    Returns
+    -------
+    iterator of Frame
+
+    Raises
+    ------
+    NSCDError
+        For a bad setting or a 3D sample (raised on the call, before the
+        first frame); with ``on_nonconvergence="raise"``, at the end if a
+        Gauss–Seidel solve did not converge.
+    InputTypeError
+        For an unknown keyword or a ``prep`` that is not a CompactionResult.
+    """
+    return _start(prep, 2, "biaxial", settings, overrides)
+
+
+def triaxial(prep: CompactionResult, *, settings: ShearSettings | None = None, **overrides: Any) -> Iterator[Frame]:
+    """3D triaxial compression (axial = z); lateral walls at constant ``sigma3``.
+
+    As :func:`biaxial`, with ``p = (s1+s2+s3)/3`` and ``q = (s1 - s3)/3``
+    (the seed's 3D deviator; ``s3`` the mean lateral stress).
+
+    Parameters
+    ----------
+    prep : CompactionResult
+        A 3D sample from :func:`~granfabric.nscd.protocols.compact`.
+    settings : ShearSettings, optional
+        The settings; the defaults of :class:`ShearSettings` when omitted.
+    **overrides
+        Fields of :class:`ShearSettings` replacing those of ``settings``.
+
+    Returns
+    -------
+    iterator of Frame
+
+    Raises
+    ------
+    NSCDError
+        For a bad setting or a 2D sample; with ``on_nonconvergence="raise"``,
+        at the end if a Gauss–Seidel solve did not converge.
+    InputTypeError
+        For an unknown keyword or a ``prep`` that is not a CompactionResult.
+    """
+    return _start(prep, 3, "triaxial", settings, overrides)
