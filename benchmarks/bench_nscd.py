@@ -1,5 +1,7 @@
-"""Benchmark of the granfabric NSCD solver: contact updates per second, and
-Siconos' NSGS at equal residual on the same frictional contact problems.
+"""Benchmark of the granfabric NSCD solver against Siconos' NSGS.
+
+Contact updates per second, and Siconos' NSGS at equal residual on the same
+frictional contact problems.
 
 Run:  python benchmarks/bench_nscd.py [--dims 2 3] [--particles2 6000]
                                       [--particles3 1000] [--steps 5] [--repeat 2]
@@ -218,8 +220,9 @@ def natural_residual(W, q, mu, r, d=2):
 
 
 def local_basis(nrm):
-    """Local contact frames, shape (N, d, d), rows ``[n, t]`` / ``[n, t1, t2]``:
-    the frames of :func:`granfabric.nscd.solver.delassus_problem` (checked
+    """Local contact frames, shape (N, d, d), rows ``[n, t]`` / ``[n, t1, t2]``.
+
+    The frames of :func:`granfabric.nscd.solver.delassus_problem` (checked
     against it in :func:`run_problem`).
     """
     nrm = np.asarray(nrm, dtype=np.float64)
@@ -232,7 +235,8 @@ def local_basis(nrm):
 
 
 def moment_tensor(nrm, gap, r1, r2, c2, basis, r, dt):
-    """``sum_c l_c (x) f_c`` for local impulses ``r`` (flat, d per contact):
+    """``sum_c l_c (x) f_c`` for local impulses ``r`` (flat, d per contact).
+
     ``l = (R1 + R2 + g) n`` between centres, ``R1 n`` to a wall's contact
     point; ``f = P / h`` with the global impulse ``P = basis^T r``.
     """
@@ -279,8 +283,10 @@ def build(dim, particles, warmup, rng):
 
 
 def timed_steps(sim, steps):
-    """Run warm-started steps; returns (updates, total time, kernel time, the
-    copied arguments of the last kernel call).
+    """Run warm-started steps.
+
+    Returns (updates, total time, kernel time, the copied arguments of the
+    last kernel call).
     """
     upd = 0
     t_total = 0.0
@@ -309,8 +315,9 @@ def timed_steps(sim, steps):
 
 
 def cold_args(sim, args):
-    """The captured kernel arguments with the warm start undone: P = 0 and
-    the free velocities of the step (``sim._free``, saved before
+    """The captured kernel arguments with the warm start undone.
+
+    P = 0 and the free velocities of the step (``sim._free``, saved before
     ``apply_all``).  Checks that applying the captured warm-start impulses
     to those free velocities gives back the captured velocities.
     """
@@ -324,8 +331,9 @@ def cold_args(sim, args):
 
 
 def our_solve(args, tol, max_iter, repeat=1):
-    """Our kernel from the (cold) arguments ``args`` at tolerance ``tol``;
-    returns (P, stats, best time of ``repeat`` identical solves).
+    """Our kernel from the (cold) arguments ``args`` at tolerance ``tol``.
+
+    Returns (P, stats, best time of ``repeat`` identical solves).
     """
     best = np.inf
     for _ in range(repeat):
@@ -352,17 +360,17 @@ def run_problem(dim, particles, args):
     sim = build(dim, particles, args.warmup, rng)
     upd, t_total, t_kernel, kargs = timed_steps(sim, args.steps)
     nc = sim.last.n_candidates
-    out = dict(
-        dim=dim,
-        particles=particles,
-        contacts=nc,
-        active=sim.last.n_active,
-        steps=args.steps,
-        sweeps_per_step=upd / args.steps / nc,
-        ups_step=upd / t_total,
-        ups_kernel=upd / t_kernel,
-        last_step_sweeps=sim.last.iterations,
-    )
+    out = {
+        "dim": dim,
+        "particles": particles,
+        "contacts": nc,
+        "active": sim.last.n_active,
+        "steps": args.steps,
+        "sweeps_per_step": upd / args.steps / nc,
+        "ups_step": upd / t_total,
+        "ups_kernel": upd / t_kernel,
+        "last_step_sweeps": sim.last.iterations,
+    }
     print(
         f"\n=== {dim}D: {particles} particles, candidate contacts {nc}, active {sim.last.n_active} "
         f"(built in {time.perf_counter() - t0:.0f} s)"
@@ -389,14 +397,14 @@ def run_problem(dim, particles, args):
         tol = 10.0 ** (-k / 4)
         P, stats, dt = our_solve(cargs, tol, args.max_sweeps, args.repeat)
         r = np.einsum("kij,kj->ki", basis, P).ravel()
-        row = dict(
-            tol=tol,
-            time=dt,
-            sweeps=int(stats[K.STAT_ITER]),
-            converged=bool(stats[K.STAT_CONVERGED]),
-            residual=natural_residual(W, q, mu, r, dim),
-            r=r,
-        )
+        row = {
+            "tol": tol,
+            "time": dt,
+            "sweeps": int(stats[K.STAT_ITER]),
+            "converged": bool(stats[K.STAT_CONVERGED]),
+            "residual": natural_residual(W, q, mu, r, dim),
+            "r": r,
+        }
         ours.append(row)
         print(
             f"  ours    tol {tol:8.2e}: {row['sweeps']:6d} sweeps {dt:8.3f} s  residual {row['residual']:.2e}"

@@ -1,5 +1,6 @@
-"""The measures of benchmarks/bench_nscd.py (natural-map residual, local
-frames, cold restart of the kernel); no Siconos needed.
+"""The measures of benchmarks/bench_nscd.py; no Siconos needed.
+
+Natural-map residual, local frames, cold restart of the kernel.
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ def test_natural_residual_zero_at_known_solutions(d):
     mu = np.array([0.5])
     t = [0.2] + [0.0] * (d - 2)
     # stick: r = -W^-1 q inside the cone, u = 0
-    W, q = _one_contact(d, [-1.0] + t)
+    W, q = _one_contact(d, [-1.0, *t])
     r = np.array([1.0] + [-0.1] + [0.0] * (d - 2))
     assert np.allclose(W @ r + q, 0)
     assert B.natural_residual(W, q, mu, r, d) == pytest.approx(0, abs=1e-15)
@@ -86,5 +87,5 @@ def test_cold_restart_solves_the_exported_problem(d):
     assert res < 1e-5
     # the cold restart leaves the captured arguments untouched
     assert not cold[11].any()
-    rows = [dict(residual=1e-2), dict(residual=5e-4), dict(residual=2e-4)]
+    rows = [{"residual": 1e-2}, {"residual": 5e-4}, {"residual": 2e-4}]
     assert B.first_at_or_below(rows, 1e-3) is rows[1] and B.first_at_or_below(rows, 1e-5) is None

@@ -1,5 +1,7 @@
-"""Isotropic compaction reaches a static state; the dense route (friction
-off while compacting) is denser and better connected than the loose one.
+"""Isotropic compaction reaches a static state.
+
+The dense route (friction off while compacting) is denser and better
+connected than the loose one.
 
 The seed's 2D samples have z_0 ~ 3.7 (dense) and 3.1 (loose); small
 samples bounded by walls sit lower (particles at the walls lose particle
@@ -49,7 +51,9 @@ def test_compaction_is_static(routes, route):
 
 
 def test_a_static_packing_stays_put(routes):
-    """Restarted from rest with the same wall forces, the packing keeps its
+    """A static packing stays put.
+
+    Restarted from rest with the same wall forces, the packing keeps its
     solid fraction and gains no kinetic energy to speak of.
     """
     from granfabric.nscd.walls import set_wall_stress, solid_fraction
@@ -79,7 +83,9 @@ def test_dense_route_is_denser_and_better_connected(routes):
 
 
 def test_kinetic_damping_approach_is_gentle():
-    """The approach (kinetic damping, adaptive step) reaches the static
+    """The kinetic-damping approach is gentle.
+
+    The approach (kinetic damping, adaptive step) reaches the static
     criterion and never lets a particle jump through a contact (overlaps
     stay near the solver's tolerance instead of the alert distance).
 
@@ -111,7 +117,9 @@ def test_kinetic_damping_approach_is_gentle():
 
 
 def test_approach_leaves_room_for_the_static_check():
-    """By default the approach takes at most half of ``max_steps``, so the
+    """The approach leaves room for the static check.
+
+    By default the approach takes at most half of ``max_steps``, so the
     static criterion is always tested; a run that is cut short says so.
     """
     res = compact(
@@ -123,7 +131,9 @@ def test_approach_leaves_room_for_the_static_check():
 
 @pytest.mark.parametrize("max_steps", [80, 101, 130])
 def test_step_cap_is_kept_and_a_window_is_checked(max_steps):
-    """Found in review: the run could overshoot max_steps, and damped
+    """The run keeps its step cap and checks at least one window.
+
+    Found in review: the run could overshoot max_steps, and damped
     windows could eat the whole remainder so that no window was checked.
     """
     res = compact(
@@ -144,7 +154,9 @@ def test_step_cap_is_kept_and_a_window_is_checked(max_steps):
 
 
 def test_changing_dt_keeps_the_last_forces():
-    """Impulses are forces times dt: a new dt rescales the stored impulses
+    """Changing dt keeps the last forces.
+
+    Impulses are forces times dt: a new dt rescales the stored impulses
     (found in review: the compaction's stress was off by the approach's
     step ratio).
     """

@@ -8,6 +8,8 @@ positions at T = 0.3 are compared between successive halvings of the time
 step (no external reference needed) and against a solve at tol = 1e-14.
 """
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -31,7 +33,7 @@ def wedge(dt, tol, *, mu=0.0, T=0.3):
         max_iter=100000,
         alert=0.2,
     )
-    sim.run(int(round(T / dt)), on_nonconvergence="raise")
+    sim.run(round(T / dt), on_nonconvergence="raise")
     return sim.x.copy()
 
 
@@ -39,7 +41,7 @@ def wedge(dt, tol, *, mu=0.0, T=0.3):
 def test_positions_converge_as_the_time_step_shrinks(mu, min_order):
     dts = [4e-3, 2e-3, 1e-3, 5e-4]
     xs = [wedge(dt, 1e-12, mu=mu) for dt in dts]
-    diffs = np.array([np.abs(a - b).max() for a, b in zip(xs, xs[1:])])
+    diffs = np.array([np.abs(a - b).max() for a, b in itertools.pairwise(xs)])
     order = np.log2(diffs[:-1] / diffs[1:])
     print(f"mu={mu}: successive differences {diffs}, observed orders {order}")
     assert np.all(np.diff(diffs) < 0)

@@ -1,5 +1,7 @@
-"""NSCD solver on small packings: stress consistency, reproducibility,
-overlaps, frames and their on-disk format, biaxial/triaxial smoke runs.
+"""NSCD solver on small packings.
+
+Stress consistency, reproducibility, overlaps, frames and their on-disk
+format, biaxial/triaxial smoke runs, settings records and bad arguments.
 """
 
 import numpy as np
@@ -26,7 +28,9 @@ def packing(request):
 
 
 def _love_weber(frame: Frame) -> np.ndarray:
-    """Sigma = (1/V) [sum_pp l (x) f + sum_wall a (x) f_wall] with l centre 1 -> 2,
+    """Love-Weber stress with the wall contacts included.
+
+    Sigma = (1/V) [sum_pp l (x) f + sum_wall a (x) f_wall] with l centre 1 -> 2,
     f by 1 on 2, a particle centre -> wall contact point, f_wall by the
     particle on the wall (compression positive).
     """
@@ -37,7 +41,9 @@ def _love_weber(frame: Frame) -> np.ndarray:
 
 
 def test_love_weber_equals_wall_stress(packing):
-    """Time-averaged over 200 steps under stress-controlled walls, the
+    """The Love-Weber stress equals the wall stress.
+
+    Time-averaged over 200 steps under stress-controlled walls, the
     particle-centred Love-Weber stress equals the wall stress within 1%
     (measured: ~1e-4).  The particle-particle sum alone is smaller by
     O(<d>/L) (the wall-contact lever arms), so wall contacts are included.
@@ -70,7 +76,9 @@ def test_love_weber_equals_wall_stress(packing):
 
 
 def test_overlap_below_tolerance(packing):
-    """The approach's loose solves (tol 1e-3, 300 sweeps) leave overlaps
+    """Overlaps end below the tolerance.
+
+    The approach's loose solves (tol 1e-3, 300 sweeps) leave overlaps
     (measured up to 1.5e-3 <d> in 2D, 3.7e-3 <d> in 3D) that the IQS law
     never pushes apart; the damped windows after it correct them (gap law):
     the packing ends with overlaps near round-off of the solve (measured
@@ -159,3 +167,124 @@ def test_triaxial_smoke():
     frames = list(triaxial(prep, inertial=1e-2, max_strain=0.005, every=50, max_steps=150, on_nonconvergence="ignore"))
     assert frames and frames[-1].dim == 3
     assert frames[-1].metadata["test"] == "triaxial"
+
+
+# ------------------------------------------------------- settings records, bad arguments
+def test_settings_record_and_keywords_give_the_same_run():
+    from granfabric.nscd import CompactionSettings, ShearSettings
+
+    kw = {"route": "loose", "dt": 0.05, "max_steps": 120, "on_nonconvergence": "ignore"}
+    a = compact(30, 2, rng=np.random.default_rng(7), **kw)
+    b = compact(
+        30,
+        2,
+        rng=np.random.default_rng(7),
+        settings=CompactionSettings(route="loose", dt=0.05),
+        max_steps=120,
+        on_nonconvergence="ignore",
+    )
+    assert a.sim.x.tobytes() == b.sim.x.tobytes() and a.steps == b.steps
+    fa = list(biaxial(a, inertial=1e-2, max_steps=20, every=10, on_nonconvergence="ignore"))
+    fb = list(biaxial(b, settings=ShearSettings(inertial=1e-2, every=10), max_steps=20, on_nonconvergence="ignore"))
+    assert [f.metadata["wall_stress"] for f in fa] == [f.metadata["wall_stress"] for f in fb]
+
+
+def test_settings_records_are_frozen_and_exported():
+    import dataclasses
+
+    import granfabric.nscd as nscd
+    from granfabric.nscd.protocols import PackingSettings
+
+    for name in ("CompactionSettings", "PackingSettings", "ShearSettings", "CompactionResult"):
+        assert name in nscd.__all__
+    s = nscd.CompactionSettings()
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        s.route = "loose"
+    assert s.packing == PackingSettings(spacing=1.05)
+    assert dataclasses.replace(s, size_ratio=1.5).packing.size_ratio == 1.5
+
+
+def test_unknown_keyword_names_the_closest_setting():
+    from granfabric.errors import InputTypeError
+
+    with pytest.raises(
+        InputTypeError, match=r"compact\(\) got an unexpected keyword argument 'pressur'; did you mean 'pressure'\?"
+    ) as info:
+        compact(10, 2, pressur=2.0)
+    assert isinstance(info.value, TypeError)
+    assert "fields of CompactionSettings: pressure, mu_s, route" in str(info.value)
+    with pytest.raises(InputTypeError, match=r"random_packing\(\) got an unexpected keyword argument 'spacings'"):
+        from granfabric.nscd.protocols import random_packing
+
+        random_packing(10, 2, np.random.default_rng(0), spacings=1.0)
+    with pytest.raises(InputTypeError, match=r"compact: settings must be a CompactionSettings, got dict"):
+        compact(10, 2, settings={"route": "dense"})
+
+
+@pytest.mark.parametrize(
+    "kw, match",
+    [
+        ({"route": "medium"}, r"route must be 'dense' or 'loose', got 'medium'"),
+        ({"on_nonconvergence": "loud"}, r"on_nonconvergence must be 'warn', 'raise' or 'ignore', got 'loud'"),
+        ({"pressure": 0.0}, r"pressure must be positive, got 0.0"),
+        ({"density": -1.0}, r"density must be positive, got -1.0"),
+        ({"dt": 0.0}, r"dt must be positive, got 0.0"),
+        ({"wall_mass": -1.0}, r"wall_mass must be positive, got -1.0"),
+        ({"check_every": 0}, r"check_every must be >= 1, got 0"),
+        ({"max_iter": 2.5}, r"max_iter must be an integer, got 2.5"),
+        ({"damped_windows": -1}, r"damped_windows must be >= 0, got -1"),
+        ({"approach_max_steps": -5}, r"approach_max_steps must be >= 0, got -5"),
+        ({"size_ratio": 0.5}, r"size_ratio must be >= 1, got 0.5"),
+        ({"distribution": "normal"}, r"distribution must be 'uniform' or 'volume', got 'normal'"),
+        ({"d_mean": 0.0}, r"d_mean must be positive, got 0.0"),
+        ({"aspect": -2.0}, r"aspect must be positive, got -2.0"),
+    ],
+)
+def test_bad_compaction_settings_raise_before_running(kw, match):
+    from granfabric.errors import NSCDError
+
+    with pytest.raises(NSCDError, match=match):
+        compact(10, 2, **kw)
+
+
+@pytest.mark.parametrize(
+    "args, kw, match",
+    [
+        ((0, 2), {}, r"n must be >= 1, got 0"),
+        ((2.5, 2), {}, r"n must be an integer, got 2.5"),
+        ((10, 4), {}, r"dim must be 2 or 3, got 4"),
+        ((10, 2), {"spacing": 0.9}, r"spacing must be >= 1 \(the lattice pitch over the largest diameter\), got 0.9"),
+    ],
+)
+def test_bad_packing_arguments(args, kw, match):
+    from granfabric.errors import NSCDError
+    from granfabric.nscd.protocols import random_packing
+
+    with pytest.raises(NSCDError, match=match):
+        random_packing(*args, np.random.default_rng(0), **kw)
+
+
+def test_bad_shear_arguments():
+    from granfabric.errors import InputTypeError, NSCDError
+
+    prep3 = compact(8, 3, max_steps=0)  # no step taken: no wall stress either
+    assert prep3.steps == 0 and not prep3.static
+    with pytest.raises(NSCDError, match=r"biaxial needs a 2D sample; use triaxial for spheres"):
+        biaxial(prep3)
+    with pytest.raises(NSCDError, match=r"triaxial: the prepared sample carries no wall stress; give sigma3"):
+        triaxial(prep3)
+    with pytest.raises(NSCDError, match=r"every must be >= 1, got 0"):
+        triaxial(prep3, every=0)
+    with pytest.raises(NSCDError, match=r"inertial must be positive, got 0.0"):
+        triaxial(prep3, inertial=0.0)
+    with pytest.raises(NSCDError, match=r"on_nonconvergence must be 'warn', 'raise' or 'ignore', got 'x'"):
+        triaxial(prep3, on_nonconvergence="x")
+    with pytest.raises(
+        InputTypeError, match=r"biaxial\(\) got an unexpected keyword argument 'strain'; did you mean 'max_strain'\?"
+    ):
+        biaxial(prep3, strain=0.1)
+    with pytest.raises(InputTypeError, match=r"triaxial: prep must be a CompactionResult \(from compact\), got Frame"):
+        triaxial(frame_from_state(prep3.sim))
+    prep2 = compact(8, 2, max_steps=0)
+    with pytest.raises(NSCDError, match=r"triaxial needs a 3D sample; use biaxial for disks"):
+        triaxial(prep2, sigma3=1.0)

@@ -83,7 +83,9 @@ def test_locked_particle_on_incline(d, tan_a):
 )
 @pytest.mark.parametrize("frac", [0.5, 0.97, 1.05, 2.0])
 def test_rolling_on_incline(d, factor, ratio, frac):
-    """Free disk: rolls at (2/3) g sin a while tan a <= 3 mu; sphere at
+    """Rolling, then sliding, on an incline.
+
+    Free disk: rolls at (2/3) g sin a while tan a <= 3 mu; sphere at
     (5/7) g sin a while tan a <= 7/2 mu; beyond, it slides with
     a = g (sin a - mu cos a).
     """
@@ -136,7 +138,9 @@ def _stack(d, n, tol, steps):
 
 @pytest.mark.parametrize("d", [2, 3])
 def test_vertical_stack_carries_cumulative_weight(d):
-    """N equal particles stacked on a wall: contact k (from the bottom)
+    """A stack's contact forces are the cumulative weights.
+
+    N equal particles stacked on a wall: contact k (from the bottom)
     carries the weight of the n - k particles above it.
 
     With a tight tolerance this holds at every step; with LMGC90's default
@@ -160,7 +164,9 @@ def test_vertical_stack_carries_cumulative_weight(d):
 @pytest.mark.parametrize("d", [2, 3])
 @pytest.mark.parametrize("speed", [0.1, 1.0])
 def test_impact_on_a_wall_is_perfectly_inelastic(d, speed, signorini, theta):
-    """A rigid particle thrown at a wall stops on it (restitution 0), for
+    """An impact on a wall stops dead.
+
+    A rigid particle thrown at a wall stops on it (restitution 0), for
     any phase of the impact within the step and any theta: the velocity
     Signorini law of contact dynamics (LMGC90's IQS_CLB / GAP_SGR_CLB: the
     gap enters as ``g/h``).  A ``g/(h theta)`` offset once made it rebound at
@@ -192,7 +198,9 @@ def test_impact_on_a_wall_is_perfectly_inelastic(d, speed, signorini, theta):
 
 @pytest.mark.parametrize("d", [2, 3])
 def test_overlap_correction_of_the_gap_law(d):
-    """An initial overlap delta: the ``gap`` law (GAP_SGR_CLB) halves it in
+    """The gap law corrects an overlap, the IQS law keeps it.
+
+    An initial overlap delta: the ``gap`` law (GAP_SGR_CLB) halves it in
     one step (theta = 1/2), leaving the particle receding at delta/h (the
     next step's predicted gap is zero); the ``IQS`` law leaves it in place.
     """
@@ -214,3 +222,94 @@ def test_overlap_correction_of_the_gap_law(d):
 def test_signorini_law_is_validated():
     with pytest.raises(ValueError, match="signorini"):
         ContactDynamics(np.zeros((1, 2)), [1.0], dt=0.1, signorini="GAP_SGR")
+
+
+# ---------------------------------------------------------------- bad arguments
+def _cd(**kw):
+    args = {"position": [[0.0, 0.0], [3.0, 0.0]], "radius": [1.0, 1.0], "dt": 0.1}
+    args.update(kw)
+    return ContactDynamics(args.pop("position"), args.pop("radius"), **args)
+
+
+@pytest.mark.parametrize(
+    "kw, match",
+    [
+        ({"position": "abc"}, r"position: expected numbers, got 'abc'"),
+        ({"position": np.zeros((2, 4))}, r"position: expected shape \(P, 2\) or \(P, 3\), got \(2, 4\)"),
+        ({"radius": [1.0, -1.0]}, r"radius: expected 2 positive radii"),
+        ({"theta": 0.3}, r"theta must lie in \[0.5, 1\], got 0.3"),
+        ({"theta": "half"}, r"theta: expected a number, got 'half'"),
+        ({"norm": "L2"}, r"norm must be 'Quad' or 'Maxm', got 'L2'"),
+        ({"relax": 0.0}, r"relax must lie in \(0, 1\], got 0.0"),
+        ({"mu": -0.1}, r"mu must be >= 0, got -0.1"),
+        ({"tol": 0.0}, r"tol must be positive, got 0.0"),
+        ({"alert": -1.0}, r"alert must be positive, got -1.0"),
+        ({"max_iter": 0}, r"max_iter and check_every must be >= 1, got 0 and 1"),
+        ({"check_every": 0}, r"max_iter and check_every must be >= 1, got 2000 and 0"),
+        ({"max_iter": "many"}, r"max_iter, min_iter, check_every: expected integers"),
+        ({"damping": -1.0}, r"damping must be >= 0, got -1.0"),
+        ({"density": 0.0}, r"density must be positive, got 0.0"),
+        ({"mass": [1.0, 0.0]}, r"mass: expected 2 positive masses"),
+        ({"velocity": np.zeros(3)}, r"velocity: expected shape \(2, 2\), got \(3,\)"),
+        ({"angular_velocity": np.zeros((2, 3))}, r"angular_velocity: expected shape \(2, 1\), got \(2, 3\)"),
+        ({"gravity": [0.0, -1.0, 0.0]}, r"gravity: expected shape \(2,\), got \(3,\)"),
+        ({"lock_rotation": [True, False, True]}, r"lock_rotation: expected a bool or 2 bools"),
+        ({"ids": [1, 2, 3]}, r"ids: expected 2 integers, got shape \(3,\)"),
+        ({"ids": ["a", "b"]}, r"ids: expected 2 integers"),
+        ({"walls": [Wall("w", [0, 0, 0], [0, 0, 1])]}, r"wall 'w': point and normal must have 2 components"),
+    ],
+)
+def test_bad_solver_arguments_raise_nscd_error(kw, match):
+    from granfabric.errors import GranfabricError, NSCDError
+
+    with pytest.raises(NSCDError, match=match) as info:
+        _cd(**kw)
+    assert isinstance(info.value, GranfabricError) and isinstance(info.value, ValueError)
+
+
+def test_rng_must_be_a_generator():
+    from granfabric.errors import InputTypeError
+
+    with pytest.raises(InputTypeError, match=r"rng must be a numpy.random.Generator .*got int"):
+        _cd(rng=0)
+
+
+@pytest.mark.parametrize(
+    "kw, match",
+    [
+        ({"normal": [0.0, 0.0]}, r"wall 'w': zero normal"),
+        ({"normal": "up"}, r"wall 'w': normal: expected numbers, got 'up'"),
+        ({"point": [None, "x"]}, r"wall 'w': point: expected numbers"),
+        ({"mode": "stress"}, r"wall 'w': mode must be 'velocity' or 'force', got 'stress'"),
+        ({"mode": "force"}, r"wall 'w': a force-controlled wall needs a finite positive mass, got inf"),
+        ({"mu": -0.5}, r"wall 'w': mu must be >= 0, got -0.5"),
+        ({"damping": -2.0}, r"wall 'w': damping must be >= 0, got -2.0"),
+    ],
+)
+def test_bad_wall_arguments_raise_nscd_error(kw, match):
+    from granfabric.errors import NSCDError
+
+    args = {"point": [0.0, 0.0], "normal": [0.0, 1.0]}
+    args.update(kw)
+    with pytest.raises(NSCDError, match=match):
+        Wall("w", **args)
+
+
+def test_on_nonconvergence_is_checked_before_running():
+    from granfabric.errors import NSCDError
+    from granfabric.nscd.solver import report_nonconvergence
+
+    sim = _cd()
+    with pytest.raises(NSCDError, match=r"on_nonconvergence must be 'warn', 'raise' or 'ignore', got 'loud'"):
+        sim.run(3, on_nonconvergence="loud")
+    assert sim.step_count == 0
+    with pytest.raises(NSCDError, match=r"on_nonconvergence must be 'warn', 'raise' or 'ignore', got 'loud'"):
+        report_nonconvergence([], "loud")
+
+
+def test_delassus_problem_needs_a_step():
+    from granfabric.errors import NSCDError
+    from granfabric.nscd.solver import delassus_problem
+
+    with pytest.raises(NSCDError, match="delassus_problem needs a simulation that has taken a step"):
+        delassus_problem(_cd())

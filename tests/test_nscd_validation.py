@@ -1,5 +1,7 @@
-"""The theory on the solver's own data: a tiny biaxial run (CI) and a small
-run towards the critical state (``slow``).  The 2,000-disk table is made
+"""The theory on the solver's own data.
+
+A tiny biaxial run (CI) and a small run towards the critical state
+(``slow``).  The 2,000-disk table is made
 by ``benchmarks/validate_nscd.py`` (see ``reference_data/nscd/``).
 """
 
@@ -51,7 +53,7 @@ def test_tiny_biaxial_has_sensible_signs():
 def test_small_biaxial_towards_the_critical_state():
     out = {}
     for route in ("dense", "loose"):
-        prep, frames, df = _run(300, route, 0.3, 40, 2e-3, 1)
+        prep, _, df = _run(300, route, 0.3, 40, 2e-3, 1)
         z0 = coordination(frame_from_state(prep.sim, box=prep.box)).z_nonrattler
         tail = df.iloc[int(0.6 * len(df)) :]
         m = {

@@ -109,8 +109,9 @@ def apply_all(d, c1, c2, nrm, r1, r2, v, w, vw, im, ii, imw, wall_normal, P):
 
 @njit(cache=True)
 def _accumulate(acc, wn_, wt_, pn_old, pn_new, dpt2, rt2, rdvt):
-    """Add one contact's terms to the convergence sums ``acc``:
-    [sum|dV|^2, sum|WR|^2, sum R.WR, sum|dV|^2|R|^2, sum R.dV,
+    """Add one contact's terms to the convergence sums ``acc``.
+
+    The sums are [sum|dV|^2, sum|WR|^2, sum R.WR, sum|dV|^2|R|^2, sum R.dV,
     max|dV|^2, max|dV|^2|R|^2, N_active].
     """
     dpn = pn_new - pn_old

@@ -14,6 +14,8 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 import scipy.sparse as sp
 
+from ..errors import NSCDError
+
 if TYPE_CHECKING:
     from .solver import ContactDynamics
 
@@ -95,8 +97,15 @@ def delassus_problem(sim: ContactDynamics) -> tuple[sp.csr_matrix, np.ndarray, n
     u_N r_N = 0``; Coulomb ``|r_T| <= mu r_N`` (Siconos' convention).
     Velocity-controlled walls enter ``q`` only; force-controlled walls are
     degrees of freedom like particles.
+
+    Raises
+    ------
+    NSCDError
+        If ``sim`` has not taken a step yet.
     """
     d, p = sim.dim, sim.n_particles
+    if sim._free is None:
+        raise NSCDError("delassus_problem needs a simulation that has taken a step")
     v_free, w_free, vw_free, goff, mu, imw, wnorm = sim._free
     c1, c2, nrm, r1, r2 = sim.c1, sim.c2, sim.normal, sim._r1, sim._r2
     nc = c1.size

@@ -14,7 +14,7 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 from collections.abc import Callable, Iterator
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -341,7 +341,7 @@ class _Compaction:
                     corrected = True
                     quench(sim)
                     phi_old = solid_fraction(sim, box)
-            s = sum(self.stress_controlled_step() for _ in range(window)) / window
+            s = cast(np.ndarray, sum(self.stress_controlled_step() for _ in range(window))) / window
             steps += window
             ke = sim.kinetic_energy() / sim.n_particles
             vwall = max(abs(wl.velocity) for wl in self.driven)
