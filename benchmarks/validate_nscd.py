@@ -28,7 +28,7 @@ Written to the output directory:
   fraction, steps) and timings;
 * ``series_<route>_<n>.csv``: the per-frame series (small).
 
-Seed values (``../shared/seeds/000_32a514c2e5e3cc4a.txt``): q/p equals
+Seed values (the seed paper of the design card): q/p equals
 1/2 (a + a_n + a_t) (eq. qcp); z_c ~ 3.35 and a_c ~ 0.24 (fig. az); in the
 critical state > 58% of the contacts are weak (f_n < <f_n>) and they carry
 ~29% of p; q(xi = 1) ~ 0; ~10% of contacts slide, nearly all weak; the
@@ -48,6 +48,7 @@ import numpy as np
 
 
 def run_route(route, args):
+    from granfabric.errors import InsufficientDataError
     from granfabric.networks import coordination, sliding, weak_strong
     from granfabric.nscd.frames import frame_from_state
     from granfabric.nscd.protocols import biaxial, compact, triaxial
@@ -113,7 +114,7 @@ def run_route(route, args):
     cs = None
     try:
         cs = critical_state(df, columns=cols, tol=args.cs_tol)
-    except Exception as exc:  # reported, not hidden
+    except InsufficientDataError as exc:  # no stationary tail: reported, not hidden
         print(f"[{route}] no critical-state window: {exc}", flush=True)
     # network statistics averaged over the critical window (or the last 30%)
     start = cs.start if cs is not None else int(0.7 * len(frames))
