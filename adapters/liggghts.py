@@ -45,7 +45,8 @@ import numpy as np
 from granfabric.contacts import Cell, ContactSet, Frame, WallContacts
 from granfabric.errors import ContactDataError, FormatError
 
-from .lammps import DumpBlock, _cell_dim, _detect_dim, _ids, _particles, _sphere_contacts, iter_dump
+from ._dump import atom_particles, cell_of_dim, detect_dim, integer_ids, sphere_contacts
+from .lammps import DumpBlock, iter_dump
 
 __all__ = ["PAIR_KEYWORDS", "column_layout", "iter_frames", "read_frame"]
 
@@ -119,7 +120,7 @@ def _cols(block: DumpBlock, sl: slice) -> np.ndarray:
 
 def _int_col(block: DumpBlock, pos: int) -> np.ndarray:
     name = block.columns[pos]
-    return _ids(block, name)
+    return integer_ids(block, name)
 
 
 def _pair_contacts(block, layout, particles, cell, dim) -> ContactSet:
@@ -170,7 +171,7 @@ def _pair_contacts(block, layout, particles, cell, dim) -> ContactSet:
         if n and np.abs(f[:, 2]).max() > 0:
             raise FormatError("read as 2D but contact forces have a z component; pass dim=3", path=block.path)
         f = f[:, :2]
-    return _sphere_contacts(block, id1, id2, branch, f, cp, cell.volume, dim)
+    return sphere_contacts(block, id1, id2, branch, f, cp, cell.volume, dim)
 
 
 def _wall_contacts(block, layout, particles, dim) -> WallContacts:
@@ -246,9 +247,9 @@ def iter_frames(
                 raise FormatError(
                     "cell= must be the 3D cell of the dump (use dim=2 to read a 2D frame)", path=atoms.path
                 )
-            d = _detect_dim(atoms, cell3, dim)
-            cell_d = _cell_dim(cell3, d)
-            particles = _particles(atoms, cell3, d)
+            d = detect_dim(atoms, cell3, dim)
+            cell_d = cell_of_dim(cell3, d)
+            particles = atom_particles(atoms, cell3, d)
             meta = {"source": "LIGGGHTS dump", "path": atoms.path, "keywords": list(keywords)}
             cs = ContactSet.empty(d, volume=cell_d.volume)
             wcs = None

@@ -234,11 +234,11 @@ def _rss(key):
 
 def mem_child(mode, atoms, contacts):
     import pandas  # noqa: F401  (baseline includes the imports)
-    from granfabric.adapters import lammps
+    from granfabric.adapters._numparse import compile_parser
     from granfabric.adapters.lammps import iter_dump, iter_frames
 
     base0 = _rss("VmRSS")
-    lammps._compile()  # the compiled parser's one-time load (numba, LLVM), reported apart
+    compile_parser()  # the compiled parser's one-time load (numba, LLVM), reported apart
     base = _rss("VmRSS")
     parsed = 0
     frames = 0

@@ -6,7 +6,7 @@ import pathlib
 
 import numpy as np
 import pytest
-from granfabric.adapters import lammps
+from granfabric.adapters import _table, lammps
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -71,9 +71,9 @@ def test_multi_frame_iteration_matches_pressure_log():
         )
     )
     assert [f.step for f in frames] == [int(r[0]) for r in rows]
-    for fr, r in zip(frames, rows):
+    for fr, r in zip(frames, rows, strict=False):
         s = love_weber_stress(fr.contacts)
-        P = dict(zip(COMP, r[1:7]))
+        P = dict(zip(COMP, r[1:7], strict=False))
         P["scalar"] = np.trace(s) / 3
         # these dumps have 6 significant digits and mid-run (half-step) damping forces
         assert rel_stress_error(s, P, 3) < 1e-4
@@ -101,13 +101,15 @@ def test_triclinic_branch_vectors_cross_the_boundary():
 # ------------------------------------------------------------------ bad input
 @pytest.fixture(params=["pandas", "compiled"])
 def parser(request, monkeypatch):
-    """Run a test through pandas' parser, or through the compiled one with a tiny read
-    buffer (rows split across reads) and three threads (pieces parsed at once, then placed).
+    """Run a test through pandas' parser, or through the compiled one.
+
+    The compiled one with a tiny read buffer (rows split across reads) and
+    three threads (pieces parsed at once, then placed).
     """
     if request.param == "compiled":
         monkeypatch.setattr(lammps, "NUMBA_MIN_VALUES", 0)
-        monkeypatch.setattr(lammps, "_CHUNK", 256)
-        monkeypatch.setattr(lammps, "_MIN_PIECE", 40)
+        monkeypatch.setattr(_table, "CHUNK", 256)
+        monkeypatch.setattr(_table, "MIN_PIECE", 40)
         monkeypatch.setattr(lammps, "PARSE_THREADS", 3)
     else:
         monkeypatch.setattr(lammps, "NUMBA_MIN_VALUES", 1 << 62)
@@ -154,7 +156,7 @@ def test_unknown_atom_and_duplicate_contact(tmp_path, parser):
     a, c = unpacked(tmp_path)
     lines = c.read_text().splitlines(keepends=True)
     w = lines[10].split()
-    edit_line(c, 11, " ".join([w[0], "99999"] + w[2:]) + "\n")
+    edit_line(c, 11, " ".join([w[0], "99999", *w[2:]]) + "\n")
     with pytest.raises(FormatError, match=r"line 11, column 'c_pp\[1\]': contact names atom id 99999"):
         read(a, contacts=c)
     lines[11] = lines[10]
@@ -241,8 +243,10 @@ def test_atom_dump_alone_has_unknown_contacts():
 
 # --------------------------------------------------------- compiled parser
 def float_tokens(rng):
-    """Decimal strings that stress correct rounding: halfway cases between doubles, 6 and 17
-    significant digits, shortest reprs of random doubles, subnormals, overflow, long mantissas.
+    """Decimal strings that stress correct rounding.
+
+    Halfway cases between doubles, 6 and 17 significant digits, shortest
+    reprs of random doubles, subnormals, overflow, long mantissas.
     """
     from decimal import Decimal
 
@@ -257,9 +261,9 @@ def float_tokens(rng):
             toks.append(str(Decimal(m) / Decimal(1 << sh)))
     bits = rng.integers(0, 1 << 63, 3000, dtype=np.int64).view(np.float64)
     for x in bits[np.isfinite(bits)]:
-        toks += [repr(float(x)), "%.17g" % x, "%.16e" % x, "%.19g" % x]
+        toks += [repr(float(x)), f"{x:.17g}", f"{x:.16e}", f"{x:.19g}"]
     for x in rng.normal(0, 100, 2000) * 10.0 ** rng.integers(-30, 30, 2000):
-        toks += ["%g" % x, "%.17g" % x, "%.15g" % x, "%.6e" % x]
+        toks += [f"{x:g}", f"{x:.17g}", f"{x:.15g}", f"{x:.6e}"]
     for _ in range(3000):
         digs = "".join(map(str, rng.integers(0, 10, int(rng.integers(1, 24)))))
         e = int(rng.integers(-345, 312))
@@ -305,12 +309,12 @@ def test_compiled_parser_equals_python_float(tmp_path, monkeypatch):
     rows = [" ".join(toks[i : i + k]) for i in range(0, len(toks), k)]
     path = tmp_path / "tokens.dump"
     path.write_text(
-        "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ENTRIES\n%d\nITEM: BOX BOUNDS pp pp pp\n0 1\n0 1\n0 1\n"
-        "ITEM: ENTRIES %s\n%s\n" % (len(rows), " ".join(f"c{j}" for j in range(k)), "\n".join(rows))
+        f"ITEM: TIMESTEP\n0\nITEM: NUMBER OF ENTRIES\n{len(rows)}\nITEM: BOX BOUNDS pp pp pp\n0 1\n0 1\n0 1\n"
+        f"ITEM: ENTRIES {' '.join(f'c{j}' for j in range(k))}\n" + "\n".join(rows) + "\n"
     )
     monkeypatch.setattr(lammps, "NUMBA_MIN_VALUES", 0)
-    monkeypatch.setattr(lammps, "_reread", None)  # the rows must not take the fallback
-    monkeypatch.setattr(lammps, "_check_finite", lambda *a: None)  # overflowing tokens are inf here
+    monkeypatch.setattr(_table, "reread", None)  # the rows must not take the fallback
+    monkeypatch.setattr(_table, "check_finite", lambda *a: None)  # overflowing tokens are inf here
     block = next(lammps.iter_dump(path))
     got = block.data.to_numpy().ravel()
     ref = np.array([float(t) for t in toks])
@@ -323,7 +327,7 @@ def dump_text(frames, trailing=False, sep=" ", eol="\n", digits=6):
     out, values = [], []
     for step, n in enumerate(frames):
         v = np.column_stack([np.arange(1, n + 1), rng.normal(0, 10, (n, 3)) * 10.0 ** rng.integers(-8, 8, (n, 3))])
-        rows = [sep.join(["%d" % r[0]] + [f"%.{digits}g" % x for x in r[1:]]) + (" " if trailing else "") for r in v]
+        rows = [sep.join([f"{int(r[0])}", *(f"{x:.{digits}g}" for x in r[1:])]) + (" " if trailing else "") for r in v]
         out.append(
             eol.join(
                 [
@@ -336,8 +340,8 @@ def dump_text(frames, trailing=False, sep=" ", eol="\n", digits=6):
                     "0 1",
                     "0 1",
                     "ITEM: ENTRIES i a b c",
+                    *rows,
                 ]
-                + rows
             )
             + eol
         )
@@ -359,14 +363,14 @@ def test_compiled_parser_across_buffers_threads_and_frame_sizes(tmp_path, monkey
     path = tmp_path / ("f.dump.gz" if gz else "f.dump")
     path.write_bytes(gzip.compress(text.encode()) if gz else text.encode())
     monkeypatch.setattr(lammps, "NUMBA_MIN_VALUES", 0)
-    monkeypatch.setattr(lammps, "_CHUNK", chunk)
-    monkeypatch.setattr(lammps, "_MIN_PIECE", 64)
+    monkeypatch.setattr(_table, "CHUNK", chunk)
+    monkeypatch.setattr(_table, "MIN_PIECE", 64)
     monkeypatch.setattr(lammps, "PARSE_THREADS", threads)
-    monkeypatch.setattr(lammps, "_reread", None)  # no fallback
+    monkeypatch.setattr(_table, "reread", None)  # no fallback
     blocks = list(lammps.iter_dump(path))
     assert [b.step for b in blocks] == list(range(6))
     lines = text.split("\n")
-    for b, v in zip(blocks, values):
+    for b, v in zip(blocks, values, strict=False):
         assert b.columns == ["i", "a", "b", "c"]
         np.testing.assert_array_equal(b.data.to_numpy(), v)
         assert lines[b.first_line - 2].startswith("ITEM: ENTRIES")
@@ -374,7 +378,7 @@ def test_compiled_parser_across_buffers_threads_and_frame_sizes(tmp_path, monkey
 
 def test_compiled_parser_unterminated_last_line_and_truncation(tmp_path, monkeypatch):
     monkeypatch.setattr(lammps, "NUMBA_MIN_VALUES", 0)
-    monkeypatch.setattr(lammps, "_CHUNK", 64)
+    monkeypatch.setattr(_table, "CHUNK", 64)
     text, values = dump_text([30, 20])
     path = tmp_path / "f.dump"
     path.write_text(text.rstrip("\n"))
@@ -387,14 +391,16 @@ def test_compiled_parser_unterminated_last_line_and_truncation(tmp_path, monkeyp
 
 @pytest.mark.parametrize("gz", [False, True])
 def test_compiled_parser_falls_back_on_rows_it_does_not_take(tmp_path, monkeypatch, gz):
-    """'inf' and a comma are outside the compiled parser's grammar: the frame is read again and
-    parsed by pandas, later frames too; the comma names its line, and so does the inf once the
-    frame is checked for finite values (switched off for the first part).
+    """'inf' and a comma are outside the compiled parser's grammar.
+
+    The frame is read again and parsed by pandas, later frames too; the comma
+    names its line, and so does the inf once the frame is checked for finite
+    values (switched off for the first part).
     """
     monkeypatch.setattr(lammps, "NUMBA_MIN_VALUES", 0)
-    check = lammps._check_finite
-    monkeypatch.setattr(lammps, "_check_finite", lambda *a: None)
-    monkeypatch.setattr(lammps, "_CHUNK", 128)
+    check = _table.check_finite
+    monkeypatch.setattr(_table, "check_finite", lambda *a: None)
+    monkeypatch.setattr(_table, "CHUNK", 128)
     text, values = dump_text([30, 20, 25])
     lines = text.split("\n")
     lines[9 + 30 + 9 + 4] = "5 inf 1.5 -2"
@@ -403,9 +409,9 @@ def test_compiled_parser_falls_back_on_rows_it_does_not_take(tmp_path, monkeypat
     path = tmp_path / ("f.dump.gz" if gz else "f.dump")
     path.write_bytes(gzip.compress(raw) if gz else raw)
     blocks = list(lammps.iter_dump(path))
-    for b, v in zip(blocks, values):
+    for b, v in zip(blocks, values, strict=False):
         np.testing.assert_array_equal(b.data.to_numpy(), v)
-    monkeypatch.setattr(lammps, "_check_finite", check)
+    monkeypatch.setattr(_table, "check_finite", check)
     with pytest.raises(FormatError, match=r"line 53, column 'a': non-finite value inf"):
         list(lammps.iter_dump(path))
     lines[9 + 30 + 9 + 4] = "5 1,5 1.5 -2"
@@ -415,13 +421,15 @@ def test_compiled_parser_falls_back_on_rows_it_does_not_take(tmp_path, monkeypat
 
 
 def test_iterating_holds_two_frames_not_their_text(tmp_path, monkeypatch):
-    """The frame's text is read into one reused buffer: while a frame is parsed, traced memory
-    holds the caller's previous frame, the new frame's array and the buffer, no text copies.
+    """The frame's text is read into one reused buffer.
+
+    While a frame is parsed, traced memory holds the caller's previous frame,
+    the new frame's array and the buffer, no text copies.
     """
     import tracemalloc
 
     monkeypatch.setattr(lammps, "NUMBA_MIN_VALUES", 0)
-    monkeypatch.setattr(lammps, "_CHUNK", 1 << 16)
+    monkeypatch.setattr(_table, "CHUNK", 1 << 16)
     monkeypatch.setattr(lammps, "PARSE_THREADS", 1)
     text, values = dump_text([20000] * 4)
     path = tmp_path / "f.dump"
@@ -432,7 +440,7 @@ def test_iterating_holds_two_frames_not_their_text(tmp_path, monkeypatch):
     tracemalloc.start()
     try:
         for blk in lammps.iter_dump(path):
-            blk.data
+            _ = blk.data
         peak = tracemalloc.get_traced_memory()[1]
     finally:
         tracemalloc.stop()
@@ -447,12 +455,12 @@ def test_frames_are_the_same_through_both_parsers(case, tag, monkeypatch):
     monkeypatch.setattr(lammps, "NUMBA_MIN_VALUES", 1 << 62)
     ref = list(lammps.iter_frames(a, c))
     monkeypatch.setattr(lammps, "NUMBA_MIN_VALUES", 0)
-    monkeypatch.setattr(lammps, "_CHUNK", 4096)
-    monkeypatch.setattr(lammps, "_MIN_PIECE", 512)
+    monkeypatch.setattr(_table, "CHUNK", 4096)
+    monkeypatch.setattr(_table, "MIN_PIECE", 512)
     monkeypatch.setattr(lammps, "PARSE_THREADS", 2)
     got = list(lammps.iter_frames(a, c))
     assert len(got) == len(ref)
-    for x, y in zip(ref, got):
+    for x, y in zip(ref, got, strict=False):
         assert x.step == y.step and x.dim == y.dim
         for k in ("id1", "id2", "branch", "normal", "force"):
             assert getattr(x.contacts, k).tobytes() == getattr(y.contacts, k).tobytes(), k
@@ -477,11 +485,12 @@ def test_force_mapping_one_triple(parser_kind, monkeypatch):
     "token, what", [("inf", "non-finite"), ("-inf", "non-finite"), ("nan", "non-finite"), ("1_000", "non-numeric")]
 )
 def test_bad_token_is_named_by_line_and_column(tmp_path, monkeypatch, compiled, token, what):
-    """Found in review: both parsers took 'inf'/'nan' into the raw block, and
-    '1_000' (which float() takes) ended in an error naming only the frame.
+    """Found in review: both parsers took 'inf'/'nan' into the raw block.
+
+    And '1_000' (which float() takes) ended in an error naming only the frame.
     """
-    rows = ["%d 1 %g %g 0.5 0.25" % (i + 1, 0.1 * i, 0.2 * i) for i in range(40)]
-    rows[23] = "24 1 %s 4.6 0.5 0.25" % token
+    rows = [f"{i + 1} 1 {0.1 * i:g} {0.2 * i:g} 0.5 0.25" for i in range(40)]
+    rows[23] = f"24 1 {token} 4.6 0.5 0.25"
     path = tmp_path / "bad.dump"
     path.write_text(
         "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n40\nITEM: BOX BOUNDS pp pp pp\n0 10\n0 10\n0 10\n"
@@ -492,3 +501,13 @@ def test_bad_token_is_named_by_line_and_column(tmp_path, monkeypatch, compiled, 
     with pytest.raises(FormatError, match=what) as exc:
         next(lammps.iter_dump(path))
     assert exc.value.line == 10 + 23 and exc.value.column == "x"
+
+
+def test_bad_dim_is_an_option_error():
+    from granfabric.errors import OptionError
+
+    a, c = files("biax2d", "full")
+    with pytest.raises(OptionError, match=r"dim must be one of 2, 3; got 4"):
+        read(a, contacts=c, dim=4)
+    with pytest.raises(OptionError, match=r"dim must be one of 2, 3; got 1"):
+        lammps.read_frame(a, dim=1)
