@@ -1,42 +1,11 @@
-"""Turn solver states into granfabric frames, and store frames on disk.
+"""Turn solver states into granfabric frames.
 
-On-disk format (``granfabric-nscd`` version 1)
-----------------------------------------------
-One compressed NumPy archive (``numpy.savez_compressed``) per frame, named
-``frame_<step:08d>.npz``, in a run directory.  Each archive holds:
-
-=====================  ============  =========================================
-key                    shape         meaning
-=====================  ============  =========================================
-``format``             ()            the string ``"granfabric-nscd"``
-``version``            ()            1
-``dim``                ()            2 or 3
-``step``, ``time``     ()            step number and time
-``c_id1``, ``c_id2``   (N,)          contact particle ids (particle 1, 2)
-``c_branch``           (N, d)        centre 1 -> centre 2
-``c_normal``           (N, d)        unit normal 1 -> 2
-``c_force``            (N, d)        force by 1 on 2 (impulse / h)
-``c_point``            (N, d)        contact point
-``volume``             ()            control volume (NaN when unknown)
-``p_ids``              (P,)          particle ids
-``p_position``         (P, d)        centres at the end of the step
-``p_radius``           (P,)
-``p_velocity``         (P, d)
-``p_angvel``           (P,) / (P,3)  angular velocity
-``p_mass``             (P,)
-``w_names``            (W,)          wall names (str)
-``w_point``            (W, d)        a point of each wall plane
-``w_normal``           (W, d)        unit normal into the sample
-``w_force``            (W, d)        total force by the particles on the wall
-``wc_particle``        (K,)          particle id of each particle-wall contact
-``wc_wall``            (K,)          wall index
-``wc_normal``          (K, d)        unit normal particle -> wall
-``wc_force``           (K, d)        force by the particle on the wall
-``wc_branch``          (K, d)        particle centre -> contact point
-``cell_matrix``        (d, d)        bounding box edges (optional)
-``cell_origin``        (d,)
-``metadata``           ()            JSON text of the frame's metadata
-=====================  ============  =========================================
+:func:`frame_from_state` builds a :class:`~granfabric.Frame` from the last
+step of a :class:`~granfabric.nscd.ContactDynamics` simulation.  Frames are
+stored on disk and read back by the ``nscd`` format's adapter
+(:mod:`granfabric.adapters.nscd`, whose functions this module re-exports:
+:func:`write_frame`, :func:`write_frames`, :func:`read_frames`,
+:func:`read_frame`); the file layout is documented there.
 
 Contacts are the force-carrying ones (``f . n > 0``), with their geometry
 in the configuration ``q_m`` where the contact problem was solved, so that
@@ -45,20 +14,24 @@ branch vectors, normals and forces are mutually consistent.
 
 from __future__ import annotations
 
-import json
-import os
-from collections.abc import Iterable, Iterator, Mapping
-from pathlib import Path
+from collections.abc import Mapping
 
 import numpy as np
 
+from granfabric.adapters.nscd import FORMAT, VERSION, read_frame, read_frames, sniff, write_frame, write_frames
+
 from ..contacts import Cell, ContactSet, Frame, Particles, WallContacts, Walls
-from ..errors import FormatError
 
-__all__ = ["FORMAT", "VERSION", "frame_from_state", "read_frames", "write_frame", "write_frames"]
-
-FORMAT = "granfabric-nscd"
-VERSION = 1
+__all__ = [
+    "FORMAT",
+    "VERSION",
+    "frame_from_state",
+    "read_frame",
+    "read_frames",
+    "sniff",
+    "write_frame",
+    "write_frames",
+]
 
 
 def frame_from_state(sim, *, box=None, metadata: Mapping | None = None) -> Frame:
@@ -155,196 +128,3 @@ def frame_from_state(sim, *, box=None, metadata: Mapping | None = None) -> Frame
         time=sim.time,
         metadata=meta,
     )
-
-
-def _jsonable(value):
-    if isinstance(value, (np.floating, np.integer, np.bool_)):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, Mapping):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    return value
-
-
-def write_frame(frame: Frame, path) -> Path:
-    """Write one frame as a compressed ``.npz`` archive (format above)."""
-    c = frame.contacts
-    d = frame.dim
-    arrays = {
-        "format": np.array(FORMAT),
-        "version": np.array(VERSION),
-        "dim": np.array(d),
-        "step": np.array(-1 if frame.step is None else frame.step),
-        "time": np.array(np.nan if frame.time is None else frame.time),
-        "c_id1": c.id1,
-        "c_id2": c.id2,
-        "c_branch": c.branch,
-        "c_normal": c.normal,
-        "c_force": c.force if c.force is not None else np.zeros((len(c), d)),
-        "c_point": c.contact_point if c.contact_point is not None else np.zeros((0, d)),
-        "volume": np.array(np.nan if c.volume is None else c.volume),
-        "metadata": np.array(json.dumps(_jsonable(dict(frame.metadata)))),
-    }
-    p = frame.particles
-    if p is not None:
-        arrays.update(p_ids=p.ids, p_position=p.position)
-        for key, val in (
-            ("p_radius", p.radius),
-            ("p_velocity", p.velocity),
-            ("p_angvel", p.angular_velocity),
-            ("p_mass", p.mass),
-        ):
-            if val is not None:
-                arrays[key] = val
-    w = frame.walls
-    if w is not None:
-        arrays.update(w_names=np.array(w.names, dtype=str), w_point=w.point, w_normal=w.normal)
-        if w.force is not None:
-            arrays["w_force"] = w.force
-    wc = frame.wall_contacts
-    if wc is not None:
-        arrays.update(wc_particle=wc.particle, wc_wall=wc.wall, wc_normal=wc.normal, wc_force=wc.force)
-        if wc.branch is not None:
-            arrays["wc_branch"] = wc.branch
-    if frame.cell is not None:
-        arrays.update(cell_matrix=frame.cell.matrix, cell_origin=frame.cell.origin)
-    path = Path(path)
-    np.savez_compressed(path, **arrays)
-    return path
-
-
-def write_frames(frames: Iterable[Frame], directory) -> Iterator[Frame]:
-    """Write each frame to ``directory/frame_<step:08d>.npz`` and pass it on.
-
-    A generator: wrap a frame stream with it to save and analyse at once.
-    """
-    directory = Path(directory)
-    directory.mkdir(parents=True, exist_ok=True)
-    for k, fr in enumerate(frames):
-        step = fr.step if fr.step is not None else k
-        write_frame(fr, directory / f"frame_{step:08d}.npz")
-        yield fr
-
-
-def _read_one(path: Path) -> Frame:
-    try:
-        z = np.load(path, allow_pickle=False)
-    except (OSError, ValueError) as exc:
-        raise FormatError(f"not a NumPy .npz archive ({exc})", path=str(path), expected=f"{FORMAT} frame") from None
-    with z:
-        if "format" not in z.files or str(z["format"]) != FORMAT:
-            raise FormatError("missing or wrong 'format' entry", path=str(path), expected=f"format = {FORMAT!r}")
-        ver = int(z["version"])
-        if ver != VERSION:
-            raise FormatError(f"unsupported version {ver}", path=str(path), expected=f"version {VERSION}")
-        d = int(z["dim"])
-        g = lambda k: z[k] if k in z.files else None  # noqa: E731
-        vol = float(z["volume"])
-        contacts = ContactSet(
-            id1=z["c_id1"],
-            id2=z["c_id2"],
-            branch=z["c_branch"].reshape(-1, d),
-            normal=z["c_normal"].reshape(-1, d),
-            force=z["c_force"].reshape(-1, d),
-            contact_point=None
-            if g("c_point") is None or len(z["c_point"]) != len(z["c_id1"])
-            else z["c_point"].reshape(-1, d),
-            volume=None if np.isnan(vol) else vol,
-            dim=d,
-        )
-        particles = None
-        if g("p_ids") is not None:
-            particles = Particles(
-                ids=z["p_ids"],
-                position=z["p_position"].reshape(-1, d),
-                radius=g("p_radius"),
-                velocity=g("p_velocity"),
-                angular_velocity=g("p_angvel"),
-                mass=g("p_mass"),
-            )
-        walls = None
-        if g("w_names") is not None:
-            walls = Walls(
-                names=tuple(str(s) for s in z["w_names"]),
-                point=z["w_point"].reshape(-1, d),
-                normal=z["w_normal"].reshape(-1, d),
-                force=g("w_force"),
-            )
-        wcs = None
-        if g("wc_particle") is not None:
-            wcs = WallContacts(
-                particle=z["wc_particle"],
-                wall=z["wc_wall"],
-                normal=z["wc_normal"].reshape(-1, d),
-                force=z["wc_force"].reshape(-1, d),
-                branch=g("wc_branch"),
-            )
-        cell = None
-        if g("cell_matrix") is not None:
-            cell = Cell(matrix=z["cell_matrix"], origin=z["cell_origin"], periodic=(False,) * d)
-        step = int(z["step"])
-        t = float(z["time"])
-        meta = json.loads(str(z["metadata"]))
-    return Frame(
-        contacts=contacts,
-        particles=particles,
-        cell=cell,
-        walls=walls,
-        wall_contacts=wcs,
-        step=None if step < 0 else step,
-        time=None if np.isnan(t) else t,
-        metadata=meta,
-    )
-
-
-def read_frames(path) -> Iterator[Frame]:
-    """Stream the frames stored at ``path``.
-
-    Parameters
-    ----------
-    path : str or os.PathLike
-        A run directory (its ``frame_*.npz`` files are read in name order,
-        i.e. by step) or a single ``.npz`` frame file.
-
-    Yields
-    ------
-    Frame
-
-    Raises
-    ------
-    FormatError
-        On a missing path, an empty directory, or a file that is not a
-        ``granfabric-nscd`` frame (the message names the file).
-    """
-    path = Path(os.fspath(path))
-    if path.is_dir():
-        files = sorted(path.glob("frame_*.npz"))
-        if not files:
-            raise FormatError(
-                "no frame_*.npz files in this directory", path=str(path), expected="a granfabric-nscd run directory"
-            )
-    elif path.is_file():
-        files = [path]
-    else:
-        raise FormatError("no such file or directory", path=str(path))
-    for f in files:
-        yield _read_one(f)
-
-
-def read_frame(path, *, step: int | None = None) -> Frame:
-    """Read one stored frame: the first (or the one at ``step``) of a run directory or a ``.npz`` file."""
-    for fr in read_frames(path):
-        if step is None or fr.step == step:
-            return fr
-    raise FormatError(f"no frame at step {step}", path=os.fspath(path))
-
-
-def sniff(path, head: bytes) -> bool:
-    """True for a ``granfabric-nscd`` frame file (a zip archive named ``*.npz``) or run directory."""
-    p = Path(os.fspath(path))
-    if p.is_dir():
-        return any(p.glob("frame_*.npz"))
-    return head[:2] == b"PK" and p.suffix == ".npz"
