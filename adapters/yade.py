@@ -20,13 +20,13 @@ What is read
   numbers plus ``first_id`` (with 6 walls created first, as in
   ``aabbWalls`` scenes, pass ``first_id=6``).  ``textExt`` with
   ``attrs=['b.id', ...]`` carries the ids.
-* **Legacy VTK of ``VTKExporter``** (``yade-vtk``): ``exportSpheres``
-  (POINTS, ``radius``, ``id``, ``vel``), ``exportInteractions`` (two points
-  per interaction, ``normalForce``, ``shearForce``) and
-  ``exportPeriodicCell`` (one hexahedron).
-* **XML VTK of ``VTKRecorder``** (``yade-vtu``, ``.vtu``): the ``spheres``
-  recorder (``radii``, ``id``, ``linVelVec``, ``angVelVec``), read through
-  meshio (optional extra ``granfabric[vtk]``).
+* **Legacy VTK of ``VTKExporter``** (``yade-vtk``) and **XML VTK of
+  ``VTKRecorder``** (``yade-vtu``): read by
+  :mod:`granfabric.adapters.yade_vtk`, whose functions are re-exported
+  here (:func:`read_vtk`, :func:`read_vtu`, :func:`read_periodic_cell`).
+
+:func:`read` (format ``yade``, what format detection gives for every YADE
+file) tells the four apart by their content.
 
 Conventions (verified on ``reference_data/yade``, YADE 2023.02a; see its README)
 -----------------------------------------------------------------------------
@@ -63,29 +63,26 @@ Conventions (verified on ``reference_data/yade``, YADE 2023.02a; see its README)
   volume is the product of the three separations, which is what
   ``TriaxialStressController`` uses).  YADE's ``getStress()`` without an
   argument divides by the product of ``utils.aabbDim()`` instead.
-* YADE's own exporters print 6 significant digits; ``VTKExporter`` writes
-  positions **wrapped** into the periodic cell and ``export.text``
-  unwrapped ones.  The VTK interaction file has no ids: its line ends are
-  the wrapped body 1 and the image of body 2 touching it, so ids are found
-  by matching the ends to a sphere file of the same step (``spheres=``,
-  with ``cell=`` for periodic scenes and ``wall_positions=`` for walls).
-  Normals are ``l/|l|`` (the file has none).  No contact points, so wall
-  contacts from VTK have no ``branch`` unless ``wall_branch="wall_position"``.
+* YADE's own exporters print 6 significant digits; ``export.text``
+  writes positions unwrapped (``VTKExporter`` wrapped ones, see
+  :mod:`granfabric.adapters.yade_vtk`).
 """
 
 from __future__ import annotations
 
-import gzip
 import io
 import math
 import os
-import zlib
 from collections.abc import Mapping
 
 import numpy as np
 
 from granfabric.contacts import Cell, ContactSet, Frame, Particles, WallContacts, Walls
-from granfabric.errors import ContactDataError, FormatError, MissingFieldError
+from granfabric.errors import ContactDataError, FormatError, OptionError, check_choice
+
+from ._frames import particles_only
+from ._text import finite_float, read_head, read_lines, unpack_head
+from .yade_vtk import read_periodic_cell, read_vtk, read_vtu, sniff_vtk, sniff_vtu
 
 __all__ = [
     "BODY_COLUMNS",
@@ -114,57 +111,6 @@ COLUMNS = ("id1 id2 x1 y1 z1 x2 y2 z2 cdx cdy cdz nx ny nz fnx fny fnz fsx fsy f
 BODY_COLUMNS = "id shape x y z r vx vy vz wx wy wz fx fy fz".split()
 
 _WALL_BRANCH = ("contact_point", "wall_position")
-
-
-# --------------------------------------------------------------------- files
-def _gunzip_head(head: bytes) -> bytes:
-    if head[:2] == b"\x1f\x8b":
-        try:
-            return zlib.decompressobj(16 + zlib.MAX_WBITS).decompress(head)
-        except zlib.error:
-            return b""
-    return head
-
-
-def _load(path) -> list[str]:
-    """All lines of a (gzipped or plain) text file; I/O and gzip errors become FormatError with the line."""
-    path = os.fspath(path)
-    try:
-        with open(path, "rb") as raw:
-            magic = raw.read(2)
-            raw.seek(0)
-            fh = gzip.GzipFile(fileobj=raw, mode="rb") if magic == b"\x1f\x8b" else raw
-            chunks, nl = [], 0
-            try:
-                while True:
-                    b = fh.read(1 << 22)
-                    if not b:
-                        break
-                    chunks.append(b)
-                    nl += b.count(b"\n")
-            except (OSError, EOFError, zlib.error, gzip.BadGzipFile) as exc:
-                raise FormatError(f"corrupt or truncated gzip data ({exc})", path=path, line=nl + 1) from None
-    except FileNotFoundError:
-        raise FormatError("no such file", path=path) from None
-    except IsADirectoryError:
-        raise FormatError("is a directory, not a file", path=path) from None
-    data = b"".join(chunks)
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        line = data[: exc.start].count(b"\n") + 1
-        raise FormatError(f"not a text file ({exc.reason})", path=path, line=line) from None
-    return text.splitlines()
-
-
-def _float(tok: str, path, line, column=None, *, allow_nan=False) -> float:
-    try:
-        v = float(tok)
-    except ValueError:
-        raise FormatError(f"non-numeric value {tok!r}", path=path, line=line, column=column) from None
-    if not math.isfinite(v) and not (allow_nan and math.isnan(v)):
-        raise FormatError(f"non-finite value {tok!r}", path=path, line=line, column=column)
-    return v
 
 
 def _table(lines: list[str], start: int, columns: list[str], path, *, str_cols=(), nan_ok=()) -> dict:
@@ -244,25 +190,45 @@ def _int_col(arr: np.ndarray, name: str, path, start: int) -> np.ndarray:
 # ----------------------------------------------------- the granfabric table
 def sniff_table(path: str, head: bytes) -> bool:
     """True for a table written by ``adapters/yade_export.py``."""
-    return _gunzip_head(head).startswith(MAGIC.encode())
+    return unpack_head(head).startswith(MAGIC.encode())
 
 
-_KINDS = (
-    ("yade-interactions", "sniff_table", "read_frame"),
-    ("yade-text", "sniff_text", "read_text"),
-    ("yade-vtk", "sniff_vtk", "read_vtk"),
-    ("yade-vtu", "sniff_vtu", "read_vtu"),
-)
+def _kinds() -> tuple:
+    """(format name, sniff function, reader) of each YADE file, in the order they are tried."""
+    return (
+        ("yade-interactions", sniff_table, read_frame),
+        ("yade-text", sniff_text, read_text),
+        ("yade-vtk", sniff_vtk, read_vtk),
+        ("yade-vtu", sniff_vtu, read_vtu),
+    )
 
 
 def kind_of(path, head: bytes | None = None) -> str | None:
-    """Which YADE format a file is (``yade-interactions``, ``yade-text``, ``yade-vtk``, ``yade-vtu``), or None."""
+    """Which YADE format a file is, told by its first bytes.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file (plain or compressed).
+    head : bytes, optional
+        Its first bytes (plain or compressed), when already read.
+
+    Returns
+    -------
+    str or None
+        ``"yade-interactions"``, ``"yade-text"``, ``"yade-vtk"``,
+        ``"yade-vtu"``, or None for another file.
+
+    Raises
+    ------
+    FormatError
+        The file cannot be read.
+    """
     path = os.fspath(path)
     if head is None:
-        with open(path, "rb") as fh:
-            head = fh.read(256)
-    for name, sn, _rd in _KINDS:
-        if globals()[sn](path, head):
+        head = read_head(path)
+    for name, sn, _rd in _kinds():
+        if sn(path, head):
             return name
     return None
 
@@ -273,12 +239,30 @@ def sniff(path: str, head: bytes) -> bool:
 
 
 def read(path, **options) -> Frame:
-    """Read any YADE file of this module, told apart by its first line (see :func:`kind_of`)."""
+    """Read any YADE file of this module, told apart by its first line (see :func:`kind_of`).
+
+    Parameters
+    ----------
+    path : str or path-like
+        A YADE file of any of the four formats.
+    **options
+        The options of that format's reader (``granfabric.io.FORMATS[kind].options``).
+
+    Returns
+    -------
+    Frame
+
+    Raises
+    ------
+    FormatError
+        Not a YADE file this module reads, or the reader's errors.
+    OptionError
+        An option that the file's format does not take (the message lists those it takes).
+    """
+    from granfabric.io import FORMATS
+
     path = os.fspath(path)
-    try:
-        kind = kind_of(path)
-    except OSError as exc:
-        raise FormatError(f"cannot read: {exc.strerror}", path=path) from None
+    kind = kind_of(path)
     if kind is None:
         raise FormatError(
             "not a YADE file this reader knows",
@@ -286,7 +270,9 @@ def read(path, **options) -> Frame:
             line=1,
             expected=f"'{MAGIC} 1', '#format x_y_z_r', '# vtk DataFile' or a VTK XML UnstructuredGrid",
         )
-    return globals()[dict((k, r) for k, _s, r in _KINDS)[kind]](path, **options)
+    FORMATS[kind].check_options(options)
+    reader = {k: r for k, _s, r in _kinds()}[kind]
+    return reader(path, **options)
 
 
 def _header(lines: list[str], path) -> tuple[dict, int]:
@@ -311,26 +297,26 @@ def _header(lines: list[str], path) -> tuple[dict, int]:
         ln = k + 1
         key, _, val = body.partition(":")
         key = key.strip()
-        if key.startswith("hSize row ") or key.startswith("velGrad row "):
+        if key.startswith(("hSize row ", "velGrad row ")):
             r = int(key.split()[-1])
             vals = val.split()
             if len(vals) != 3 or r not in (0, 1, 2):
                 raise FormatError(f"bad {key} line", path=path, line=ln, expected="three numbers")
-            (h if key.startswith("hSize") else vg)[r] = [_float(x, path, ln) for x in vals]
+            (h if key.startswith("hSize") else vg)[r] = [finite_float(x, path, ln) for x in vals]
         elif key in ("iter",):
             try:
                 meta["iter"] = int(val)
             except ValueError:
                 raise FormatError(f"iter is not an integer: {val.strip()!r}", path=path, line=ln) from None
         elif key in ("time", "dt"):
-            meta[key] = _float(val.strip(), path, ln)
+            meta[key] = finite_float(val.strip(), path, ln)
         elif key == "periodic":
             if val.strip() not in ("0", "1"):
                 raise FormatError(f"periodic must be 0 or 1, got {val.strip()!r}", path=path, line=ln)
             meta["periodic"] = val.strip() == "1"
         elif key == "volume":
             tok = val.split()[0] if val.split() else ""
-            meta["volume"] = _float(tok, path, ln, allow_nan=True)
+            meta["volume"] = finite_float(tok, path, ln, allow_nan=True)
         elif body.startswith("body "):
             parts = body.split()
             # body <id> <Shape> pos x y z
@@ -340,7 +326,7 @@ def _header(lines: list[str], path) -> tuple[dict, int]:
                 bid = int(parts[1])
             except ValueError:
                 raise FormatError(f"body id {parts[1]!r} is not an integer", path=path, line=ln) from None
-            meta["bodies_header"][bid] = (parts[2], np.array([_float(x, path, ln) for x in parts[4:7]]))
+            meta["bodies_header"][bid] = (parts[2], np.array([finite_float(x, path, ln) for x in parts[4:7]]))
         elif key == "columns":
             columns = val.split()
             meta["columns_line"] = ln
@@ -387,7 +373,7 @@ def read_bodies(path) -> Frame:
     as ``{id: (shape, position, force on the wall)}``.
     """
     path = os.fspath(path)
-    lines = _load(path)
+    lines = read_lines(path)
     meta, start = _header(lines, path)
     if meta["kind"] != "bodies":
         raise FormatError(
@@ -430,7 +416,7 @@ def read_bodies(path) -> Frame:
     walls = {int(i): (str(shapes[k]), xyz[k], frc[k]) for k, i in enumerate(ids) if not sphere[k]}
     md = {"source": "YADE export_bodies", "path": path, "walls": walls, "all_ids": ids, "all_positions": xyz}
     cell = Cell(meta["hSize"].T) if meta["periodic"] else None
-    return _spheres_only(
+    return particles_only(
         meta.get("volume") if meta["periodic"] else None,
         particles=particles,
         cell=cell,
@@ -440,30 +426,10 @@ def read_bodies(path) -> Frame:
     )
 
 
-def _spheres_only(volume=None, **frame) -> Frame:
-    """A frame from a file without interactions (contacts unknown, not absent)."""
-    return Frame(_no_contacts(volume), contacts_known=False, **frame)
-
-
-def _no_contacts(volume=None) -> ContactSet:
-    """An empty contact set *without force vectors*: a file without interactions gives a
-    MissingFieldError('force') for the stress, never a zero.
-    """
-    z = np.zeros((0, 3))
-    return ContactSet(
-        np.zeros(0, np.int64),
-        np.zeros(0, np.int64),
-        z,
-        z,
-        normal_force=np.zeros(0),
-        volume=volume if volume and math.isfinite(volume) else None,
-        dim=3,
-    )
-
-
 def _box_from_walls(wall_pos: Mapping[int, np.ndarray], path) -> tuple[float, dict]:
-    """Volume and inward normals of the box of six axis-aligned walls (paired by the one
-    coordinate in which their positions differ).
+    """Volume and inward normals of the box of six axis-aligned walls.
+
+    Walls are paired by the one coordinate in which their positions differ.
     """
     ids = sorted(wall_pos)
     if len(ids) != 6:
@@ -543,9 +509,8 @@ def read_interactions(
         wall-wall interaction, a bodies file of another step.
     """
     path = os.fspath(path)
-    if wall_branch not in _WALL_BRANCH:
-        raise ValueError(f"wall_branch must be one of {', '.join(_WALL_BRANCH)}, got {wall_branch!r}")
-    lines = _load(path)
+    check_choice("wall_branch", wall_branch, _WALL_BRANCH)
+    lines = read_lines(path)
     meta, start = _header(lines, path)
     if meta["kind"] == "bodies":
         raise FormatError(
@@ -666,7 +631,7 @@ def read_interactions(
             raise FormatError("bodies file has another periodic cell", path=bpath)
     if isinstance(volume, str):
         if volume != "walls":
-            raise ValueError(f"volume must be a number or 'walls', got {volume!r}")
+            raise OptionError(f"volume must be a number or 'walls'; got {volume!r}", option="volume", value=volume)
         if periodic:
             raise FormatError("volume='walls' in a periodic scene (its volume is the cell's)", path=path)
         vol, _normals = _box_from_walls(wall_pos, path)
@@ -745,8 +710,10 @@ def read_interactions(
 
 
 def _walls(wall_pos, wall_shape, wall_force, wc, path) -> Walls | None:
-    """Walls (in body-id order) with inward normals: from the box rule when six walls form an
-    axis-aligned box, else the mean contact normal; forces by the spheres on each wall.
+    """Walls (in body-id order) with inward normals and the forces by the spheres on each wall.
+
+    Normals come from the box rule when six walls form an axis-aligned box,
+    else from the mean contact normal.
     """
     ids = sorted(wall_pos)
     try:
@@ -773,8 +740,7 @@ def _walls(wall_pos, wall_shape, wall_force, wc, path) -> Walls | None:
 def read_frame(path, bodies=None, **options) -> Frame:
     """Read a yade_export table: interactions (with ``bodies=``) or a bodies table alone."""
     path = os.fspath(path)
-    with open(path, "rb") as fh:
-        head = _gunzip_head(fh.read(256))
+    head = read_head(path)
     if head.startswith((MAGIC + " 1 (bodies)").encode()):
         if bodies is not None or options:
             raise FormatError("a bodies table takes no bodies= or options", path=path)
@@ -785,7 +751,7 @@ def read_frame(path, bodies=None, **options) -> Frame:
 # -------------------------------------------------------- yade.export.text
 def sniff_text(path: str, head: bytes) -> bool:
     """True for ``yade.export.text``/``textExt`` output (first line ``#format x_y_z_r...``)."""
-    return _gunzip_head(head).startswith(b"#format x_y_z_r")
+    return unpack_head(head).startswith(b"#format x_y_z_r")
 
 
 def read_text(path, *, first_id: int = 0) -> Frame:
@@ -798,7 +764,7 @@ def read_text(path, *, first_id: int = 0) -> Frame:
     (``attrs=['b.id', ...]``); ``vx vy vz`` columns become velocities.
     """
     path = os.fspath(path)
-    lines = _load(path)
+    lines = read_lines(path)
     if not lines or not lines[0].startswith("#format x_y_z_r"):
         raise FormatError("not a yade.export.text file", path=path, line=1, expected="'#format x_y_z_r'")
     fmt = lines[0].split()[1] if len(lines[0].split()) > 1 else ""
@@ -837,406 +803,4 @@ def read_text(path, *, first_id: int = 0) -> Frame:
         "ids": "from the file" if "id" in cols else f"row number + {first_id} (export.text has no ids)",
         "columns": cols,
     }
-    return _spheres_only(particles=particles, metadata=md)
-
-
-# -------------------------------------------------------------- legacy VTK
-def sniff_vtk(path: str, head: bytes) -> bool:
-    """True for a legacy VTK file (``# vtk DataFile``)."""
-    return _gunzip_head(head).lstrip().startswith(b"# vtk DataFile")
-
-
-class _Tokens:
-    """Whitespace tokens of a legacy VTK file, with their line numbers."""
-
-    def __init__(self, lines, path):
-        self.lines, self.path, self.k = lines, path, 4  # after the 4 header lines
-        self.buf: list[str] = []
-        self.line = 4
-
-    def _fill(self):
-        while not self.buf:
-            if self.k >= len(self.lines):
-                return False
-            self.buf = self.lines[self.k].split()[::-1]
-            self.k += 1
-            self.line = self.k
-        return True
-
-    def word(self):
-        return self.buf.pop() if self._fill() else None
-
-    def keyword_line(self):
-        """The rest of the current keyword line."""
-        if not self._fill():
-            return None
-        out = self.buf[::-1]
-        self.buf = []
-        return out
-
-    def numbers(self, count, what):
-        out = np.empty(count)
-        for i in range(count):
-            if not self._fill():
-                raise FormatError(
-                    f"file ends inside {what}: {i} of {count} values",
-                    path=self.path,
-                    line=len(self.lines) + 1,
-                    expected=f"{count} values",
-                )
-            tok = self.buf.pop()
-            out[i] = _float(tok, self.path, self.line, column=what)
-        return out
-
-
-def _parse_vtk(path) -> dict:
-    lines = _load(path)
-    if not lines or not lines[0].lstrip().startswith("# vtk DataFile"):
-        raise FormatError("not a legacy VTK file", path=path, line=1, expected="'# vtk DataFile Version ...'")
-    if len(lines) < 4 or lines[2].strip() != "ASCII":
-        raise FormatError("only ASCII legacy VTK is read", path=path, line=3, expected="ASCII")
-    tk = _Tokens(lines, path)
-    out: dict = {"point_data": {}, "cell_data": {}}
-    section = None
-    while True:
-        head = tk.keyword_line()
-        if head is None:
-            break
-        kw, ln = head[0].upper(), tk.line
-        if kw == "DATASET":
-            out["dataset"] = head[1] if len(head) > 1 else ""
-        elif kw == "POINTS":
-            np_ = int(head[1])
-            out["points"] = tk.numbers(3 * np_, "POINTS").reshape(np_, 3)
-            out["points_line"] = ln + 1
-        elif kw in ("LINES", "CELLS", "POLYGONS", "VERTICES"):
-            nc, size = int(head[1]), int(head[2])
-            out[kw.lower()] = tk.numbers(size, kw).astype(np.int64)
-            out[kw.lower() + "_line"] = ln + 1
-            out[kw.lower() + "_n"] = nc
-        elif kw == "CELL_TYPES":
-            out["cell_types"] = tk.numbers(int(head[1]), kw)
-        elif kw in ("POINT_DATA", "CELL_DATA"):
-            section = "point_data" if kw == "POINT_DATA" else "cell_data"
-            out[section + "_n"] = int(head[1])
-        elif kw in ("SCALARS", "VECTORS"):
-            if section is None:
-                raise FormatError(f"{kw} before POINT_DATA/CELL_DATA", path=path, line=ln)
-            name = head[1]
-            ncomp = 3 if kw == "VECTORS" else (int(head[3]) if len(head) > 3 else 1)
-            if kw == "SCALARS":
-                lt = tk.keyword_line()
-                if not lt or lt[0] != "LOOKUP_TABLE":
-                    raise FormatError(f"SCALARS {name} without LOOKUP_TABLE", path=path, line=tk.line)
-            m = out[section + "_n"]
-            vals = tk.numbers(m * ncomp, name)
-            out[section][name] = (vals.reshape(m, ncomp) if ncomp > 1 else vals, tk.line)
-        else:
-            raise FormatError(
-                f"unexpected keyword {head[0]!r}",
-                path=path,
-                line=ln,
-                expected="DATASET, POINTS, LINES, CELLS, CELL_TYPES, POINT_DATA, CELL_DATA, SCALARS, VECTORS",
-            )
-    if "points" not in out:
-        raise FormatError("no POINTS section", path=path, expected="POINTS n double")
-    return out
-
-
-def read_periodic_cell(path) -> Cell:
-    """The periodic cell of ``VTKExporter.exportPeriodicCell`` (one hexahedron, 6 digits)."""
-    path = os.fspath(path)
-    v = _parse_vtk(path)
-    p = v["points"]
-    if v.get("dataset") != "UNSTRUCTURED_GRID" or p.shape != (8, 3):
-        raise FormatError("not a periodic-cell file: expected one hexahedron of 8 points", path=path)
-    # VTKExporter's vertex order: 4 = origin, 7 = a, 5 = b, 0 = c
-    o = p[4]
-    m = np.array([p[7] - o, p[5] - o, p[0] - o])
-    return Cell(m, origin=o)
-
-
-def _as_cell(cell, dim=3):
-    if cell is None or isinstance(cell, Cell):
-        return cell
-    return read_periodic_cell(cell)
-
-
-def read_vtk(
-    path,
-    *,
-    spheres=None,
-    cell=None,
-    wall_positions: Mapping[int, object] | None = None,
-    wall_branch: str | None = None,
-    volume: float | None = None,
-    tolerance: float = 2e-5,
-) -> Frame:
-    """Read a legacy VTK file of ``VTKExporter`` (spheres, interactions or periodic cell).
-
-    Parameters
-    ----------
-    path : path-like
-    spheres : path-like or Particles, optional
-        For an interaction file: the ``exportSpheres`` file (or particles with
-        *wrapped* positions and ids) of the same step.  Needed, since the
-        interaction file has no ids.
-    cell : Cell or path-like, optional
-        The periodic cell (or the ``exportPeriodicCell`` file): needed for a
-        periodic scene to wrap the image of body 2 back onto a sphere; its
-        volume is the control volume.
-    wall_positions : mapping id -> (3,), optional
-        Positions of the walls (``State.pos``): line ends at one of them are
-        sphere-wall interactions, read into ``frame.wall_contacts``.
-    wall_branch : {None, "wall_position"}
-        The file has no contact points, so wall contacts carry no branch
-        vector (the stress with them raises MissingFieldError) unless
-        ``"wall_position"`` (YADE's ``getStress`` choice).
-    volume : float, optional
-        Control volume of an aperiodic scene.
-    tolerance : float
-        Matching tolerance relative to the largest coordinate (the file has 6 digits).
-
-    Notes
-    -----
-    Branch vectors are ``second point - first point`` (image-resolved by
-    YADE), normals ``l/|l|``, forces ``normalForce + shearForce`` (on body
-    2).  A file without ``shearForce`` gives normal forces only, and the
-    quantities that need tangential forces raise MissingFieldError.
-    """
-    path = os.fspath(path)
-    if wall_branch not in (None, "wall_position"):
-        raise ValueError(f"wall_branch must be None or 'wall_position' (no contact points in VTK), got {wall_branch!r}")
-    v = _parse_vtk(path)
-    ds = v.get("dataset")
-    pdat, cdat = v["point_data"], v["cell_data"]
-    if ds == "UNSTRUCTURED_GRID":
-        c = read_periodic_cell(path)
-        return _spheres_only(
-            c.volume, cell=c, metadata={"source": "YADE VTKExporter.exportPeriodicCell", "path": path, "precision": 6}
-        )
-    if ds != "POLYDATA":
-        raise FormatError(f"DATASET {ds}", path=path, expected="POLYDATA (exportSpheres, exportInteractions)")
-    if "lines" not in v:  # spheres
-        for need in ("radius", "id"):
-            if need not in pdat:
-                raise FormatError(
-                    f"sphere file without POINT_DATA {need!r}",
-                    path=path,
-                    column=need,
-                    expected="exportSpheres(what=dict(id='b.id', ...)) for ids",
-                )
-        ids = pdat["id"][0]
-        if (ids != np.round(ids)).any():
-            i = int(np.flatnonzero(ids != np.round(ids))[0])
-            raise FormatError(f"id {float(ids[i])!r} is not an integer", path=path, line=pdat["id"][1], column="id")
-        vel = pdat["vel"][0] if "vel" in pdat else None
-        try:
-            particles = Particles(ids.astype(np.int64), v["points"], radius=pdat["radius"][0], velocity=vel)
-        except ContactDataError as exc:
-            raise FormatError(str(exc), path=path, column=exc.field) from None
-        c = _as_cell(cell)
-        return _spheres_only(
-            particles=particles,
-            cell=c,
-            metadata={
-                "source": "YADE VTKExporter.exportSpheres",
-                "path": path,
-                "precision": 6,
-                "positions": "wrapped into the periodic cell",
-            },
-        )
-    # interactions
-    conn = v["lines"]
-    nl = v["lines_n"]
-    if conn.size != 3 * nl or (conn[0::3] != 2).any():
-        raise FormatError(
-            "LINES are not all two-point lines", path=path, line=v["lines_line"], expected="'2 a b' per line"
-        )
-    a, b = conn[1::3], conn[2::3]
-    pts = v["points"]
-    if a.size and (max(a.max(), b.max()) >= len(pts) or min(a.min(), b.min()) < 0):
-        raise FormatError("LINES name a point that does not exist", path=path, line=v["lines_line"])
-    if "normalForce" not in cdat:
-        raise FormatError(
-            "interaction file without CELL_DATA normalForce",
-            path=path,
-            column="normalForce",
-            expected="exportInteractions(what=dict(normalForce='i.phys.normalForce', ...))",
-        )
-    fn = cdat["normalForce"][0]
-    fs = cdat["shearForce"][0] if "shearForce" in cdat else None
-    p1, p2 = pts[a], pts[b]
-    branch = p2 - p1
-    if spheres is None:
-        raise MissingFieldError(
-            "id1, id2",
-            "matching VTK interactions to bodies",
-            "the VTK interaction file has no ids: pass spheres= the exportSpheres file of the "
-            "same step (and cell= in a periodic scene)",
-        )
-    sp = spheres.particles if isinstance(spheres, Frame) else spheres
-    if not isinstance(sp, Particles):
-        sp = read_vtk(spheres).particles
-    c = _as_cell(cell)
-    scale = float(np.max(np.abs(sp.position))) if len(sp) else 1.0
-    tol = tolerance * scale
-    wall_ids = np.array(sorted(wall_positions or {}), dtype=np.int64)
-    wall_xyz = np.array([np.asarray(wall_positions[k], float) for k in wall_ids]).reshape(-1, 3)
-    from scipy.spatial import cKDTree
-
-    if c is not None:
-        inv = np.linalg.inv(c.matrix)
-
-        def frac(x):
-            s = np.mod((x - c.origin) @ inv, 1.0)
-            return np.where(s >= 1.0, 0.0, s)
-
-        tree = cKDTree(frac(sp.position), boxsize=1.0)
-        ftol = tol / float(np.min(np.linalg.norm(c.matrix, axis=1)))
-        q = lambda x: tree.query(frac(x), distance_upper_bound=ftol)  # noqa: E731
-    else:
-        tree = cKDTree(sp.position)
-        q = lambda x: tree.query(x, distance_upper_bound=tol)  # noqa: E731
-
-    def match(x, which):
-        d, k = q(x)
-        hit = np.isfinite(d)
-        ids = np.full(len(x), -1, np.int64)
-        ids[hit] = sp.ids[k[hit]]
-        wall = np.full(len(x), -1, np.int64)
-        if len(wall_ids):
-            dw = np.linalg.norm(x[:, None, :] - wall_xyz[None, :, :], axis=2)
-            kw = np.argmin(dw, axis=1)
-            isw = dw[np.arange(len(x)), kw] <= tol
-            wall[isw] = wall_ids[kw[isw]]
-        bad = (ids < 0) & (wall < 0)
-        if bad.any():
-            i = int(np.flatnonzero(bad)[0])
-            hint = "pass cell= (the periodic cell) " if c is None else ""
-            raise FormatError(
-                f"line end {x[i].tolist()} matches no sphere of spheres= and no wall; "
-                f"{hint}or wall_positions= for walls",
-                path=path,
-                line=v["points_line"] + 2 * i + which,
-                expected=f"a sphere centre within {tol:g}",
-            )
-        return ids, wall
-
-    i1, w1 = match(p1, 0)
-    i2, w2 = match(p2, 1)
-    f = fn + fs if fs is not None else None
-    isw = (w1 >= 0) | (w2 >= 0)
-    ss = ~isw
-    vol = c.volume if c is not None else volume
-    lb = np.linalg.norm(branch, axis=1)
-    n = branch / np.where(lb > 0, lb, 1.0)[:, None]
-    try:
-        cs = ContactSet(
-            i1[ss],
-            i2[ss],
-            branch[ss],
-            n[ss],
-            force=None if f is None else f[ss],
-            normal_force=None if f is not None else np.einsum("ij,ij->i", fn[ss], n[ss]),
-            volume=vol,
-            dim=3,
-            normalize=True,
-        )
-    except ContactDataError as exc:
-        raise FormatError(
-            str(exc),
-            path=path,
-            line=None if exc.index is None else v["points_line"] + 2 * int(np.flatnonzero(ss)[exc.index]),
-        ) from None
-    wc = None
-    if isw.any():
-        if f is None:
-            raise MissingFieldError("shearForce", "the wall contacts", "export shearForce in the interaction file")
-        wall_is_1 = w1[isw] >= 0
-        s = np.where(wall_is_1, -1.0, 1.0)[:, None]
-        xs = np.where(wall_is_1[:, None], p2[isw], p1[isw])
-        xw = np.where(wall_is_1[:, None], p1[isw], p2[isw])
-        bw = (xw - xs) if wall_branch == "wall_position" else None
-        wc = WallContacts(
-            particle=np.where(wall_is_1, i2[isw], i1[isw]),
-            wall=np.where(wall_is_1, w1[isw], w2[isw]),
-            normal=-s * n[isw],
-            force=s * f[isw],
-            branch=bw,
-        )
-    md = {
-        "source": "YADE VTKExporter.exportInteractions",
-        "path": path,
-        "precision": 6,
-        "ids": "matched to the sphere file by position",
-        "normal": "l/|l| (no normal in the file)",
-        "wall_branch": wall_branch,
-    }
-    return Frame(cs, particles=sp, cell=c, wall_contacts=wc, metadata=md)
-
-
-# ---------------------------------------------------------------- XML VTK
-def sniff_vtu(path: str, head: bytes) -> bool:
-    """True for an XML VTK UnstructuredGrid (``VTKRecorder``)."""
-    h = _gunzip_head(head)
-    return h.lstrip().startswith(b"<?xml") and b"<VTKFile" in h and b"UnstructuredGrid" in h
-
-
-def read_vtu(path, *, cell=None) -> Frame:
-    """Read ``VTKRecorder`` sphere output (``.vtu``, gzipped or not) through meshio.
-
-    Particles only: ``Points`` (Float32, wrapped in the periodic cell),
-    ``radii``, ``id``, ``linVelVec``, ``angVelVec``.  Needs the optional extra
-    ``granfabric[vtk]`` (meshio).
-    """
-    path = os.fspath(path)
-    try:
-        import meshio
-    except ImportError:
-        raise ImportError("reading VTKRecorder .vtu files needs meshio: pip install 'granfabric[vtk]'") from None
-    import tempfile
-
-    raw = "\n".join(_load(path))
-    with tempfile.TemporaryDirectory() as tmp:
-        plain = os.path.join(tmp, "recorder.vtu")
-        with open(plain, "w", encoding="utf-8") as fh:
-            fh.write(raw)
-        try:
-            mesh = meshio.read(plain, file_format="vtu")
-        except Exception as exc:  # meshio raises assorted types on malformed XML
-            raise FormatError(
-                f"meshio cannot read it ({type(exc).__name__}: {exc})", path=path, expected="a VTKRecorder .vtu file"
-            ) from None
-    pd_ = mesh.point_data
-    for need in ("radii", "id"):
-        if need not in pd_:
-            raise FormatError(
-                f"no point data {need!r} (is this the 'spheres' recorder with 'id'?)",
-                path=path,
-                column=need,
-                expected="VTKRecorder(recorders=['spheres', 'id', ...])",
-            )
-    ids = np.asarray(pd_["id"], float).ravel()
-    if (ids != np.round(ids)).any():
-        raise FormatError("non-integer id", path=path, column="id")
-    get = lambda k: np.asarray(pd_[k], np.float64) if k in pd_ else None  # noqa: E731
-    try:
-        particles = Particles(
-            ids.astype(np.int64),
-            np.asarray(mesh.points, np.float64),
-            radius=np.asarray(pd_["radii"], np.float64).ravel(),
-            velocity=get("linVelVec"),
-            angular_velocity=get("angVelVec"),
-        )
-    except ContactDataError as exc:
-        raise FormatError(str(exc), path=path, column=exc.field) from None
-    return _spheres_only(
-        particles=particles,
-        cell=_as_cell(cell),
-        metadata={
-            "source": "YADE VTKRecorder spheres",
-            "path": path,
-            "precision": "points Float32, other fields Float64",
-        },
-    )
+    return particles_only(particles=particles, metadata=md)

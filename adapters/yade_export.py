@@ -137,8 +137,10 @@ BODY_COLUMNS = "id shape x y z r vx vy vz wx wy wz fx fy fz".split()
 
 
 def export_bodies(path, O=None):
-    """Write every body (unwrapped ``State.pos``, radius or nan, velocities, resultant force on
-    the body from the force container) to ``path``; return the row count.
+    """Write every body to ``path``; return the row count.
+
+    A row holds the unwrapped ``State.pos``, the radius (or nan), the
+    velocities and the resultant force on the body from the force container.
     """
     O = _omega(O)
 

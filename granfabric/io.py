@@ -18,37 +18,47 @@ components when only normal forces are known.  Values are written with
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 import io as _io
 import os
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator, Mapping
 
 import numpy as np
 
-from ._pandas import EXACT_FLOATS
 from .contacts import ContactSet, Frame
-from .errors import ContactDataError, FormatError
+from .errors import ContactDataError, FormatError, OptionError, check_choice
 
-__all__ = ["FORMATS", "detect_format", "iter_frames", "read", "read_contacts_csv", "write_contacts_csv"]
+__all__ = [
+    "FORMATS",
+    "FileFormat",
+    "detect_format",
+    "iter_frames",
+    "read",
+    "read_contacts_csv",
+    "sniff_csv",
+    "write_contacts_csv",
+]
 
 MAGIC = "# granfabric-contacts"
 
 
-def _read_header(path) -> tuple[dict, int]:
+def _read_header(fh) -> tuple[dict, int]:
+    """The ``# key: value`` lines at the top of a neutral table (a binary stream), and how many there are."""
     meta: dict = {}
     n = 0
-    with open(path, encoding="utf-8", errors="strict") as fh:
-        for line in fh:
-            if not line.startswith("#"):
-                break
-            n += 1
-            body = line[1:].strip()
-            if body.startswith("granfabric-contacts"):
-                meta["format_version"] = body.split()[-1]
-                continue
-            if ":" in body:
-                key, _, value = body.partition(":")
-                meta[key.strip()] = value.strip()
+    for raw in fh:
+        line = raw.decode("utf-8", errors="strict")
+        if not line.startswith("#"):
+            break
+        n += 1
+        body = line[1:].strip()
+        if body.startswith("granfabric-contacts"):
+            meta["format_version"] = body.split()[-1]
+            continue
+        if ":" in body:
+            key, _, value = body.partition(":")
+            meta[key.strip()] = value.strip()
     return meta, n
 
 
@@ -79,15 +89,29 @@ def read_contacts_csv(path, *, dim: int | None = None, volume: float | None = No
         Missing columns, non-numeric or empty cells, invalid contacts (with
         the file's line number), contradictory metadata.
     """
-    import pandas as pd
+    from granfabric.adapters._text import DECOMPRESSION_ERRORS, open_binary
 
     path = os.fspath(path)
-    try:
-        meta, nhead = _read_header(path)
-    except UnicodeDecodeError as exc:
-        raise FormatError(f"not a text file ({exc.reason})", path=path) from None
-    except OSError as exc:
-        raise FormatError(f"cannot read: {exc.strerror}", path=path) from None
+    with open_binary(path) as fh:
+        try:
+            meta, nhead = _read_header(fh)
+        except UnicodeDecodeError as exc:
+            raise FormatError(f"not a text file ({exc.reason})", path=path) from None
+        except DECOMPRESSION_ERRORS as exc:
+            raise FormatError(f"corrupt or truncated compressed data ({exc})", path=path) from None
+        fh.seek(0)
+        frame = _read_table(fh, path, meta, nhead, dim, volume, step)
+    return frame
+
+
+def _read_table(fh, path: str, meta: dict, nhead: int, dim, volume, step) -> Frame:
+    """The rows of a neutral table after its ``nhead`` header lines (see :func:`read_contacts_csv`)."""
+    import pandas as pd
+
+    from granfabric.adapters._text import DECOMPRESSION_ERRORS
+
+    from ._pandas import EXACT_FLOATS
+
     file_dim = meta.get("dim")
     if file_dim is not None:
         try:
@@ -107,13 +131,15 @@ def read_contacts_csv(path, *, dim: int | None = None, volume: float | None = No
             raise FormatError(f"volume={volume:g} given but the file says volume: {file_vol:g}", path=path)
         volume = file_vol
     try:
-        df = pd.read_csv(path, skiprows=nhead, skipinitialspace=True, **EXACT_FLOATS)
+        df = pd.read_csv(fh, skiprows=nhead, skipinitialspace=True, encoding="utf-8", **EXACT_FLOATS)
     except pd.errors.EmptyDataError:
         raise FormatError(
             "no header line with column names", path=path, line=nhead + 1, expected="id1,id2,lx,ly,..."
         ) from None
     except (pd.errors.ParserError, UnicodeDecodeError) as exc:
         raise FormatError(f"cannot parse as CSV ({str(exc).strip()})", path=path) from None
+    except DECOMPRESSION_ERRORS as exc:
+        raise FormatError(f"corrupt or truncated compressed data ({exc})", path=path) from None
     first_data_line = nhead + 2
     for col in df.columns:
         if df[col].dtype.kind not in "iuf":
@@ -157,103 +183,225 @@ def write_contacts_csv(contacts: ContactSet, path, *, metadata: dict | None = No
 
 
 # ---------------------------------------------------------------- format table
-#: Format name -> (module, reader function, iterator function or None, description).
-#: Modules are imported lazily; adapters register their formats here.
-FORMATS: dict[str, tuple[str, str, str | None, str]] = {
-    "csv": ("granfabric.io", "read_contacts_csv", None, "granfabric neutral contact table"),
-    "lammps-dump": (
-        "granfabric.adapters.lammps",
-        "read_frame",
-        "iter_frames",
-        "LAMMPS text dump: dump custom atoms (+ contacts= dump local)",
-    ),
-    "liggghts-dump": (
-        "granfabric.adapters.liggghts",
-        "read_frame",
-        "iter_frames",
-        "LIGGGHTS text dumps: atoms + contacts= pair/gran/local (+ walls= wall/gran/local)",
-    ),
-    "yade": (
-        "granfabric.adapters.yade",
-        "read",
-        None,
-        "any YADE file below, told apart by its content (the name detection gives)",
-    ),
-    "yade-interactions": (
-        "granfabric.adapters.yade",
-        "read_frame",
-        None,
-        "YADE interaction table of adapters/yade_export.py (+ bodies= its bodies table)",
-    ),
-    "yade-text": (
-        "granfabric.adapters.yade",
-        "read_text",
-        None,
-        "YADE yade.export.text / textExt sphere file (particles only)",
-    ),
-    "yade-vtk": (
-        "granfabric.adapters.yade",
-        "read_vtk",
-        None,
-        "YADE VTKExporter legacy VTK: spheres, interactions (spheres=, cell=), periodic cell",
-    ),
-    "yade-vtu": (
-        "granfabric.adapters.yade",
-        "read_vtu",
-        None,
-        "YADE VTKRecorder XML .vtu spheres (needs granfabric[vtk]: meshio)",
-    ),
-    "nscd": (
-        "granfabric.nscd.frames",
-        "read_frame",
-        "read_frames",
-        "frames of granfabric's NSCD solver (run directory of frame_*.npz)",
-    ),
+@dataclasses.dataclass(frozen=True)
+class FileFormat:
+    """One entry of the format table :data:`FORMATS`: where a format's reader lives and what it takes.
+
+    Modules are imported only when their format is read or sniffed.
+
+    Attributes
+    ----------
+    name : str
+        The format's name (``format=`` of :func:`read`, ``--format`` of the CLI).
+    module : str
+        The module of its functions.
+    reader : str
+        Name of the function reading one frame: ``reader(path, **options) -> Frame``.
+    iterator : str or None
+        Name of the function iterating over the frames of a file, or None
+        when a file holds one frame (:func:`iter_frames` then yields the
+        reader's frame).  It takes the reader's options except ``step``.
+    description : str
+        One line for listings.
+    options : tuple of str
+        The keyword options the reader takes.
+    extra_options : str or None
+        What further keywords mean when the reader takes any (it checks
+        their names itself), e.g. ``lammps-dump``'s column mapping keys;
+        None when only ``options`` are taken.
+    extensions : tuple of str
+        File name endings (lower case) that tell the format when no content
+        sniffing does.
+    sniff : str or None
+        Name of the module's function ``sniff(path, head) -> bool`` that
+        recognises a file from its first bytes ``head`` (decompressed).
+    """
+
+    name: str
+    module: str
+    reader: str
+    iterator: str | None
+    description: str
+    options: tuple[str, ...] = ()
+    extra_options: str | None = None
+    extensions: tuple[str, ...] = ()
+    sniff: str | None = None
+
+    def function(self, which: str) -> Callable | None:
+        """The format's ``"reader"``, ``"iterator"`` or ``"sniff"`` function (its module imported now), or None."""
+        check_choice("which", which, ("reader", "iterator", "sniff"))
+        name = getattr(self, which)
+        if name is None:
+            return None
+        return getattr(importlib.import_module(self.module), name)
+
+    def check_options(self, options: Mapping, *, iterating: bool = False) -> None:
+        """Refuse the options that the reader (or, with ``iterating``, the iterator) does not take.
+
+        Raises
+        ------
+        OptionError
+            Naming the unknown options and listing those the format takes.
+        """
+        if self.extra_options is not None:
+            return
+        takes = tuple(o for o in self.options if not (iterating and self.iterator is not None and o == "step"))
+        bad = [k for k in options if k not in takes]
+        if bad:
+            what = "frame iterator" if iterating and self.iterator is not None else "reader"
+            listed = ", ".join(repr(k) for k in bad)
+            accepted = ", ".join(takes) if takes else "none"
+            raise OptionError(
+                f"the {self.name!r} {what} takes no option {listed}; options it takes: {accepted}",
+                option=bad[0],
+                value=options[bad[0]],
+                choices=takes,
+            )
+
+
+#: Format name -> :class:`FileFormat`.  Detection tries each format's ``sniff``
+#: in this order, then the ``extensions``.
+FORMATS: dict[str, FileFormat] = {
+    f.name: f
+    for f in (
+        FileFormat(
+            "csv",
+            "granfabric.io",
+            "read_contacts_csv",
+            None,
+            "granfabric neutral contact table",
+            options=("dim", "volume", "step"),
+            extensions=(".csv",),
+            sniff="sniff_csv",
+        ),
+        FileFormat(
+            "lammps-dump",
+            "granfabric.adapters.lammps",
+            "read_frame",
+            "iter_frames",
+            "LAMMPS text dump: dump custom atoms (+ contacts= dump local)",
+            options=("contacts", "dim", "step", "mapping"),
+            extra_options="column mapping keys (id1, id2, force, force_normal, force_tangential, force_on, contact_point)",
+            sniff="sniff",
+        ),
+        FileFormat(
+            "liggghts-dump",
+            "granfabric.adapters.liggghts",
+            "read_frame",
+            "iter_frames",
+            "LIGGGHTS text dumps: atoms + contacts= pair/gran/local (+ walls= wall/gran/local)",
+            options=("contacts", "walls", "keywords", "wall_keywords", "dim", "cell", "step"),
+        ),
+        FileFormat(
+            "yade",
+            "granfabric.adapters.yade",
+            "read",
+            None,
+            "any YADE file below, told apart by its content (the name detection gives)",
+            options=(
+                "bodies",
+                "volume",
+                "wall_branch",
+                "walls_as_bodies",
+                "first_id",
+                "spheres",
+                "cell",
+                "wall_positions",
+                "tolerance",
+            ),
+            sniff="sniff",
+        ),
+        FileFormat(
+            "yade-interactions",
+            "granfabric.adapters.yade",
+            "read_frame",
+            None,
+            "YADE interaction table of adapters/yade_export.py (+ bodies= its bodies table)",
+            options=("bodies", "volume", "wall_branch", "walls_as_bodies"),
+        ),
+        FileFormat(
+            "yade-text",
+            "granfabric.adapters.yade",
+            "read_text",
+            None,
+            "YADE yade.export.text / textExt sphere file (particles only)",
+            options=("first_id",),
+        ),
+        FileFormat(
+            "yade-vtk",
+            "granfabric.adapters.yade_vtk",
+            "read_vtk",
+            None,
+            "YADE VTKExporter legacy VTK: spheres, interactions (spheres=, cell=), periodic cell",
+            options=("spheres", "cell", "wall_positions", "wall_branch", "volume", "tolerance"),
+        ),
+        FileFormat(
+            "yade-vtu",
+            "granfabric.adapters.yade_vtk",
+            "read_vtu",
+            None,
+            "YADE VTKRecorder XML .vtu spheres (needs granfabric[vtk]: meshio)",
+            options=("cell",),
+        ),
+        FileFormat(
+            "nscd",
+            "granfabric.adapters.nscd",
+            "read_frame",
+            "read_frames",
+            "frames of granfabric's NSCD solver (run directory of frame_*.npz)",
+            options=("step",),
+            sniff="sniff",
+        ),
+    )
 }
 
 
+def sniff_csv(path, head: bytes) -> bool:
+    """True for a neutral contact table: its (decompressed) first bytes are ``# granfabric-contacts``."""
+    from granfabric.adapters._text import unpack_head
+
+    return unpack_head(head).startswith(MAGIC.encode())
+
+
 def detect_format(path) -> str:
-    """Guess a file's format: by magic first line, then by extension.
+    """Guess a file's format: by its content (each format's sniff, in table order), then by its name.
+
+    Parameters
+    ----------
+    path : str or path-like
+        A file (plain or compressed: gzip, bz2, xz) or a directory.
+
+    Returns
+    -------
+    str
+        A key of :data:`FORMATS`.
 
     Raises
     ------
     FormatError
-        When nothing matches; the message lists the known formats.
+        When nothing matches (the message lists the known formats), or the file cannot be read.
     """
+    from granfabric.adapters._text import read_head
+
     path = os.fspath(path)
-    if os.path.isdir(path):
-        head = b""
-    else:
-        try:
-            with open(path, "rb") as fh:
-                head = fh.read(256)
-        except OSError as exc:
-            raise FormatError(f"cannot read: {exc.strerror}", path=path) from None
-    if head.startswith(MAGIC.encode()):
-        return "csv"
-    for name, (module, *_rest) in FORMATS.items():
-        if module == "granfabric.io":
-            continue
-        mod = importlib.import_module(module)
-        sniff = getattr(mod, "sniff", None)
+    head = read_head(path)
+    for fmt in FORMATS.values():
+        sniff = fmt.function("sniff")
         if sniff is not None and sniff(path, head):
-            return name
-    if path.lower().endswith(".csv"):
-        return "csv"
+            return fmt.name
+    low = path.lower()
+    for fmt in FORMATS.values():
+        if fmt.extensions and low.endswith(fmt.extensions):
+            return fmt.name
     raise FormatError(
         "cannot tell the format from the content or the name; pass format= one of " + ", ".join(sorted(FORMATS)),
         path=path,
     )
 
 
-def _reader(fmt: str, which: int):
-    if fmt not in FORMATS:
-        raise FormatError(f"unknown format {fmt!r}; known formats: {', '.join(sorted(FORMATS))}")
-    entry = FORMATS[fmt]
-    name = entry[which]
-    if name is None:
-        return None
-    return getattr(importlib.import_module(entry[0]), name)
+def _format(fmt: str) -> FileFormat:
+    check_choice("format", fmt, sorted(FORMATS))
+    return FORMATS[fmt]
 
 
 def read(path, format: str | None = None, **options) -> Frame:
@@ -262,29 +410,58 @@ def read(path, format: str | None = None, **options) -> Frame:
     Parameters
     ----------
     path : str or path-like
+        The file (or an ``nscd`` run directory).
     format : str, optional
         A key of :data:`FORMATS`; detected from the content and name if omitted.
     **options
         Passed to the format's reader (e.g. ``dim``, ``volume``, column
-        mappings).
+        mappings); ``FORMATS[format].options`` lists those it takes.
+
+    Returns
+    -------
+    Frame
+
+    Raises
+    ------
+    OptionError
+        An unknown format name (the message lists the known formats), or an
+        option the format's reader does not take (the message lists those it takes).
+    FormatError
+        The format cannot be detected, or the file is not what its reader expects.
     """
-    fmt = format or detect_format(path)
-    reader = _reader(fmt, 1)
-    try:
-        return reader(path, **options)
-    except TypeError as exc:
-        if "unexpected keyword" in str(exc):
-            raise FormatError(
-                f"the {fmt!r} reader does not take {str(exc).split('argument')[-1].strip()}", path=os.fspath(path)
-            ) from None
-        raise
+    fmt = _format(format) if format else FORMATS[detect_format(path)]
+    fmt.check_options(options)
+    return fmt.function("reader")(path, **options)
 
 
 def iter_frames(path, format: str | None = None, **options) -> Iterator[Frame]:
-    """Iterate lazily over the frames of a (multi-frame) file."""
-    fmt = format or detect_format(path)
-    it = _reader(fmt, 2)
+    """Iterate lazily over the frames of a (multi-frame) file.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file (or an ``nscd`` run directory).
+    format : str, optional
+        A key of :data:`FORMATS`; detected from the content and name if omitted.
+    **options
+        Passed to the format's frame iterator: the reader's options except
+        ``step``.  A format without an iterator yields its reader's one frame.
+
+    Yields
+    ------
+    Frame
+
+    Raises
+    ------
+    OptionError
+        An unknown format name, or an option the format does not take.
+    FormatError
+        The format cannot be detected, or the file is not what its reader expects.
+    """
+    fmt = _format(format) if format else FORMATS[detect_format(path)]
+    it = fmt.function("iterator")
     if it is None:
-        yield read(path, fmt, **options)
+        yield read(path, fmt.name, **options)
         return
+    fmt.check_options(options, iterating=True)
     yield from it(path, **options)

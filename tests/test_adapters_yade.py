@@ -63,8 +63,8 @@ def test_periodic_stress_fabric_coordination_equal_yade():
 def test_periodic_branch_vectors_use_cell_dist():
     fr = full("peri3d_shear")
     cs = fr.contacts
-    radius = dict(zip(fr.particles.ids.tolist(), fr.particles.radius.tolist()))
-    r12 = np.array([radius[a] + radius[b] for a, b in zip(cs.id1.tolist(), cs.id2.tolist())])
+    radius = dict(zip(fr.particles.ids.tolist(), fr.particles.radius.tolist(), strict=False))
+    r12 = np.array([radius[a] + radius[b] for a, b in zip(cs.id1.tolist(), cs.id2.tolist(), strict=False)])
     # overlapping (|l| < r1 + r2) by a few per cent at most; without cellDist 241 would be off by ~17 mm
     assert (cs.branch_length < r12).all() and (cs.branch_length > 0.95 * r12).all()
     assert (np.abs(cs.branch) < 0.5 * fr.cell.matrix.diagonal().min()).all()
@@ -97,7 +97,7 @@ def test_walls_apart_wall_contacts_and_walls():
     centre = fr.walls.point.mean(axis=0)
     assert (np.einsum("ij,ij->i", fr.walls.normal, centre - fr.walls.point) > 0).all()
     # the spheres push every wall outwards: the force on the wall is along -normal of the wall
-    walln = dict(zip(e["wall_ids"], fr.walls.normal))
+    walln = dict(zip(e["wall_ids"], fr.walls.normal, strict=False))
     assert all(np.dot(wc.force[k], walln[w]) < 0 for k, w in enumerate(wc.wall.tolist()))
     # YADE's choice (branch to the wall's State.pos) reproduces getStress exactly ...
     yv = full("walls3d_triax", wall_branch="wall_position")
@@ -146,7 +146,9 @@ def test_vtk_interactions_match_yade_to_six_digits(case):
         kw["cell"] = f(case, "vtk-periCell-00000001.vtk.gz")
     else:
         kw.update(
-            wall_positions=dict(zip(e["wall_ids"], e["wall_pos"])), volume=e["box_volume"], wall_branch="wall_position"
+            wall_positions=dict(zip(e["wall_ids"], e["wall_pos"], strict=False)),
+            volume=e["box_volume"],
+            wall_branch="wall_position",
         )
     fr = read(f(case, "vtk-intrs-00000000.vtk.gz"), spheres=f(case, "vtk-spheres-00000000.vtk.gz"), **kw)
     ref = full(case)
@@ -166,9 +168,9 @@ def test_vtk_interactions_match_yade_to_six_digits(case):
 
 
 def test_vtk_needs_ids_cell_and_contact_points():
-    with pytest.raises(MissingFieldError, match="id1, id2.*spheres="):
+    with pytest.raises(MissingFieldError, match=r"id1, id2.*spheres="):
         read(f("peri3d_shear", "vtk-intrs-00000000.vtk.gz"))
-    with pytest.raises(FormatError, match="matches no sphere.*pass cell="):
+    with pytest.raises(FormatError, match=r"matches no sphere.*pass cell="):
         read(f("peri3d_shear", "vtk-intrs-00000000.vtk.gz"), spheres=f("peri3d_shear", "vtk-spheres-00000000.vtk.gz"))
     with pytest.raises(FormatError, match="wall_positions="):
         read(f("walls3d_triax", "vtk-intrs-00000000.vtk.gz"), spheres=f("walls3d_triax", "vtk-spheres-00000000.vtk.gz"))
@@ -176,7 +178,7 @@ def test_vtk_needs_ids_cell_and_contact_points():
     fr = read(
         f("walls3d_triax", "vtk-intrs-00000000.vtk.gz"),
         spheres=f("walls3d_triax", "vtk-spheres-00000000.vtk.gz"),
-        wall_positions=dict(zip(e["wall_ids"], e["wall_pos"])),
+        wall_positions=dict(zip(e["wall_ids"], e["wall_pos"], strict=False)),
         volume=e["box_volume"],
     )
     with pytest.raises(MissingFieldError, match="branch"):
@@ -302,14 +304,14 @@ def test_gzip_garbage(tmp_path):
 def test_duplicate_wrong_step_and_other_errors(tmp_path):
     lines = _lines("peri3d_shear", "interactions.txt.gz")
     k = _first_row(lines)
-    dup = lines + [lines[k]]
+    dup = [*lines, lines[k]]
     with pytest.raises(FormatError, match=rf"line {len(dup)}, column 'id1': interaction \d+-\d+ appears twice"):
         read(_write(tmp_path, dup))
     other = [ln.replace("# iter: 95282", "# iter: 5") for ln in lines]
     with pytest.raises(FormatError, match="bodies file is of iteration 95282, the interactions of 5"):
         read(_write(tmp_path, other), bodies=f("peri3d_shear", "bodies.txt.gz"))
     vol = [ln if not ln.startswith("# volume:") else "# volume: 1.0" for ln in lines]
-    with pytest.raises(FormatError, match="disagrees with |det hSize|"):
+    with pytest.raises(FormatError, match=r"disagrees with \|det hSize\|"):
         read(_write(tmp_path, vol))
     with pytest.raises(FormatError, match="export_bodies table; pass the interactions file first"):
         yade.read_interactions(f("peri3d_shear", "bodies.txt.gz"))
@@ -391,3 +393,18 @@ def test_sphere_only_files_refuse_contact_quantities():
     assert not fr.contacts_known and len(fr.particles) == 600
     with pytest.raises(MissingFieldError, match="'contacts': coordination needs it"):
         networks.coordination(fr)
+
+
+def test_bad_options_are_option_errors():
+    from granfabric.errors import OptionError
+
+    inter, bodies = f("walls3d_triax", "interactions.txt.gz"), f("walls3d_triax", "bodies.txt.gz")
+    with pytest.raises(OptionError, match=r"wall_branch must be one of 'contact_point', 'wall_position'; got 'x'"):
+        read(inter, bodies=bodies, wall_branch="x")
+    with pytest.raises(OptionError, match=r"volume must be a number or 'walls'; got 'box'"):
+        yade.read_interactions(inter, bodies, volume="box")
+    vtk = f("walls3d_triax", "vtk-intrs-00000000.vtk.gz")
+    with pytest.raises(
+        OptionError, match=r"wall_branch must be one of None, 'wall_position' \(no contact points in VTK\); got 'cont"
+    ):
+        yade.read_vtk(vtk, spheres=f("walls3d_triax", "vtk-spheres-00000000.vtk.gz"), wall_branch="contact_point")
