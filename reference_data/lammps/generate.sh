@@ -7,7 +7,11 @@ here=$(cd "$(dirname "$0")" && pwd)
 out=${GF_FIXTURE_OUT:-$here}
 mkdir -p "$out"
 cases=${*:-"shear3d_triclinic biax2d"}
-version=$(lmp -h | sed -n 's/^Large-scale Atomic\/Molecular Massively Parallel Simulator - \(.*\)$/\1/p' | head -n 1)
+# every simulator run, the version probe too, happens in a scratch folder: no simulator log
+# lands in the folder the script is run from
+probe=$(mktemp -d)
+version=$(cd "$probe" && lmp -h | sed -n 's/^Large-scale Atomic\/Molecular Massively Parallel Simulator - \(.*\)$/\1/p' | head -n 1)
+rm -rf "$probe"
 export OMP_NUM_THREADS=1
 for case in $cases; do
     work=$(mktemp -d)

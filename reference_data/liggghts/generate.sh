@@ -8,8 +8,10 @@ here=$(cd "$(dirname "$0")" && pwd)
 out=${GF_FIXTURE_OUT:-$here}
 mkdir -p "$out"
 case=oedo3d_walls
-version=$(echo | liggghts -log none -screen /dev/stdout 2>/dev/null | sed -n 's/^LIGGGHTS (Version \(.*\))$/\1/p' | head -n 1)
+# every simulator run, the version probe too, happens in the scratch folder: no simulator log
+# lands in the folder the script is run from
 work=$(mktemp -d)
+version=$(cd "$work" && echo | liggghts -log none -screen /dev/stdout 2>/dev/null | sed -n 's/^LIGGGHTS (Version \(.*\))$/\1/p' | head -n 1)
 cp "$here/in.$case" "$work/"
 python3 "$here/make_walls.py" "$work"
 (cd "$work" && liggghts -in "in.$case" -log "$case.log" -screen screen.txt)
