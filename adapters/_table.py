@@ -25,10 +25,14 @@ import importlib.util
 import io
 import itertools
 import os
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from granfabric.errors import FormatError
+
+if TYPE_CHECKING:
+    from concurrent.futures import ThreadPoolExecutor
 
 from ._text import DECOMPRESSION_ERRORS, compression, open_binary
 
@@ -553,7 +557,7 @@ class TableReader:
 
     def __init__(self, lines: Lines, *, threads: int, compiled_min: int):
         self.lines, self.threads, self.compiled_min = lines, threads, compiled_min
-        self.pool = None
+        self.pool: ThreadPoolExecutor | None = None
         self.scratch: dict = {}
         self.keep_text = False
 

@@ -55,8 +55,9 @@ from __future__ import annotations
 
 import dataclasses
 import os
-from collections.abc import Iterator, Mapping
+from collections.abc import Generator, Mapping
 from contextlib import closing
+from typing import Any
 
 import numpy as np
 
@@ -124,7 +125,7 @@ class DumpBlock:
     box_header: str
     bounds: np.ndarray
     columns: list
-    data: object
+    data: Any
     first_line: int
     time: float | None = None
     units: str | None = None
@@ -191,7 +192,7 @@ NUMBA_MIN_VALUES = 1_000_000
 PARSE_THREADS: int | None = None
 
 
-def iter_dump(path) -> Iterator[DumpBlock]:
+def iter_dump(path) -> Generator[DumpBlock, None, None]:
     """Iterate lazily over the frames of a LAMMPS text dump (atoms or local).
 
     Parameters
@@ -214,7 +215,7 @@ def iter_dump(path) -> Iterator[DumpBlock]:
     return _iter_dump(path)
 
 
-def _iter_dump(path, keep=None) -> Iterator[DumpBlock]:
+def _iter_dump(path, keep=None) -> Generator[DumpBlock, None, None]:
     """:func:`iter_dump`; with ``keep`` (column names), the blocks' data may hold only those columns.
 
     Every column of the file is still parsed and checked.
@@ -316,7 +317,7 @@ def _force(block: DumpBlock, mapping: Mapping) -> np.ndarray:
     return f
 
 
-def _mapped_columns(mapping: Mapping) -> set:
+def _mapped_columns(mapping: Mapping) -> set | None:
     """The column names a contact mapping refers to.
 
     None (all columns) for a malformed mapping: its error is raised where it was.
@@ -362,7 +363,7 @@ def _index_table(particles: Particles):
         lut = np.full(top + 1, -1, np.intp)
         lut[pid] = np.arange(p)
 
-        def lookup(ids):
+        def dense(ids):
             inside = (ids >= 0) & (ids <= top)
             idx = lut[np.where(inside, ids, 0)]
             ok = inside & (idx >= 0)
@@ -370,7 +371,7 @@ def _index_table(particles: Particles):
                 return None, int(np.argmin(ok))
             return idx, None
 
-        return lookup
+        return dense
 
     def lookup(ids):
         try:
@@ -473,7 +474,7 @@ def _frame(atoms: DumpBlock, contacts, dim, mapping, release: bool = False) -> F
     particles = atom_particles(atoms, cell3, d)
     if release:
         object.__setattr__(atoms, "data", None)
-    meta = {
+    meta: dict[str, Any] = {
         "source": "LAMMPS dump",
         "path": atoms.path,
         "dim_rule": "given" if dim else ("z constant" if d == 2 else "3D"),
@@ -515,7 +516,7 @@ def _no_frames():
 
 def iter_frames(
     path, contacts=None, *, dim: int | None = None, mapping: Mapping | None = None, **mapping_kw
-) -> Iterator[Frame]:
+) -> Generator[Frame, None, None]:
     """Iterate over the frames of an atom dump, paired by timestep with a contact dump.
 
     Parameters
@@ -534,11 +535,19 @@ def iter_frames(
         ``"id2"``; ``contact_point`` (three names).  Default:
         :data:`GRANULAR_PAIR_LOCAL`.  Keywords (``id1="c_pp[1]"``) update it.
 
+    Yields
+    ------
+    Frame
+        One per frame of the atom dump, with its particles, cell, step,
+        time and (with ``contacts``) contacts.
+
     Raises
     ------
     FormatError
         Mismatched timesteps, unknown atom ids, duplicated contacts, bad
         rows, missing columns, unknown mapping keys.
+    OptionError
+        ``dim`` other than None, 2 or 3.
     """
     if mapping_kw:
         mapping = {**(mapping or GRANULAR_PAIR_LOCAL), **mapping_kw}

@@ -37,7 +37,7 @@ is reused).  What is specific, verified on ``reference_data/liggghts``
 from __future__ import annotations
 
 import os
-from collections.abc import Iterator, Sequence
+from collections.abc import Generator, Sequence
 from contextlib import closing
 
 import numpy as np
@@ -213,7 +213,7 @@ def iter_frames(
     wall_keywords: Sequence[str] | None = None,
     dim: int | None = None,
     cell: Cell | None = None,
-) -> Iterator[Frame]:
+) -> Generator[Frame, None, None]:
     """Frames of a LIGGGHTS atom dump paired by timestep with its contact (and wall) dumps.
 
     Parameters
@@ -232,6 +232,19 @@ def iter_frames(
         Default: 2 when every z coordinate is equal.
     cell : Cell, optional
         Replaces the cell of the dump header (printed with 6 digits).
+
+    Yields
+    ------
+    Frame
+        One per frame of the atom dump.
+
+    Raises
+    ------
+    FormatError
+        Mismatched timesteps, unknown atom ids, keywords that do not account
+        for the columns, a periodic flag that disagrees with the minimum image.
+    OptionError
+        ``dim`` other than None, 2 or 3.
     """
     wall_keywords = tuple(keywords) if wall_keywords is None else tuple(wall_keywords)
     with (

@@ -55,6 +55,7 @@ import json
 import os
 from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -101,7 +102,7 @@ def write_frame(frame: Frame, path: str | os.PathLike) -> Path:
     """
     c = frame.contacts
     d = frame.dim
-    arrays = {
+    arrays: dict[str, Any] = {
         "format": np.array(FORMAT),
         "version": np.array(VERSION),
         "dim": np.array(d),

@@ -507,6 +507,8 @@ def read_interactions(
         row, non-numeric or NaN values, a non-integer or unknown body id,
         a duplicated interaction, a cellDist in an aperiodic scene, a
         wall-wall interaction, a bodies file of another step.
+    OptionError
+        ``wall_branch`` not one of its two values, ``volume`` a string other than ``"walls"``.
     """
     path = os.fspath(path)
     check_choice("wall_branch", wall_branch, _WALL_BRANCH)
@@ -738,7 +740,26 @@ def _walls(wall_pos, wall_shape, wall_force, wc, path) -> Walls | None:
 
 
 def read_frame(path, bodies=None, **options) -> Frame:
-    """Read a yade_export table: interactions (with ``bodies=``) or a bodies table alone."""
+    """Read a yade_export table: interactions (with ``bodies=``) or a bodies table alone.
+
+    Parameters
+    ----------
+    path : str or path-like
+        An ``export_interactions`` or ``export_bodies`` table (plain or compressed).
+    bodies : str or path-like, optional
+        For an interaction table: the bodies table of the same step.
+    **options
+        For an interaction table: the options of :func:`read_interactions`.
+
+    Returns
+    -------
+    Frame
+
+    Raises
+    ------
+    FormatError
+        A bodies table given ``bodies=`` or options, or the readers' errors.
+    """
     path = os.fspath(path)
     head = read_head(path)
     if head.startswith((MAGIC + " 1 (bodies)").encode()):

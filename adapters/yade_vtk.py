@@ -209,6 +209,15 @@ def read_vtk(
     YADE), normals ``l/|l|``, forces ``normalForce + shearForce`` (on body
     2).  A file without ``shearForce`` gives normal forces only, and the
     quantities that need tangential forces raise MissingFieldError.
+
+    Raises
+    ------
+    FormatError
+        A malformed file, line ends that match no sphere or wall (naming the line).
+    MissingFieldError
+        An interaction file without ``spheres=``; wall contacts without ``shearForce``.
+    OptionError
+        ``wall_branch`` other than None or ``"wall_position"``.
     """
     path = os.fspath(path)
     if wall_branch not in (None, "wall_position"):

@@ -23,6 +23,7 @@ import importlib
 import io as _io
 import os
 from collections.abc import Callable, Iterator, Mapping
+from typing import cast
 
 import numpy as np
 
@@ -431,7 +432,8 @@ def read(path, format: str | None = None, **options) -> Frame:
     """
     fmt = _format(format) if format else FORMATS[detect_format(path)]
     fmt.check_options(options)
-    return fmt.function("reader")(path, **options)
+    reader = cast("Callable[..., Frame]", fmt.function("reader"))
+    return reader(path, **options)
 
 
 def iter_frames(path, format: str | None = None, **options) -> Iterator[Frame]:

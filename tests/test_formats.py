@@ -2,6 +2,7 @@
 
 import bz2
 import dataclasses
+import functools
 import gzip
 import importlib
 import inspect
@@ -24,6 +25,10 @@ LAMMPS = REF / "lammps"
 YADE = REF / "yade"
 CSV2D = REF / "synthetic" / "contacts_2d.csv"
 ATOMS, CONTACTS = LAMMPS / "biax2d.atoms_full.dump.gz", LAMMPS / "biax2d.contacts_full.dump.gz"
+# the fastest settings of each compressor (the files only need the magic bytes and a valid stream)
+BZ2 = functools.partial(bz2.compress, compresslevel=1)
+XZ = functools.partial(lzma.compress, preset=0)
+GZ = functools.partial(gzip.compress, compresslevel=1)
 
 
 def _params(fn):
@@ -119,7 +124,7 @@ def _recompressed(src, dst, opener):
     return dst
 
 
-@pytest.mark.parametrize("opener", [bz2.compress, lzma.compress, lambda b: b], ids=["bz2", "xz", "plain"])
+@pytest.mark.parametrize("opener", [BZ2, XZ, lambda b: b], ids=["bz2", "xz", "plain"])
 def test_compressed_files_are_told_by_their_first_bytes_not_their_names(tmp_path, opener):
     ref = read(ATOMS, contacts=CONTACTS)
     a = _recompressed(ATOMS, tmp_path / "atoms.txt", opener)
@@ -141,7 +146,7 @@ def test_compressed_files_are_told_by_their_first_bytes_not_their_names(tmp_path
     assert read(t).contacts.force.tobytes() == read(CSV2D).contacts.force.tobytes()
 
 
-@pytest.mark.parametrize(("opener", "kind"), [(bz2.compress, "bz2"), (lzma.compress, "xz"), (gzip.compress, "gzip")])
+@pytest.mark.parametrize(("opener", "kind"), [(BZ2, "bz2"), (XZ, "xz"), (GZ, "gzip")], ids=["bz2", "xz", "gzip"])
 def test_truncated_compressed_data_is_named(tmp_path, opener, kind):
     raw = opener(gzip.decompress(CONTACTS.read_bytes()))
     cut = tmp_path / "cut.dump"
