@@ -83,8 +83,8 @@ def test_multi_frame_iteration():
         iter_frames(f"{CASE}.atoms_frames.dump.gz", "liggghts-dump", contacts=f"{CASE}.contacts_frames.dump.gz")
     )
     assert [f.step for f in frames] == [int(r[0]) for r in rows]
-    for fr, r in zip(frames, rows):
-        P = dict(zip(IJ, r[1:7]))
+    for fr, r in zip(frames, rows, strict=False):
+        P = dict(zip(IJ, r[1:7], strict=False))
         assert rel(love_weber_stress(fr.contacts), P) < 5e-3  # mid-run frames, 6 digits (README)
 
 

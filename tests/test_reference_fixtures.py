@@ -62,7 +62,7 @@ def _numbers_close(a, b, path="", rtol=1e-9):
             _numbers_close(a[k], b[k], f"{path}.{k}", rtol)
     elif isinstance(a, list):
         assert isinstance(b, list) and len(a) == len(b), path
-        for k, (x, y) in enumerate(zip(a, b)):
+        for k, (x, y) in enumerate(zip(a, b, strict=False)):
             _numbers_close(x, y, f"{path}[{k}]", rtol)
     elif isinstance(a, (int, float)) and not isinstance(a, bool):
         assert isinstance(b, (int, float)), path
