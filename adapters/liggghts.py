@@ -37,7 +37,7 @@ is reused).  What is specific, verified on ``reference_data/liggghts``
 from __future__ import annotations
 
 import os
-from collections.abc import Iterator, Sequence
+from collections.abc import Generator, Sequence
 from contextlib import closing
 
 import numpy as np
@@ -45,7 +45,8 @@ import numpy as np
 from granfabric.contacts import Cell, ContactSet, Frame, WallContacts
 from granfabric.errors import ContactDataError, FormatError
 
-from .lammps import DumpBlock, _cell_dim, _detect_dim, _ids, _particles, _sphere_contacts, iter_dump
+from ._dump import atom_particles, cell_of_dim, detect_dim, integer_ids, sphere_contacts
+from .lammps import DumpBlock, iter_dump
 
 __all__ = ["PAIR_KEYWORDS", "column_layout", "iter_frames", "read_frame"]
 
@@ -119,7 +120,7 @@ def _cols(block: DumpBlock, sl: slice) -> np.ndarray:
 
 def _int_col(block: DumpBlock, pos: int) -> np.ndarray:
     name = block.columns[pos]
-    return _ids(block, name)
+    return integer_ids(block, name)
 
 
 def _pair_contacts(block, layout, particles, cell, dim) -> ContactSet:
@@ -170,7 +171,7 @@ def _pair_contacts(block, layout, particles, cell, dim) -> ContactSet:
         if n and np.abs(f[:, 2]).max() > 0:
             raise FormatError("read as 2D but contact forces have a z component; pass dim=3", path=block.path)
         f = f[:, :2]
-    return _sphere_contacts(block, id1, id2, branch, f, cp, cell.volume, dim)
+    return sphere_contacts(block, id1, id2, branch, f, cp, cell.volume, dim)
 
 
 def _wall_contacts(block, layout, particles, dim) -> WallContacts:
@@ -212,7 +213,7 @@ def iter_frames(
     wall_keywords: Sequence[str] | None = None,
     dim: int | None = None,
     cell: Cell | None = None,
-) -> Iterator[Frame]:
+) -> Generator[Frame, None, None]:
     """Frames of a LIGGGHTS atom dump paired by timestep with its contact (and wall) dumps.
 
     Parameters
@@ -231,6 +232,19 @@ def iter_frames(
         Default: 2 when every z coordinate is equal.
     cell : Cell, optional
         Replaces the cell of the dump header (printed with 6 digits).
+
+    Yields
+    ------
+    Frame
+        One per frame of the atom dump.
+
+    Raises
+    ------
+    FormatError
+        Mismatched timesteps, unknown atom ids, keywords that do not account
+        for the columns, a periodic flag that disagrees with the minimum image.
+    OptionError
+        ``dim`` other than None, 2 or 3.
     """
     wall_keywords = tuple(keywords) if wall_keywords is None else tuple(wall_keywords)
     with (
@@ -246,9 +260,9 @@ def iter_frames(
                 raise FormatError(
                     "cell= must be the 3D cell of the dump (use dim=2 to read a 2D frame)", path=atoms.path
                 )
-            d = _detect_dim(atoms, cell3, dim)
-            cell_d = _cell_dim(cell3, d)
-            particles = _particles(atoms, cell3, d)
+            d = detect_dim(atoms, cell3, dim)
+            cell_d = cell_of_dim(cell3, d)
+            particles = atom_particles(atoms, cell3, d)
             meta = {"source": "LIGGGHTS dump", "path": atoms.path, "keywords": list(keywords)}
             cs = ContactSet.empty(d, volume=cell_d.volume)
             wcs = None
