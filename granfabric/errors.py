@@ -6,12 +6,16 @@ exceptions (``ValueError``) so that generic handlers keep working.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+from typing import Any
+
 __all__ = [
     "ContactDataError",
     "FormatError",
     "GranfabricError",
     "InputTypeError",
     "InsufficientDataError",
+    "MissingColumnError",
     "MissingFieldError",
     "NSCDConvergenceWarning",
     "NSCDError",
@@ -35,7 +39,7 @@ class ContactDataError(ValueError, GranfabricError):
         Index of the first offending contact, when one contact is at fault.
     """
 
-    def __init__(self, message: str, *, field: str | None = None, index: int | None = None):
+    def __init__(self, message: str, *, field: str | None = None, index: int | None = None) -> None:
         super().__init__(message)
         self.field = field
         self.index = index
@@ -55,7 +59,7 @@ class MissingFieldError(ValueError, GranfabricError):
         The quantity that needed it.
     """
 
-    def __init__(self, field: str, needed_by: str | None = None, hint: str | None = None):
+    def __init__(self, field: str, needed_by: str | None = None, hint: str | None = None) -> None:
         msg = f"missing field {field!r}"
         if needed_by:
             msg += f": {needed_by} needs it"
@@ -97,7 +101,7 @@ class FormatError(ValueError, GranfabricError):
         line: int | None = None,
         column: str | None = None,
         expected: str | None = None,
-    ):
+    ) -> None:
         where = []
         if path is not None:
             where.append(str(path))
@@ -133,7 +137,14 @@ class OptionError(ValueError, GranfabricError):
         The accepted values, when they are a finite set.
     """
 
-    def __init__(self, message: str, *, option: str | None = None, value=None, choices=None):
+    def __init__(
+        self,
+        message: str,
+        *,
+        option: str | None = None,
+        value: Any = None,
+        choices: Iterable[Any] | None = None,
+    ) -> None:
         super().__init__(message)
         self.option = option
         self.value = value
@@ -152,9 +163,29 @@ class InputTypeError(TypeError, GranfabricError):
         Name of the argument.
     """
 
-    def __init__(self, message: str, *, option: str | None = None):
+    def __init__(self, message: str, *, option: str | None = None) -> None:
         super().__init__(message)
         self.option = option
+
+
+class MissingColumnError(KeyError, GranfabricError):
+    """A table lacks a column that an argument names or that a quantity needs.
+
+    A ``KeyError``, as for a missing column of a :class:`pandas.DataFrame`;
+    its message is printed as given (a plain ``KeyError`` quotes it).
+
+    Attributes
+    ----------
+    column : str or None
+        The missing column.
+    """
+
+    def __init__(self, message: str, *, column: str | None = None) -> None:
+        super().__init__(message)
+        self.column = column
+
+    def __str__(self) -> str:
+        return str(self.args[0]) if self.args else ""
 
 
 class UsageError(OptionError):
@@ -169,10 +200,24 @@ class NSCDConvergenceWarning(UserWarning):
     """Some Gauss-Seidel solves of the contact-dynamics solver stopped at the iteration cap unconverged."""
 
 
-def check_choice(option: str, value, choices) -> None:
+def check_choice(option: str, value: Any, choices: Iterable[Any]) -> None:
     """Raise :class:`OptionError` unless ``value`` is one of ``choices``.
 
-    The message reads ``method must be one of 'exact', 'linear'; got 'bogus'``.
+    Parameters
+    ----------
+    option : str
+        Name of the argument, for the message.
+    value : object
+        The value given.
+    choices : iterable
+        The accepted values.
+
+    Raises
+    ------
+    OptionError
+        When ``value`` is not among ``choices`` (or cannot be compared with
+        them).  The message reads ``method must be one of 'exact', 'linear';
+        got 'bogus'``.
     """
     choices = tuple(choices)
     try:
