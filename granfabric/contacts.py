@@ -23,12 +23,16 @@ import dataclasses
 from collections.abc import Mapping
 from functools import cached_property
 from types import MappingProxyType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ._kernels import ContactMoments, contact_moments
-from .errors import ContactDataError, MissingFieldError
+from .errors import ContactDataError, InsufficientDataError, MissingFieldError
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = ["Cell", "ContactSet", "Frame", "Particles", "WallContacts", "Walls"]
 
@@ -39,7 +43,7 @@ UNIT_TOL = 1e-6
 # --------------------------------------------------------------------------
 # array helpers
 # --------------------------------------------------------------------------
-def _first_bad(mask: np.ndarray) -> int:
+def _first_bad(mask: ArrayLike) -> int:
     return int(np.flatnonzero(mask)[0])
 
 
@@ -53,7 +57,7 @@ def _float_array(value: Any, name: str, shape: tuple, *, copy: bool, owner: str 
         arr = (np.array if copy else np.asarray)(value, dtype=np.float64, order="C")
     except (TypeError, ValueError) as exc:
         raise ContactDataError(f"{name}: cannot convert to float64 array ({exc})", field=name) from None
-    if arr.ndim != len(shape) or any(s is not None and s != a for s, a in zip(shape, arr.shape)):
+    if arr.ndim != len(shape) or any(s is not None and s != a for s, a in zip(shape, arr.shape, strict=True)):
         want = "(" + ", ".join("N" if s is None else str(s) for s in shape) + ")"
         raise ContactDataError(f"{name}: expected shape {want}, got {arr.shape}", field=name)
     if arr.size:
@@ -105,17 +109,18 @@ def _readonly(arr: np.ndarray) -> np.ndarray:
 
 
 class _Picklable:
-    """Pickling that keeps arrays read-only and metadata a read-only mapping
-    (frames travel to worker processes in :mod:`granfabric.series`).
+    """Pickling that keeps arrays read-only and metadata a read-only mapping.
+
+    Frames travel to worker processes in :mod:`granfabric.series`.
     """
 
-    def __getstate__(self):
+    def __getstate__(self) -> dict[str, Any]:
         state = dict(self.__dict__)
         if isinstance(state.get("metadata"), MappingProxyType):
             state["metadata"] = dict(state["metadata"])
         return state
 
-    def __setstate__(self, state):
+    def __setstate__(self, state: dict[str, Any]) -> None:
         for v in state.values():
             if isinstance(v, np.ndarray):
                 v.setflags(write=False)
@@ -184,13 +189,14 @@ class ContactSet(_Picklable):
     normal_force: np.ndarray | None = None
     contact_point: np.ndarray | None = None
     volume: float | None = None
-    dim: int | None = None
+    # None only until __post_init__ sets it from the branch vectors: always an int afterwards
+    dim: int = None  # type: ignore[assignment]
     normalize: dataclasses.InitVar[bool] = False
     unit_tol: dataclasses.InitVar[float] = UNIT_TOL
     check_orientation: dataclasses.InitVar[bool] = True
     copy: dataclasses.InitVar[bool] = True
 
-    def __post_init__(self, normalize: bool, unit_tol: float, check_orientation: bool, copy: bool):
+    def __post_init__(self, normalize: bool, unit_tol: float, check_orientation: bool, copy: bool) -> None:
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731
         branch = np.asarray(self.branch)
         if branch.size == 0:  # an empty set: take d from the shape or from dim=
@@ -282,7 +288,20 @@ class ContactSet(_Picklable):
 
     @classmethod
     def empty(cls, dim: int, *, volume: float | None = None) -> ContactSet:
-        """A valid contact set with no contacts."""
+        """A valid contact set with no contacts.
+
+        Parameters
+        ----------
+        dim : {2, 3}
+            Dimension.
+        volume : float, optional
+            Control volume.
+
+        Returns
+        -------
+        ContactSet
+            With N = 0 and zero-size force vectors.
+        """
         z = np.zeros((0, dim))
         return cls(np.zeros(0, np.int64), np.zeros(0, np.int64), z, z, z, volume=volume, dim=dim)
 
@@ -301,7 +320,18 @@ class ContactSet(_Picklable):
         return self.force is not None
 
     def require_force(self, needed_by: str) -> np.ndarray:
-        """Return the force vectors or raise :class:`MissingFieldError`."""
+        """Return the force vectors or raise :class:`~granfabric.errors.MissingFieldError`.
+
+        Parameters
+        ----------
+        needed_by : str
+            The quantity that needs them, for the message.
+
+        Returns
+        -------
+        ndarray, shape (N, d)
+            :attr:`force`.
+        """
         if self.force is None:
             raise MissingFieldError(
                 "force", needed_by, "this contact set carries only normal_force, so tangential forces are unknown"
@@ -309,7 +339,18 @@ class ContactSet(_Picklable):
         return self.force
 
     def require_volume(self, needed_by: str) -> float:
-        """Return the control volume or raise :class:`MissingFieldError`."""
+        """Return the control volume or raise :class:`~granfabric.errors.MissingFieldError`.
+
+        Parameters
+        ----------
+        needed_by : str
+            The quantity that needs it, for the message.
+
+        Returns
+        -------
+        float
+            :attr:`volume`.
+        """
         if self.volume is None:
             raise MissingFieldError("volume", needed_by, "pass volume= when building the contact set")
         return self.volume
@@ -318,9 +359,10 @@ class ContactSet(_Picklable):
     @cached_property
     def f_n(self) -> np.ndarray:
         """Normal force ``f_n = f . n``, shape (N,); positive when repulsive."""
-        if self.force is None:
-            return self.normal_force
-        return _readonly(_rowdot(self.force, self.normal))
+        if self.force is not None:
+            return _readonly(_rowdot(self.force, self.normal))
+        assert self.normal_force is not None  # __post_init__ requires force or normal_force
+        return self.normal_force
 
     @cached_property
     def tangential_force(self) -> np.ndarray:
@@ -330,9 +372,12 @@ class ContactSet(_Picklable):
 
     @cached_property
     def tangent(self) -> np.ndarray:
-        """2D tangent ``t = (-n_y, n_x)`` (``n`` rotated by +90 degrees), shape (N, 2)."""
+        """2D tangent ``t = (-n_y, n_x)`` (``n`` rotated by +90 degrees), shape (N, 2).
+
+        Raises :class:`~granfabric.errors.InsufficientDataError` in 3D.
+        """
         if self.dim != 2:
-            raise ValueError("tangent: the fixed tangent t = (-n_y, n_x) exists in 2D only")
+            raise InsufficientDataError("tangent: the fixed tangent t = (-n_y, n_x) exists in 2D only")
         return _readonly(np.column_stack((-self.normal[:, 1], self.normal[:, 0])))
 
     @cached_property
@@ -367,8 +412,19 @@ class ContactSet(_Picklable):
         return _readonly(np.sqrt(_rowdot(self.branch, self.branch)))
 
     # ----------------------------------------------------------- manipulation
-    def subset(self, index) -> ContactSet:
-        """Contacts selected by a boolean mask or an integer index array."""
+    def subset(self, index: ArrayLike) -> ContactSet:
+        """Contacts selected by a boolean mask or an integer index array.
+
+        Parameters
+        ----------
+        index : array_like of bool, shape (N,), or of int
+            The contacts to keep.
+
+        Returns
+        -------
+        ContactSet
+            The selected contacts, with the same volume (arrays not revalidated).
+        """
         idx = np.asarray(index)
         if idx.dtype == bool and idx.shape != (len(self),):
             raise ContactDataError(f"subset: boolean mask of shape {idx.shape}, expected ({len(self)},)", field="index")
@@ -389,14 +445,35 @@ class ContactSet(_Picklable):
         )
 
     def with_volume(self, volume: float) -> ContactSet:
-        """The same contacts with another control volume."""
+        """The same contacts with another control volume.
+
+        Parameters
+        ----------
+        volume : float
+            The new control volume (finite and positive).
+
+        Returns
+        -------
+        ContactSet
+            Sharing this set's read-only arrays.
+        """
         return dataclasses.replace(self, volume=volume, check_orientation=False, unit_tol=np.inf, copy=False)
 
-    def swapped(self, mask=None) -> ContactSet:
+    def swapped(self, mask: ArrayLike | None = None) -> ContactSet:
         """Swap particles 1 and 2 of the selected contacts (l, n, f -> -l, -n, -f).
 
         The physics is unchanged by this relabelling; it is offered for tests
         and for readers whose files list pairs in the other order.
+
+        Parameters
+        ----------
+        mask : array_like of bool, shape (N,), optional
+            Contacts to swap; all of them by default.
+
+        Returns
+        -------
+        ContactSet
+            The relabelled contacts.
         """
         m = np.ones(len(self), bool) if mask is None else np.asarray(mask, bool)
         s = np.where(m, -1.0, 1.0)[:, None]
@@ -425,7 +502,7 @@ class ContactSet(_Picklable):
             cols += [f"c{a}" for a in ax]
         return cols
 
-    def to_dataframe(self):
+    def to_dataframe(self) -> pd.DataFrame:
         """Neutral contact table as a :class:`pandas.DataFrame`.
 
         Columns ``id1 id2 lx ly [lz] nx ny [nz] fx fy [fz] [cx cy [cz]]``
@@ -441,18 +518,35 @@ class ContactSet(_Picklable):
                 for k, a in enumerate(ax):
                     data[f"{name}{a}"] = arr[:, k]
         if self.force is None:
-            data["fn"] = self.normal_force
+            data["fn"] = self.f_n  # the normal_force array itself
         df = pd.DataFrame(data, columns=self.columns())
         df.attrs["dim"] = self.dim
         df.attrs["volume"] = self.volume
         return df
 
     @classmethod
-    def from_dataframe(cls, df, *, dim: int | None = None, volume: float | None = None, **kwargs) -> ContactSet:
+    def from_dataframe(
+        cls, df: pd.DataFrame, *, dim: int | None = None, volume: float | None = None, **kwargs: Any
+    ) -> ContactSet:
         """Build a contact set from a neutral table (see :meth:`to_dataframe`).
 
-        The dimension is read from the columns (``lz`` present -> 3D) unless
-        given; ``volume`` defaults to ``df.attrs['volume']``.
+        Parameters
+        ----------
+        df : pandas.DataFrame
+            Columns ``id1 id2 lx ly [lz] nx ny [nz]`` and ``fx fy [fz]`` (or
+            ``fn``), optionally ``cx cy [cz]``.
+        dim : {2, 3}, optional
+            Read from the columns (``lz`` present -> 3D) unless given, or from
+            ``df.attrs['dim']``.
+        volume : float, optional
+            Defaults to ``df.attrs['volume']``.
+        **kwargs
+            Passed to :class:`ContactSet` (``normalize``, ``unit_tol``, ...).
+
+        Returns
+        -------
+        ContactSet
+            Validated like any other.
 
         Raises
         ------
@@ -522,6 +616,7 @@ class Particles(_Picklable):
     velocity, angular_velocity : array_like, optional
         Shapes (P, d) and (P,) in 2D / (P, 3) in 3D.
     mass : array_like, shape (P,), optional
+        Masses.
     """
 
     ids: np.ndarray
@@ -531,7 +626,7 @@ class Particles(_Picklable):
     angular_velocity: np.ndarray | None = None
     mass: np.ndarray | None = None
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731
         pos = np.asarray(self.position)
         if pos.ndim != 2 or pos.shape[1] not in (2, 3):
@@ -568,6 +663,7 @@ class Particles(_Picklable):
 
     @property
     def dim(self) -> int:
+        """Dimension d, 2 or 3."""
         return self.position.shape[1]
 
     def __len__(self) -> int:
@@ -577,8 +673,24 @@ class Particles(_Picklable):
         extra = [k for k in ("radius", "velocity", "angular_velocity", "mass") if getattr(self, k) is not None]
         return f"Particles(P={len(self)}, dim={self.dim}" + (f", with {', '.join(extra)})" if extra else ")")
 
-    def index_of(self, ids) -> np.ndarray:
-        """Row index of each id in ``ids``; raises on ids not present."""
+    def index_of(self, ids: ArrayLike) -> np.ndarray:
+        """Row index of each id in ``ids``.
+
+        Parameters
+        ----------
+        ids : array_like of int
+            Particle ids.
+
+        Returns
+        -------
+        ndarray of int, same shape as ``ids``
+            Rows of :attr:`position` (and the other arrays).
+
+        Raises
+        ------
+        ContactDataError
+            On the first id that is not present.
+        """
         ids = np.asarray(ids, dtype=np.int64)
         order = np.argsort(self.ids, kind="stable")
         sorted_ids = self.ids[order]
@@ -608,9 +720,9 @@ class Cell(_Picklable):
 
     matrix: np.ndarray
     origin: np.ndarray | None = None
-    periodic: tuple = (True, True, True)
+    periodic: tuple[bool, ...] = (True, True, True)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         m = np.asarray(self.matrix, dtype=np.float64)
         if m.ndim != 2 or m.shape[0] != m.shape[1] or m.shape[0] not in (2, 3):
             raise ContactDataError(f"cell matrix: expected shape (2, 2) or (3, 3), got {m.shape}", field="matrix")
@@ -628,6 +740,7 @@ class Cell(_Picklable):
 
     @property
     def dim(self) -> int:
+        """Dimension d, 2 or 3."""
         return self.matrix.shape[0]
 
     def __repr__(self) -> str:
@@ -638,12 +751,22 @@ class Cell(_Picklable):
         """Cell volume ``|det(matrix)|`` (an area in 2D)."""
         return float(abs(np.linalg.det(self.matrix)))
 
-    def minimum_image(self, dx: np.ndarray) -> np.ndarray:
+    def minimum_image(self, dx: ArrayLike) -> np.ndarray:
         """Map separation vectors to their nearest periodic image.
 
         Fractional coordinates ``s = dx H^-1`` are shifted by their nearest
         integers along periodic edges (exact for cells whose tilt is at most
         half an edge, as LAMMPS enforces).
+
+        Parameters
+        ----------
+        dx : array_like, shape (M, d)
+            Separation vectors.
+
+        Returns
+        -------
+        ndarray, shape (M, d)
+            Their minimum images.
         """
         dx = np.asarray(dx, dtype=np.float64)
         s = dx @ np.linalg.inv(self.matrix)
@@ -659,6 +782,7 @@ class Walls(_Picklable):
     Parameters
     ----------
     names : sequence of str, length W
+        Wall names.
     point : array_like, shape (W, d)
         A point on each wall plane.
     normal : array_like, shape (W, d)
@@ -667,12 +791,12 @@ class Walls(_Picklable):
         Total force exerted *by the particles on* each wall.
     """
 
-    names: tuple
+    names: tuple[str, ...]
     point: np.ndarray
     normal: np.ndarray
     force: np.ndarray | None = None
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         names = tuple(str(x) for x in self.names)
         object.__setattr__(self, "names", names)
         w = len(names)
@@ -719,7 +843,7 @@ class WallContacts(_Picklable):
     force: np.ndarray
     branch: np.ndarray | None = None
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         nrm = np.asarray(self.normal)
         if nrm.ndim != 2 or nrm.shape[1] not in (2, 3):
             raise ContactDataError(f"normal: expected shape (K, 2) or (K, 3), got {nrm.shape}", field="normal")
@@ -744,13 +868,17 @@ class Frame(_Picklable):
     contacts : ContactSet
         Particle-particle contacts.
     particles : Particles, optional
+        Particle data.
     cell : Cell, optional
         Periodic cell or bounding box.
     walls : Walls, optional
+        Rigid plane walls.
     wall_contacts : WallContacts, optional
+        Particle-wall contacts.
     step : int, optional
         Time step number.
     time : float, optional
+        Simulation time.
     metadata : mapping, optional
         Free-form, read-only: ``source``, ``units``, ``mu_s``, strains, ...
     contacts_known : bool, default True
@@ -770,7 +898,7 @@ class Frame(_Picklable):
     metadata: Mapping[str, Any] = dataclasses.field(default_factory=dict)
     contacts_known: bool = True
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if not self.contacts_known and len(self.contacts):
             raise ContactDataError("contacts_known=False but the frame has contacts", field="contacts_known")
         if not isinstance(self.contacts, ContactSet):
@@ -786,6 +914,7 @@ class Frame(_Picklable):
 
     @property
     def dim(self) -> int:
+        """Dimension d of the contacts, 2 or 3."""
         return self.contacts.dim
 
     def __repr__(self) -> str:

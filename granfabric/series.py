@@ -28,12 +28,25 @@ from __future__ import annotations
 import collections
 import dataclasses
 import math
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable, Iterator, Sequence, Sized
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .contacts import Frame
-from .errors import GranfabricError, InsufficientDataError
+from .errors import (
+    GranfabricError,
+    InputTypeError,
+    InsufficientDataError,
+    MissingColumnError,
+    OptionError,
+    check_choice,
+)
+
+if TYPE_CHECKING:
+    from concurrent.futures import Future
+
+    import pandas as pd
 
 __all__ = ["SERIES_COLUMNS", "CriticalState", "analyze_series", "critical_state", "frame_row"]
 
@@ -70,7 +83,7 @@ SERIES_COLUMNS = (
 # --------------------------------------------------------------------------
 # one frame
 # --------------------------------------------------------------------------
-def _solid_fraction(frame: Frame, volume):
+def _solid_fraction(frame: Frame, volume: float | None) -> float | None:
     p = frame.particles
     if p is None or p.radius is None or volume is None:
         return None
@@ -79,12 +92,12 @@ def _solid_fraction(frame: Frame, volume):
     return float(solid / volume)
 
 
-def _wall_extents(frame: Frame):
+def _wall_extents(frame: Frame) -> dict[int, float]:
     """{axis: extent} for axis-aligned pairs of opposite walls."""
     w = frame.walls
     if w is None or len(w) < 2:
         return {}
-    out = {}
+    out: dict[int, float] = {}
     d = w.point.shape[1]
     for ax in range(d):
         e = np.zeros(d)
@@ -97,7 +110,7 @@ def _wall_extents(frame: Frame):
     return out
 
 
-def _geometry(frame: Frame):
+def _geometry(frame: Frame) -> tuple[str, Any] | None:
     if frame.cell is not None:
         return ("cell", np.array(frame.cell.matrix))
     ext = _wall_extents(frame)
@@ -114,7 +127,7 @@ def frame_row(
     method: str = "exact",
     min_contacts: int | None = None,
     errors: str = "raise",
-) -> dict:
+) -> dict[str, Any]:
     r"""The per-frame quantities of :func:`analyze_series` (without strains).
 
     ``p, q, q_over_p`` from the Love-Weber stress (seed eq. sig),
@@ -132,20 +145,46 @@ def frame_row(
 
     Parameters
     ----------
+    frame : Frame
+        One snapshot.
+    mu_s : float, optional
+        Friction coefficient for the sliding fraction (default
+        ``frame.metadata['mu_s']``; no value when neither).
+    xi : float
+        Weak/strong threshold.
+    method : {"exact", "linear"}
+        Anisotropy inversion.
+    min_contacts : int, optional
+        Rattler threshold (default 2).
     errors : {"raise", "nan"}
         What to do when a quantity is undefined for this frame (e.g. no
         contacts yet, zero deviator): raise, or leave it NaN and record the
         reason in the row's ``"notes"``.
+
+    Returns
+    -------
+    dict
+        One value per column of :data:`SERIES_COLUMNS` (None where undefined
+        or, for ``frame``, ``strain_q`` and ``strain_v``, not yet known),
+        ``"notes"``, and the private keys ``"_geometry"`` and ``"_volume"``
+        from which :func:`analyze_series` computes the strains.
+
+    Raises
+    ------
+    OptionError
+        For ``errors`` other than ``"raise"`` and ``"nan"``.
+    InsufficientDataError
+        With ``errors="raise"``, a quantity undefined for this frame (the
+        message names the frame's step).
     """
     from .analysis import analyze
     from .networks import coordination, sliding, weak_strong
 
-    if errors not in ("raise", "nan"):
-        raise ValueError(f"errors must be 'raise' or 'nan', got {errors!r}")
+    check_choice("errors", errors, ("raise", "nan"))
     c = frame.contacts
     vol = frame.volume
-    row: dict = dict.fromkeys(SERIES_COLUMNS)
-    notes = []
+    row: dict[str, Any] = dict.fromkeys(SERIES_COLUMNS)
+    notes: list[str] = []
     row.update(
         step=frame.step,
         time=frame.time,
@@ -159,13 +198,15 @@ def frame_row(
     row["solid_fraction"] = _solid_fraction(frame, vol)
     cv = c if (c.volume is not None or vol is None) else c.with_volume(vol)
 
-    def attempt(fn, what):
+    def attempt(fn: Callable[[], Any], what: str) -> Any:
         try:
             return fn()
         except GranfabricError as exc:
             if errors == "raise":
-                where = f"frame step {frame.step}" if frame.step is not None else "frame"
-                raise type(exc)(f"{where}: {what}: {exc}") if isinstance(exc, InsufficientDataError) else exc
+                if isinstance(exc, InsufficientDataError):
+                    where = f"frame step {frame.step}" if frame.step is not None else "frame"
+                    raise type(exc)(f"{where}: {what}: {exc}") from exc
+                raise
             notes.append(f"{what}: {exc}")
             return None
 
@@ -205,7 +246,7 @@ def frame_row(
     return row
 
 
-def _pack(frame: Frame):
+def _pack(frame: Frame) -> tuple[Any, ...]:
     # Frame.metadata is a read-only mappingproxy, which pickle refuses; ship a dict
     return (
         frame.contacts,
@@ -219,7 +260,7 @@ def _pack(frame: Frame):
     )
 
 
-def _row_packed(packed, kwargs):
+def _row_packed(packed: tuple[Any, ...], kwargs: dict[str, Any]) -> dict[str, Any]:
     c, p, cell, walls, wc, step, time, meta = packed
     return frame_row(Frame(c, p, cell, walls, wc, step, time, meta), **kwargs)
 
@@ -228,12 +269,12 @@ def _row_packed(packed, kwargs):
 # strains (sequential, in the main process)
 # --------------------------------------------------------------------------
 class _Strains:
-    def __init__(self):
-        self.prev = None
-        self.ref = None
+    def __init__(self) -> None:
+        self.prev: tuple[str, Any] | None = None
+        self.ref: tuple[Any, ...] = ()
         self.eq = 0.0
 
-    def __call__(self, geom, vol):
+    def __call__(self, geom: tuple[str, Any] | None, vol: float | None) -> tuple[float | None, float | None]:
         if geom is None:
             return None, None
         kind, g = geom
@@ -266,9 +307,11 @@ class _Strains:
 # --------------------------------------------------------------------------
 # many frames
 # --------------------------------------------------------------------------
-def _ordered_results(submit, items, max_in_flight):
+def _ordered_results(
+    submit: Callable[[Frame], Future[dict[str, Any]]], items: Iterable[Frame], max_in_flight: int
+) -> Iterator[dict[str, Any]]:
     """Submit lazily, at most ``max_in_flight`` pending, yield results in order."""
-    pending = collections.deque()
+    pending: collections.deque[Future[dict[str, Any]]] = collections.deque()
     for item in items:
         pending.append(submit(item))
         if len(pending) >= max_in_flight:
@@ -287,10 +330,10 @@ def analyze_series(
     errors: str = "raise",
     progress: bool = True,
     processes: int | None = None,
-    client=None,
+    client: Any = None,
     max_in_flight: int | None = None,
     total: int | None = None,
-):
+) -> pd.DataFrame:
     r"""One row per frame: stress, anisotropies, networks, coordination, strains.
 
     Columns (:data:`SERIES_COLUMNS`): ``frame`` (0-based position),
@@ -332,36 +375,46 @@ def analyze_series(
     client : dask.distributed.Client, optional
         Run the frames on a dask cluster instead (extra ``granfabric[dask]``).
     max_in_flight : int, optional
+        Frames submitted to the workers and not yet collected (default
+        ``2 x workers``).
     total : int, optional
         Number of frames for the progress bar when ``frames`` has no length.
 
     Returns
     -------
     pandas.DataFrame
+        One row per frame, the columns above.
 
     Raises
     ------
     InsufficientDataError
-        No frames, or (``errors="raise"``) a frame where a quantity is
-        undefined; the message names the frame.
+        No frames, frames of different dimensions, or (``errors="raise"``) a
+        frame where a quantity is undefined; the message names the frame.
+    OptionError
+        A ``processes`` below 1, both ``processes`` and ``client``, or a bad
+        ``errors``.
+    InputTypeError
+        An item of ``frames`` that is not a :class:`~granfabric.contacts.Frame`.
     """
     import pandas as pd
     from tqdm.auto import tqdm
 
-    kwargs = dict(mu_s=mu_s, xi=xi, method=method, min_contacts=min_contacts, errors=errors)
-    if total is None and hasattr(frames, "__len__"):
+    kwargs: dict[str, Any] = {"mu_s": mu_s, "xi": xi, "method": method, "min_contacts": min_contacts, "errors": errors}
+    if total is None and isinstance(frames, Sized):
         total = len(frames)
     if processes is not None and int(processes) < 1:
-        raise ValueError(f"processes must be a positive integer, got {processes!r}")
+        raise OptionError(
+            f"processes must be a positive integer, got {processes!r}", option="processes", value=processes
+        )
     if client is not None and processes not in (None, 1):
-        raise ValueError("give either processes= or client=, not both")
+        raise OptionError("give either processes= or client=, not both", option="processes", value=processes)
     pool = None
-    dims = set()
+    dims: set[int] = set()
 
-    def tag(frames_):
+    def tag(frames_: Iterable[Frame]) -> Iterator[Frame]:
         for f in frames_:
             if not isinstance(f, Frame):
-                raise TypeError(f"analyze_series: expected Frame objects, got {type(f).__name__}")
+                raise InputTypeError(f"analyze_series: expected Frame objects, got {type(f).__name__}", option="frames")
             dims.add(f.dim)
             yield f
 
@@ -392,7 +445,7 @@ def analyze_series(
         raise InsufficientDataError("analyze_series: no frames")
     if len(dims) > 1:
         raise InsufficientDataError(f"analyze_series: frames of different dimensions {sorted(dims)}")
-    df = pd.DataFrame(out, columns=list(SERIES_COLUMNS) + ["notes"])
+    df = pd.DataFrame(out, columns=[*SERIES_COLUMNS, "notes"])
     for col in SERIES_COLUMNS:
         if col not in ("frame", "step", "time", "n_particles", "n_contacts"):
             df[col] = pd.to_numeric(df[col], errors="coerce").astype(float)
@@ -414,9 +467,11 @@ class CriticalState:
     start_strain : float or None
         Value of the strain column at ``start``.
     n_points : int
+        Rows in the window.
     tested : tuple of str
         Columns required to be stationary.
     tol : float
+        Relative tolerance of the stationarity test.
     means, stds : dict
         Of every numeric column over the window, plus ``mu`` (``tan phi``
         per frame, from ``q_over_p``: 2D ``sin phi = q/p``, 3D
@@ -429,45 +484,52 @@ class CriticalState:
     stop: int
     start_strain: float | None
     n_points: int
-    tested: tuple
+    tested: tuple[str, ...]
     tol: float
-    means: dict
-    stds: dict
+    means: dict[str, float]
+    stds: dict[str, float]
 
-    def _m(self, k):
+    def _m(self, k: str) -> float | None:
         return self.means.get(k)
 
     @property
-    def mu_c(self):
+    def mu_c(self) -> float | None:
+        """Critical friction coefficient ``tan phi_c`` (mean of ``mu``), None without ``q_over_p``."""
         return self._m("mu")
 
     @property
-    def z_c(self):
+    def z_c(self) -> float | None:
+        """Critical coordination number (mean of ``z``), None without that column."""
         return self._m("z")
 
     @property
-    def a_c(self):
+    def a_c(self) -> float | None:
+        """Critical fabric anisotropy (mean of ``a``), None without that column."""
         return self._m("a")
 
     @property
-    def a_nc(self):
+    def a_nc(self) -> float | None:
+        """Critical normal-force anisotropy (mean of ``a_n``), None without that column."""
         return self._m("a_n")
 
     @property
-    def a_tc(self):
+    def a_tc(self) -> float | None:
+        """Critical tangential-force anisotropy (mean of ``a_t``), None without that column."""
         return self._m("a_t")
 
     @property
-    def q_over_p_c(self):
+    def q_over_p_c(self) -> float | None:
+        """Critical stress ratio (mean of ``q_over_p``), None without that column."""
         return self._m("q_over_p")
 
-    def to_dataframe(self):
+    def to_dataframe(self) -> pd.DataFrame:
         """Rows = quantities, columns ``mean`` and ``std``."""
         import pandas as pd
 
         return pd.DataFrame({"mean": self.means, "std": self.stds})
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
+        """Flat dict: the window, ``<column>_mean``, ``<column>_std`` and the critical values."""
         out = {
             "start": self.start,
             "stop": self.stop,
@@ -484,7 +546,7 @@ class CriticalState:
         return out
 
 
-def _mu_from_qp(qp, dim):
+def _mu_from_qp(qp: np.ndarray, dim: int) -> np.ndarray:
     s = qp if dim == 2 else 3 * qp / (2 + qp)
     s = np.clip(s, -1.0, 1.0)
     with np.errstate(divide="ignore"):
@@ -492,9 +554,9 @@ def _mu_from_qp(qp, dim):
 
 
 def critical_state(
-    df,
+    df: pd.DataFrame,
     *,
-    columns=None,
+    columns: Sequence[str] | None = None,
     strain: str | None = "strain_q",
     tol: float = 0.02,
     min_fraction: float = 0.2,
@@ -527,19 +589,30 @@ def critical_state(
         Column used as the abscissa (default ``strain_q`` when it has values).
     tol : float
         Relative tolerance.
-    min_fraction, min_points
-        Shortest acceptable window.
+    min_fraction : float
+        Shortest acceptable window as a fraction of the rows.
+    min_points : int
+        Shortest acceptable window in rows.
     dim : int, optional
         For ``mu`` (default ``df.attrs['dim']``, else 2).
+
+    Returns
+    -------
+    CriticalState
+        The window and the means and standard deviations over it.
 
     Raises
     ------
     InsufficientDataError
         Too few rows, or no stationary tail: the message names the column
         that drifts and by how much on the shortest window.
+    OptionError
+        A ``tol`` that is not positive.
+    MissingColumnError
+        A column of ``columns`` that the table lacks (a ``KeyError``).
     """
     if not tol > 0:
-        raise ValueError(f"tol must be positive, got {tol!r}")
+        raise OptionError(f"tol must be positive, got {tol!r}", option="tol", value=tol)
     if columns is None:
         columns = [c for c in ("q_over_p", "z", "solid_fraction") if c in df and df[c].notna().any()]
     columns = tuple(columns)
@@ -547,9 +620,11 @@ def critical_state(
         raise InsufficientDataError("critical state: none of q_over_p, z, solid_fraction has values")
     for c in columns:
         if c not in df:
-            raise KeyError(f"critical state: no column {c!r}; available: {', '.join(map(str, df.columns))}")
+            raise MissingColumnError(
+                f"critical state: no column {c!r}; available: {', '.join(map(str, df.columns))}", column=c
+            )
     n = len(df)
-    min_len = max(int(min_points), int(math.ceil(min_fraction * n)))
+    min_len = max(int(min_points), math.ceil(min_fraction * n))
     if n < min_len or n < 4:
         raise InsufficientDataError(f"critical state: {n} rows, need at least {max(min_len, 4)}")
     Y = df[list(columns)].to_numpy(dtype=float)

@@ -39,8 +39,9 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+from numpy.typing import ArrayLike
 
-from .errors import InsufficientDataError
+from .errors import InsufficientDataError, OptionError, check_choice
 
 __all__ = [
     "INSIDE",
@@ -63,22 +64,27 @@ def _factor(form: str) -> float:
     try:
         return _FORMS[form]
     except (KeyError, TypeError):
-        raise ValueError(f"form must be 'seed' (eq. amax as printed) or 'pointwise', got {form!r}") from None
+        raise OptionError(
+            f"form must be 'seed' (eq. amax as printed) or 'pointwise', got {form!r}",
+            option="form",
+            value=form,
+            choices=_FORMS,
+        ) from None
 
 
-def _check_bounds(z_min, z_max):
+def _check_bounds(z_min: ArrayLike, z_max: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     zmin = np.asarray(z_min, dtype=float)
     zmax = np.asarray(z_max, dtype=float)
     if not (np.all(np.isfinite(zmin)) and np.all(np.isfinite(zmax))):
-        raise ValueError(f"z_min and z_max must be finite, got z_min={z_min!r}, z_max={z_max!r}")
+        raise OptionError(f"z_min and z_max must be finite, got z_min={z_min!r}, z_max={z_max!r}", option="z_min")
     if np.any(zmin <= 0):
-        raise ValueError(f"z_min must be positive, got {z_min!r}")
+        raise OptionError(f"z_min must be positive, got {z_min!r}", option="z_min", value=z_min)
     if np.any(zmax <= zmin):
-        raise ValueError(f"need z_min < z_max, got z_min={z_min!r}, z_max={z_max!r}")
+        raise OptionError(f"need z_min < z_max, got z_min={z_min!r}, z_max={z_max!r}", option="z_max", value=z_max)
     return zmin, zmax
 
 
-def a_max(z, z_min, z_max, *, form: str = "seed"):
+def a_max(z: ArrayLike, z_min: ArrayLike, z_max: ArrayLike, *, form: str = "seed") -> float | np.ndarray:
     r"""Largest accessible fabric anisotropy at coordination ``z`` (seed eq. amax).
 
     .. math:: a_{max}(z) = k\,\min\left\{1-\frac{z_{min}}{z},\ \frac{z_{max}}{z}-1\right\},
@@ -104,17 +110,25 @@ def a_max(z, z_min, z_max, *, form: str = "seed"):
         ``a_max(z)``, same shape as the broadcast inputs (a float for scalar
         inputs).  Zero at ``z_min`` and ``z_max``, largest (``a_c``) at
         ``z_c``, negative outside ``[z_min, z_max]`` (no accessible state).
+
+    Raises
+    ------
+    OptionError
+        For an unknown ``form``, bounds that are not finite with ``0 < z_min
+        < z_max``, or a ``z`` that is not finite and positive.
     """
     k = _factor(form)
     zmin, zmax = _check_bounds(z_min, z_max)
     zz = np.asarray(z, dtype=float)
     if zz.size and not (np.all(np.isfinite(zz)) and np.all(zz > 0)):
-        raise ValueError("z must be finite and positive")
+        raise OptionError("z must be finite and positive", option="z")
     out = k * np.minimum(1.0 - zmin / zz, zmax / zz - 1.0)
     return float(out) if out.ndim == 0 else out
 
 
-def critical_point(z_min, z_max, *, form: str = "seed"):
+def critical_point(
+    z_min: ArrayLike, z_max: ArrayLike, *, form: str = "seed"
+) -> tuple[float, float] | tuple[np.ndarray, np.ndarray]:
     r"""Critical state of the accessible-states model (seed eq. ac).
 
     .. math:: z_c = \frac{z_{min}+z_{max}}{2}, \qquad
@@ -127,12 +141,21 @@ def critical_point(z_min, z_max, *, form: str = "seed"):
     Parameters
     ----------
     z_min, z_max : float or array_like
+        Loosest and densest isotropic coordination numbers, ``0 < z_min < z_max``.
     form : {"seed", "pointwise"}
+        Printed form of seed eq. amax or the pointwise bound (see :func:`a_max`).
 
     Returns
     -------
-    (z_c, a_c) : tuple of floats (or arrays)
-        ``critical_point(3, 4) == (3.5, 2/7)``.
+    z_c, a_c : float or ndarray
+        Critical coordination number and anisotropy; floats for scalar
+        input: ``critical_point(3, 4) == (3.5, 2/7)``.
+
+    Raises
+    ------
+    OptionError
+        For an unknown ``form`` or bounds that are not finite with ``0 <
+        z_min < z_max``.
     """
     k = _factor(form)
     zmin, zmax = _check_bounds(z_min, z_max)
@@ -143,7 +166,9 @@ def critical_point(z_min, z_max, *, form: str = "seed"):
     return zc, ac
 
 
-def classify_states(z, a, z_min, z_max, *, tol: float = 0.01, form: str = "seed"):
+def classify_states(
+    z: ArrayLike, a: ArrayLike, z_min: float, z_max: float, *, tol: float = 0.01, form: str = "seed"
+) -> str | np.ndarray:
     r"""Classify measured points ``(z, a)`` against the domain of accessible states.
 
     A point is
@@ -164,9 +189,11 @@ def classify_states(z, a, z_min, z_max, *, tol: float = 0.01, form: str = "seed"
     z, a : array_like
         Coordination numbers and fabric anisotropies (broadcast together).
     z_min, z_max : float
+        Bounds of the model, ``0 < z_min < z_max``.
     tol : float
         Absolute tolerance on ``a`` (and on ``z`` at the ends of the domain).
     form : {"seed", "pointwise"}
+        Printed form of seed eq. amax or the pointwise bound (see :func:`a_max`).
 
     Returns
     -------
@@ -174,14 +201,20 @@ def classify_states(z, a, z_min, z_max, *, tol: float = 0.01, form: str = "seed"
         ``"inside"``, ``"limit"`` or ``"outside"`` for each point (a plain
         str for scalar input).  Compare with :data:`INSIDE`, :data:`LIMIT`,
         :data:`OUTSIDE`.
+
+    Raises
+    ------
+    OptionError
+        For a negative ``tol``, non-finite points, a non-positive ``z``, or
+        bad bounds or ``form`` (as :func:`a_max`).
     """
     if not tol >= 0:
-        raise ValueError(f"tol must be non-negative, got {tol!r}")
+        raise OptionError(f"tol must be non-negative, got {tol!r}", option="tol", value=tol)
     zz, aa = np.broadcast_arrays(np.asarray(z, dtype=float), np.abs(np.asarray(a, dtype=float)))
     if zz.size and not (np.all(np.isfinite(zz)) and np.all(np.isfinite(aa))):
-        raise ValueError("z and a must be finite")
+        raise OptionError("z and a must be finite", option="z")
     if zz.size and np.any(zz <= 0):
-        raise ValueError("z must be positive")
+        raise OptionError("z must be positive", option="z")
     am = np.asarray(a_max(zz, z_min, z_max, form=form), dtype=float) if zz.size else np.zeros(zz.shape)
     zmin, zmax = float(z_min), float(z_max)
     in_range = (zz >= zmin - tol) & (zz <= zmax + tol)
@@ -206,6 +239,7 @@ class AccessibleStatesFit:
     method : str
         ``"least_squares"`` or ``"envelope"``.
     form : str
+        ``"seed"`` or ``"pointwise"`` (see :func:`a_max`).
     rms : float
         RMS of ``a - a_max(z)`` over the points used.
     n_points : int
@@ -216,7 +250,7 @@ class AccessibleStatesFit:
     z_max: float
     z_c: float
     a_c: float
-    fitted: tuple
+    fitted: tuple[str, ...]
     method: str
     form: str
     rms: float
@@ -224,14 +258,14 @@ class AccessibleStatesFit:
 
 
 def fit_accessible_states(
-    z,
-    a,
+    z: ArrayLike,
+    a: ArrayLike,
     *,
     z_min: float | None = None,
     z_max: float | None = None,
     method: str = "least_squares",
     form: str = "seed",
-    mask=None,
+    mask: ArrayLike | None = None,
 ) -> AccessibleStatesFit:
     r"""Fit ``z_max`` (``z_min`` fixed, as in the seed) or both bounds to a trajectory.
 
@@ -258,37 +292,43 @@ def fit_accessible_states(
     z_max : float, optional
         Fixed upper bound (then only ``z_min`` is fitted).
     method : {"least_squares", "envelope"}
+        Least squares on the points, or the tightest enclosing domain.
     form : {"seed", "pointwise"}
+        Printed form of seed eq. amax or the pointwise bound (see :func:`a_max`).
     mask : array_like of bool, shape (T,), optional
         Points to use (e.g. the part of the trajectory on the limit).
 
     Returns
     -------
     AccessibleStatesFit
+        The bounds, the critical point and the fit's residual.
 
     Raises
     ------
     InsufficientDataError
         Fewer points than free parameters, or a fit that does not yield
         ``0 < z_min < z_max``.
+    OptionError
+        For an unknown ``method`` or ``form``, ``z`` and ``a`` (or ``mask``)
+        of different lengths, non-finite points or a non-positive ``z``, or
+        both bounds fixed.
     """
     k = _factor(form)
-    if method not in ("least_squares", "envelope"):
-        raise ValueError(f"method must be 'least_squares' or 'envelope', got {method!r}")
+    check_choice("method", method, ("least_squares", "envelope"))
     zz = np.asarray(z, dtype=float).ravel()
     aa = np.abs(np.asarray(a, dtype=float).ravel())
     if zz.shape != aa.shape:
-        raise ValueError(f"z and a must have the same length, got {zz.shape} and {aa.shape}")
+        raise OptionError(f"z and a must have the same length, got {zz.shape} and {aa.shape}", option="a")
     if mask is not None:
         m = np.asarray(mask, dtype=bool).ravel()
         if m.shape != zz.shape:
-            raise ValueError(f"mask must have shape {zz.shape}, got {m.shape}")
+            raise OptionError(f"mask must have shape {zz.shape}, got {m.shape}", option="mask")
         zz, aa = zz[m], aa[m]
     if zz.size and not (np.all(np.isfinite(zz)) and np.all(np.isfinite(aa)) and np.all(zz > 0)):
-        raise ValueError("z must be finite and positive and a finite")
+        raise OptionError("z must be finite and positive and a finite", option="z")
     free = tuple(name for name, v in (("z_min", z_min), ("z_max", z_max)) if v is None)
     if not free:
-        raise ValueError("nothing to fit: give at most one of z_min and z_max")
+        raise OptionError("nothing to fit: give at most one of z_min and z_max", option="z_min")
     if zz.size < len(free):
         raise InsufficientDataError(f"fitting {' and '.join(free)} needs at least {len(free)} point(s), got {zz.size}")
 
@@ -317,6 +357,8 @@ def fit_accessible_states(
             f"fit of the accessible states gave z_min = {lo:g}, z_max = {hi:g}; need 0 < z_min < z_max "
             "(is the trajectory on the limit states?)"
         )
-    zc, ac = critical_point(lo, hi, form=form)
+    zc, ac = critical_point(lo, hi, form=form)  # floats for float bounds
     r = k * np.minimum(1.0 - lo / zz, hi / zz - 1.0) - aa
-    return AccessibleStatesFit(lo, hi, zc, ac, free, method, form, float(np.sqrt(np.mean(r**2))), int(zz.size))
+    return AccessibleStatesFit(
+        lo, hi, float(zc), float(ac), free, method, form, float(np.sqrt(np.mean(r**2))), int(zz.size)
+    )

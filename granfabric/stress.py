@@ -13,12 +13,17 @@ media"), eq. (sig) and section 2.
 from __future__ import annotations
 
 import dataclasses
+from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ._kernels import outer_sum
 from .contacts import ContactSet
-from .errors import InsufficientDataError, MissingFieldError
+from .errors import ContactDataError, InsufficientDataError, MissingFieldError, OptionError
+
+if TYPE_CHECKING:
+    from .contacts import WallContacts
 
 __all__ = [
     "MohrCoulombFit",
@@ -38,11 +43,13 @@ def _volume(contacts: ContactSet, volume: float | None, what: str) -> float:
         return contacts.require_volume(what)
     v = float(volume)
     if not np.isfinite(v) or v <= 0:
-        raise ValueError(f"volume must be finite and positive, got {volume!r}")
+        raise OptionError(f"volume must be finite and positive, got {volume!r}", option="volume", value=volume)
     return v
 
 
-def love_weber_stress(contacts: ContactSet, *, volume: float | None = None, wall_contacts=None) -> np.ndarray:
+def love_weber_stress(
+    contacts: ContactSet, *, volume: float | None = None, wall_contacts: WallContacts | None = None
+) -> np.ndarray:
     r"""Love-Weber stress tensor of a contact set.
 
     .. math:: \sigma_{\alpha\beta} = \frac{1}{V} \sum_c \ell^c_\alpha f^c_\beta
@@ -63,6 +70,7 @@ def love_weber_stress(contacts: ContactSet, *, volume: float | None = None, wall
     Parameters
     ----------
     contacts : ContactSet
+        Needs full force vectors.
     volume : float, optional
         Control volume; defaults to ``contacts.volume``.
     wall_contacts : WallContacts, optional
@@ -72,13 +80,20 @@ def love_weber_stress(contacts: ContactSet, *, volume: float | None = None, wall
     -------
     ndarray, shape (d, d)
         Units: force / length^(d-1).  Zero for an empty contact set.
+
+    Raises
+    ------
+    MissingFieldError
+        No force vectors, no volume, or wall contacts without ``branch``.
+    OptionError
+        A ``volume`` that is not finite and positive.
+    ContactDataError
+        Wall contacts of another dimension than the contacts.
     """
     f = contacts.require_force("the Love-Weber stress")
     v = _volume(contacts, volume, "the Love-Weber stress")
-    if "moments" in contacts.__dict__:  # already summed by another call
-        sigma = contacts.moments.lf / v
-    else:
-        sigma = outer_sum(contacts.branch, f) / v
+    lf = contacts.moments.lf if "moments" in contacts.__dict__ else None  # already summed by another call
+    sigma = (outer_sum(contacts.branch, f) if lf is None else lf) / v
     if wall_contacts is not None and len(wall_contacts):
         if wall_contacts.branch is None:
             raise MissingFieldError(
@@ -87,7 +102,9 @@ def love_weber_stress(contacts: ContactSet, *, volume: float | None = None, wall
                 "WallContacts.branch: particle centre -> contact point",
             )
         if wall_contacts.normal.shape[1] != contacts.dim:
-            raise ValueError(f"wall contacts are {wall_contacts.normal.shape[1]}D, contacts {contacts.dim}D")
+            raise ContactDataError(
+                f"wall contacts are {wall_contacts.normal.shape[1]}D, contacts {contacts.dim}D", field="wall_contacts"
+            )
         sigma = sigma + outer_sum(wall_contacts.branch, wall_contacts.force) / v
     return sigma
 
@@ -159,13 +176,30 @@ def stress_split(contacts: ContactSet, *, volume: float | None = None) -> Stress
     deviators ``q_n``, ``q_t`` are measured in the principal frame of the
     symmetric total stress, which makes them additive.
 
+    Parameters
+    ----------
+    contacts : ContactSet
+        Needs full force vectors.
+    volume : float, optional
+        Control volume; defaults to ``contacts.volume``.
+
     Returns
     -------
     StressSplit
+        The total stress, its normal, tangential, symmetric and
+        antisymmetric parts and the deviators ``q``, ``q_n``, ``q_t``.
+
+    Raises
+    ------
+    MissingFieldError
+        No force vectors or no volume.
+    OptionError
+        A ``volume`` that is not finite and positive.
     """
     contacts.require_force("the stress split")
     v = _volume(contacts, volume, "the stress split")
     mom = contacts.moments
+    assert mom.lf is not None  # the force vectors are known (checked above)
     total = mom.lf / v
     normal = mom.l_fn_n / v
     tangential = total - normal
@@ -183,13 +217,18 @@ def stress_split(contacts: ContactSet, *, volume: float | None = None) -> Stress
     )
 
 
-def _eigh_desc(sym: np.ndarray):
+def _eigh_desc(sym: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     w, v = np.linalg.eigh(sym)
     return w[::-1], v[:, ::-1]
 
 
-def principal(sigma: np.ndarray):
+def principal(sigma: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """Principal values (descending) and directions of the symmetric part.
+
+    Parameters
+    ----------
+    sigma : array_like, shape (d, d)
+        A 2x2 or 3x3 stress tensor; only its symmetric part is used.
 
     Returns
     -------
@@ -198,10 +237,15 @@ def principal(sigma: np.ndarray):
         the major compressive stress).
     vectors : ndarray (d, d)
         Column ``k`` is the unit direction of ``values[k]``.
+
+    Raises
+    ------
+    OptionError
+        When ``sigma`` is not a 2x2 or 3x3 tensor.
     """
     s = np.asarray(sigma, dtype=float)
     if s.ndim != 2 or s.shape[0] != s.shape[1] or s.shape[0] not in (2, 3):
-        raise ValueError(f"sigma must be a 2x2 or 3x3 tensor, got shape {s.shape}")
+        raise OptionError(f"sigma must be a 2x2 or 3x3 tensor, got shape {s.shape}", option="sigma")
     return _eigh_desc(0.5 * (s + s.T))
 
 
@@ -212,6 +256,7 @@ class StressInvariants:
     Attributes
     ----------
     dim : int
+        Dimension, 2 or 3.
     principal_values : ndarray (d,)
         Descending, compression positive.
     principal_directions : ndarray (d, d)
@@ -266,10 +311,10 @@ class StressInvariants:
 
     @property
     def b(self) -> float:
-        """3D intermediate principal stress ratio ``b = (s2 - s3)/(s1 - s3)``
-        (0 in axisymmetric compression, 1 in extension).
+        """3D intermediate principal stress ratio ``b = (s2 - s3)/(s1 - s3)``.
 
-        Raises :class:`InsufficientDataError` in 2D or when ``s1 = s3``.
+        0 in axisymmetric compression, 1 in extension.  Raises
+        :class:`InsufficientDataError` in 2D or when ``s1 = s3``.
         """
         if self.dim != 3:
             raise InsufficientDataError("b = (s2 - s3)/(s1 - s3) is defined in 3D only")
@@ -316,10 +361,18 @@ def invariants(sigma: np.ndarray) -> StressInvariants:
     Parameters
     ----------
     sigma : ndarray (d, d)
+        A 2x2 or 3x3 stress tensor, compression positive.
 
     Returns
     -------
     StressInvariants
+        Principal values and directions, ``p``, ``q`` and the derived
+        quantities.
+
+    Raises
+    ------
+    OptionError
+        When ``sigma`` is not a 2x2 or 3x3 tensor.
     """
     vals, vecs = principal(sigma)
     d = vals.shape[0]
@@ -344,7 +397,25 @@ def invariants(sigma: np.ndarray) -> StressInvariants:
 
 
 def friction_angle(q_over_p: float, *, dim: int) -> float:
-    """Friction angle (radians) from ``q/p``: 2D ``asin(q/p)``; 3D ``asin(3(q/p)/(2 + q/p))``."""
+    """Friction angle (radians) from ``q/p``: 2D ``asin(q/p)``; 3D ``asin(3(q/p)/(2 + q/p))``.
+
+    Parameters
+    ----------
+    q_over_p : float
+        Stress ratio with the seed's definitions of p and q.
+    dim : int
+        Dimension, 2 or 3.
+
+    Returns
+    -------
+    float
+        The friction angle phi in radians (seed section 1).
+
+    Raises
+    ------
+    InsufficientDataError
+        When ``sin(phi)`` falls outside [-1, 1].
+    """
     qp = float(q_over_p)
     s = qp if dim == 2 else 3 * qp / (2 + qp)
     if not -1 <= s <= 1:
@@ -367,6 +438,7 @@ class MohrCoulombFit:
     residual : float
         RMS residual of ``t`` in stress units.
     n_states : int
+        Number of stress states fitted.
     """
 
     c: float
@@ -382,7 +454,7 @@ class MohrCoulombFit:
         return float(np.tan(self.phi))
 
 
-def mohr_coulomb_fit(states) -> MohrCoulombFit:
+def mohr_coulomb_fit(states: ArrayLike) -> MohrCoulombFit:
     r"""Fit cohesion ``c`` and friction angle ``phi`` to several stress states.
 
     The Mohr-Coulomb criterion :math:`\tau_c = c + \sigma\tan\varphi` (seed
@@ -395,13 +467,23 @@ def mohr_coulomb_fit(states) -> MohrCoulombFit:
 
     Parameters
     ----------
-    states : sequence of (d, d) stress tensors, or array (K, 2) of (sigma_1, sigma_d)
+    states : array_like, shape (K, d, d) or (K, 2)
+        Stress tensors, or pairs of extreme principal stresses
+        ``(sigma_1, sigma_d)`` in either order.
 
     Returns
     -------
     MohrCoulombFit
         Standard errors need at least three states; with two they are
         reported as ``inf``.
+
+    Raises
+    ------
+    OptionError
+        When ``states`` has another shape.
+    InsufficientDataError
+        Fewer than two states, all at the same mean stress, or a slope
+        outside (-1, 1).
     """
     arr = np.asarray(states, dtype=float)
     if arr.ndim == 3:
@@ -413,7 +495,9 @@ def mohr_coulomb_fit(states) -> MohrCoulombFit:
     elif arr.ndim == 2 and arr.shape[1] == 2:
         s1, s3 = np.maximum(arr[:, 0], arr[:, 1]), np.minimum(arr[:, 0], arr[:, 1])
     else:
-        raise ValueError(f"states: expected (K, d, d) tensors or (K, 2) principal pairs, got shape {arr.shape}")
+        raise OptionError(
+            f"states: expected (K, d, d) tensors or (K, 2) principal pairs, got shape {arr.shape}", option="states"
+        )
     k = len(s1)
     if k < 2:
         raise InsufficientDataError(f"Mohr-Coulomb fit needs at least 2 states, got {k}")

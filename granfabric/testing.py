@@ -18,20 +18,46 @@ The hypothesis strategies at the bottom need the ``test`` extra.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from .contacts import ContactSet
+from .errors import OptionError
 
 __all__ = ["harmonic_contacts_2d", "harmonic_contacts_3d", "random_rotation_3d", "rotation_2d"]
 
 
 def rotation_2d(angle: float) -> np.ndarray:
+    """Rotation matrix of the plane by ``angle``.
+
+    Parameters
+    ----------
+    angle : float
+        Counter-clockwise angle, radians.
+
+    Returns
+    -------
+    ndarray, shape (2, 2)
+        ``[[cos, -sin], [sin, cos]]``.
+    """
     c, s = np.cos(angle), np.sin(angle)
     return np.array([[c, -s], [s, c]])
 
 
 def random_rotation_3d(rng: np.random.Generator) -> np.ndarray:
-    """Uniformly distributed rotation matrix (QR of a Gaussian matrix)."""
+    """Uniformly distributed rotation matrix (QR of a Gaussian matrix).
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+        Source of the Gaussian matrix.
+
+    Returns
+    -------
+    ndarray, shape (3, 3)
+        A proper rotation (determinant +1).
+    """
     q, r = np.linalg.qr(rng.standard_normal((3, 3)))
     q = q * np.sign(np.diag(r))
     if np.linalg.det(q) < 0:
@@ -39,7 +65,7 @@ def random_rotation_3d(rng: np.random.Generator) -> np.ndarray:
     return q
 
 
-def _inverse_cdf_2d(u, a, theta_b):
+def _inverse_cdf_2d(u: np.ndarray, a: float, theta_b: float) -> np.ndarray:
     """Theta in [0, pi) with CDF(theta) = u for P = (1 + a cos 2(theta - theta_b))/pi."""
     t = u * np.pi
     for _ in range(60):
@@ -75,9 +101,41 @@ def harmonic_contacts_2d(
     forces are multiplied by a gamma-distributed factor of mean 1 and
     relative spread ``force_scatter`` (``f_t`` gets an independent Gaussian
     scatter of the same relative size).
+
+    Parameters
+    ----------
+    a, a_n, a_t : float
+        Fabric, normal-force and tangential-force anisotropies,
+        ``0 <= a < 1`` and ``|a_n| < 1``.
+    theta_b : float
+        Fabric direction, radians.
+    theta_n, theta_t : float, optional
+        Directions of the force anisotropies (default ``theta_b``).
+    n : int
+        Number of contacts.
+    f0 : float
+        Mean normal force ``<f>``.
+    length : float
+        Branch length.
+    volume : float
+        Control volume (an area).
+    rng : numpy.random.Generator, optional
+        Sample the directions and scatter the forces; quadrature without it.
+    force_scatter : float
+        Relative spread of the forces with ``rng``.
+
+    Returns
+    -------
+    ContactSet
+        ``n`` contacts with ids ``0 .. n-1`` and ``n .. 2n-1``.
+
+    Raises
+    ------
+    OptionError
+        When ``a`` or ``a_n`` would give a negative density or force.
     """
     if not (0 <= a < 1 and abs(a_n) < 1):
-        raise ValueError("need 0 <= a < 1 and |a_n| < 1 for positive densities and forces")
+        raise OptionError("need 0 <= a < 1 and |a_n| < 1 for positive densities and forces", option="a", value=a)
     theta_n = theta_b if theta_n is None else theta_n
     theta_t = theta_b if theta_t is None else theta_t
     if rng is None:
@@ -109,7 +167,7 @@ def harmonic_contacts_3d(
     a_n: float,
     a_t: float,
     *,
-    axis=(0.0, 0.0, 1.0),
+    axis: Sequence[float] | np.ndarray = (0.0, 0.0, 1.0),
     n_azimuth: int = 64,
     repeats: int = 1,
     n: int = 4000,
@@ -127,21 +185,56 @@ def harmonic_contacts_3d(
 
     Without ``rng``: the exact equal-weight design (``4 n_azimuth repeats``
     contacts, ``n`` ignored).  With ``rng``: ``n`` sampled contacts.
+
+    Parameters
+    ----------
+    a, a_n, a_t : float
+        Fabric, normal-force and tangential-force anisotropies,
+        ``-1/2 < a, a_n < 1``.
+    axis : sequence of 3 floats
+        Symmetry axis (the major principal direction).
+    n_azimuth : int
+        Azimuths per polar level of the design.
+    repeats : int
+        Copies of the design, each rotated in azimuth.
+    n : int
+        Number of sampled contacts (with ``rng``).
+    f0 : float
+        Mean normal force ``<f>``.
+    length : float
+        Branch length.
+    volume : float
+        Control volume.
+    rng : numpy.random.Generator, optional
+        Sample the directions and scatter the forces; the design without it.
+    force_scatter : float
+        Relative spread of the forces with ``rng``.
+
+    Returns
+    -------
+    ContactSet
+        The contacts, ids ``0 .. N-1`` and ``N .. 2N-1``.
+
+    Raises
+    ------
+    OptionError
+        When ``a`` or ``a_n`` would give a negative density or force, or no
+        equal-weight design exists for ``a``.
     """
     if not (-0.5 < a < 1 and -0.5 < a_n < 1):
-        raise ValueError("need -1/2 < a, a_n < 1 for positive densities and forces")
+        raise OptionError("need -1/2 < a, a_n < 1 for positive densities and forces", option="a", value=a)
     if rng is None:
         m2 = 1 / 3 + 4 * a / 15
         m4 = 1 / 5 + 8 * a / 35
         disc = m4 - m2**2
         x2 = np.array([m2 - np.sqrt(disc), m2 + np.sqrt(disc)])
         if disc < 0 or x2.min() < 0 or x2.max() > 1:
-            raise ValueError(f"no equal-weight design for a = {a}")
+            raise OptionError(f"no equal-weight design for a = {a}", option="a", value=a)
         levels = np.concatenate([np.sqrt(x2), -np.sqrt(x2)])
         c_list, phi_list = [], []
         for r in range(repeats):
-            for k, c in enumerate(levels):
-                off = (k / len(levels) + r / (repeats * len(levels))) * 2 * np.pi / n_azimuth
+            for j, c in enumerate(levels):
+                off = (j / len(levels) + r / (repeats * len(levels))) * 2 * np.pi / n_azimuth
                 phi_list.append(off + 2 * np.pi * np.arange(n_azimuth) / n_azimuth)
                 c_list.append(np.full(n_azimuth, c))
         c, phi = np.concatenate(c_list), np.concatenate(phi_list)
