@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import Any
 
 from .contacts import ContactSet
 from .errors import InsufficientDataError
@@ -48,7 +49,7 @@ class Analysis:
     q_over_p_exact: float
     q_over_p_axisymmetric: float
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         """Flat dict with stable keys (the CLI's JSON output).
 
         ``phi_deg`` and ``mu`` are None when a principal stress is tensile
@@ -100,6 +101,12 @@ def analyze(contacts: ContactSet, *, method: str = "exact", volume: float | None
         Inversion of the anisotropy moments (see :func:`granfabric.fabric.anisotropies`).
     volume : float, optional
         Overrides ``contacts.volume``.
+
+    Returns
+    -------
+    Analysis
+        Measured and predicted q/p with the stress and anisotropies they
+        come from.
 
     Raises
     ------

@@ -19,14 +19,24 @@ __all__ = ["contact_sets", "rotations"]
 
 
 @st.composite
-def rotations(draw, dim: int):
+def rotations(draw: st.DrawFn, dim: int) -> np.ndarray:
     """Proper rotation matrices in 2D (any angle) or 3D (z-y-z Euler angles).
 
     Built from angles, so no drawn value can give a singular or improper
     matrix (a QR of a random matrix can: an all-zero draw has no rotation).
+
+    Parameters
+    ----------
+    dim : {2, 3}
+        Dimension.
+
+    Returns
+    -------
+    hypothesis.strategies.SearchStrategy
+        Of ndarrays of shape (dim, dim).
     """
 
-    def rz(t):
+    def rz(t: float) -> np.ndarray:
         c, s = np.cos(t), np.sin(t)
         return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
@@ -40,9 +50,28 @@ def rotations(draw, dim: int):
 
 
 @st.composite
-def contact_sets(draw, dim: int = 2, n: int | None = None, min_contacts: int = 3, max_contacts: int = 60):
-    """Random valid contact sets: random directions, lengths in [0.5, 2],
-    repulsive normal forces in [0.1, 10] and tangential forces up to 0.5 f_n.
+def contact_sets(
+    draw: st.DrawFn, dim: int = 2, n: int | None = None, min_contacts: int = 3, max_contacts: int = 60
+) -> ContactSet:
+    """Random valid contact sets.
+
+    Random directions, lengths in [0.5, 2], repulsive normal forces in
+    [0.1, 10] and tangential forces up to 0.5 f_n, from a drawn seed.
+
+    Parameters
+    ----------
+    dim : {2, 3}
+        Dimension.
+    n : int, optional
+        Number of contacts; drawn from ``[min_contacts, max_contacts]`` when
+        omitted.
+    min_contacts, max_contacts : int
+        Range of the drawn number of contacts.
+
+    Returns
+    -------
+    hypothesis.strategies.SearchStrategy
+        Of :class:`~granfabric.contacts.ContactSet` with a volume.
     """
     if n is None:
         n = draw(st.integers(min_contacts, max_contacts))
