@@ -55,6 +55,13 @@ class Analysis:
         ``phi_deg`` and ``mu`` are None when a principal stress is tensile
         (``|sin phi| > 1``: no Coulomb angle exists); ``q_t_over_q`` is None
         when ``q = 0``.
+
+        Returns
+        -------
+        dict
+            Numbers (or None) by name: ``p``, ``q``, the three q/p, the
+            anisotropies and their directions, ``sin_phi``, ``phi_deg``,
+            ``mu``, and in 3D ``deviator_triaxial`` and ``b``.
         """
         an, inv = self.anisotropies, self.invariants
         out = {

@@ -494,7 +494,14 @@ class ContactSet(_Picklable):
 
     # ------------------------------------------------------------- dataframes
     def columns(self) -> list[str]:
-        """Neutral column names of this set (DESIGN.md)."""
+        """Neutral column names of this set.
+
+        Returns
+        -------
+        list of str
+            ``id1 id2 lx ly [lz] nx ny [nz]``, then ``fx fy [fz]`` (or ``fn``)
+            and ``cx cy [cz]`` when contact points are known.
+        """
         ax = "xyz"[: self.dim]
         cols = ["id1", "id2"] + [f"l{a}" for a in ax] + [f"n{a}" for a in ax]
         cols += [f"f{a}" for a in ax] if self.force is not None else ["fn"]
@@ -508,6 +515,11 @@ class ContactSet(_Picklable):
         Columns ``id1 id2 lx ly [lz] nx ny [nz] fx fy [fz] [cx cy [cz]]``
         (``fn`` instead of the force components when only normal forces are
         known).  ``df.attrs`` holds ``dim`` and ``volume``.
+
+        Returns
+        -------
+        pandas.DataFrame
+            One row per contact, the columns of :meth:`columns`.
         """
         import pandas as pd
 

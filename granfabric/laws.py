@@ -66,10 +66,12 @@ def qp_with_angles(
 
     Parameters
     ----------
-    a, a_n, a_t : float or ndarray
-        Fabric, normal-force and tangential-force anisotropies.
-    theta_b, theta_n, theta_t : float or ndarray
-        Their directions, radians.
+    a, theta_b : float or ndarray
+        Fabric anisotropy and its direction (radians).
+    a_n, theta_n : float or ndarray
+        Normal-force anisotropy and its direction.
+    a_t, theta_t : float or ndarray
+        Tangential-force anisotropy and its direction.
     theta_sigma : float or ndarray
         Major principal stress direction, radians.
 

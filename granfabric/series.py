@@ -368,7 +368,7 @@ def analyze_series(
     errors : {"raise", "nan"}
         See :func:`frame_row`.
     progress : bool
-        tqdm progress bar (to stderr); ``False`` turns it off.
+        Show a tqdm progress bar (on stderr).
     processes : int, optional
         Worker processes (``concurrent.futures.ProcessPoolExecutor``); None
         or 1: in this process.
@@ -523,13 +523,28 @@ class CriticalState:
         return self._m("q_over_p")
 
     def to_dataframe(self) -> pd.DataFrame:
-        """Rows = quantities, columns ``mean`` and ``std``."""
+        """The means and standard deviations as a table.
+
+        Returns
+        -------
+        pandas.DataFrame
+            Rows = quantities, columns ``mean`` and ``std``.
+        """
         import pandas as pd
 
         return pd.DataFrame({"mean": self.means, "std": self.stds})
 
     def to_dict(self) -> dict[str, Any]:
-        """Flat dict: the window, ``<column>_mean``, ``<column>_std`` and the critical values."""
+        """The window and the values as one flat dict (the CLI's JSON output).
+
+        Returns
+        -------
+        dict
+            ``start``, ``stop``, ``start_strain``, ``n_points``, ``tested``,
+            ``tol``, ``<column>_mean`` and ``<column>_std`` for every averaged
+            column, and ``mu_c``, ``z_c``, ``a_c``, ``a_nc``, ``a_tc``,
+            ``q_over_p_c``.
+        """
         out = {
             "start": self.start,
             "stop": self.stop,
