@@ -6,7 +6,17 @@ The pages document the installed package, so the simulator readers resolve
 as ``granfabric.adapters``.
 """
 
-import granfabric._version
+import pathlib
+import sys
+
+# Document the installed package.  ``python -m sphinx`` puts the working
+# directory first on sys.path; from the repository root that would import
+# granfabric from the source folder, where granfabric.adapters does not exist
+# (adapters/ is mapped onto it by package-dir only when installed).
+_root = pathlib.Path(__file__).resolve().parent.parent
+sys.path[:] = [p for p in sys.path if pathlib.Path(p or ".").resolve() != _root]
+
+import granfabric._version  # noqa: E402 (after the sys.path fix above)
 
 project = "granfabric"
 author = "the granfabric contributors"
