@@ -215,7 +215,7 @@ class ContactSet(_Picklable):
             raise ContactDataError(f"dim={self.dim} disagrees with branch vectors of dimension {d}", field="dim")
         set_("dim", d)
 
-        def vec(value, name):
+        def vec(value: Any, name: str) -> np.ndarray:
             if n == 0 and np.asarray(value).size == 0:
                 value = np.zeros((0, d))
             try:

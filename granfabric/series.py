@@ -655,7 +655,7 @@ def critical_state(
         x = np.arange(n, dtype=float)
         xname = None
 
-    def drift(s):
+    def drift(s: int) -> np.ndarray:
         xs, ys = x[s:], Y[s:]
         m = ys.mean(axis=0)
         scale = np.maximum(np.abs(m), 1e-300)

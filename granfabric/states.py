@@ -341,11 +341,11 @@ def fit_accessible_states(
         lo0 = float(np.min(zz * (1 - aa / k))) if z_min is None else float(z_min)
         hi0 = float(np.max(zz * (1 + aa / k))) if z_max is None else float(z_max)
 
-        def unpack(x):
+        def unpack(x: np.ndarray | list[float]) -> tuple[float, float]:
             it = iter(x)
             return (next(it) if z_min is None else float(z_min)), (next(it) if z_max is None else float(z_max))
 
-        def resid(x):
+        def resid(x: np.ndarray) -> np.ndarray:
             lo_, hi_ = unpack(x)
             return k * np.minimum(1.0 - lo_ / zz, hi_ / zz - 1.0) - aa
 
