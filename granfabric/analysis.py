@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import Any
 
 from .contacts import ContactSet
 from .errors import InsufficientDataError
@@ -48,12 +49,19 @@ class Analysis:
     q_over_p_exact: float
     q_over_p_axisymmetric: float
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         """Flat dict with stable keys (the CLI's JSON output).
 
         ``phi_deg`` and ``mu`` are None when a principal stress is tensile
         (``|sin phi| > 1``: no Coulomb angle exists); ``q_t_over_q`` is None
         when ``q = 0``.
+
+        Returns
+        -------
+        dict
+            Numbers (or None) by name: ``p``, ``q``, the three q/p, the
+            anisotropies and their directions, ``sin_phi``, ``phi_deg``,
+            ``mu``, and in 3D ``deviator_triaxial`` and ``b``.
         """
         an, inv = self.anisotropies, self.invariants
         out = {
@@ -100,6 +108,12 @@ def analyze(contacts: ContactSet, *, method: str = "exact", volume: float | None
         Inversion of the anisotropy moments (see :func:`granfabric.fabric.anisotropies`).
     volume : float, optional
         Overrides ``contacts.volume``.
+
+    Returns
+    -------
+    Analysis
+        Measured and predicted q/p with the stress and anisotropies they
+        come from.
 
     Raises
     ------
