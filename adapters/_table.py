@@ -510,14 +510,16 @@ def _locate_bad_row(path, lines, columns, first_line):
                 expected=" ".join(columns),
             )
         for c, w in zip(columns, words, strict=True):
-            try:
-                if b"_" in w:  # float() takes "1_000"; no parser of dump text does
-                    raise ValueError(w)
-                v = float(w)
-            except ValueError:
+            v = None
+            if b"_" not in w:  # float() takes "1_000"; no parser of dump text does
+                try:
+                    v = float(w)
+                except ValueError:
+                    pass
+            if v is None:
                 raise FormatError(
                     f"non-numeric value {w.decode(errors='replace')!r}", path=path, line=first_line + i, column=c
-                ) from None
+                )
             if not np.isfinite(v):
                 raise FormatError(f"non-finite value {w.decode()!r}", path=path, line=first_line + i, column=c)
     raise FormatError("cannot parse the rows of this frame", path=path, line=first_line)  # pragma: no cover

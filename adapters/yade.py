@@ -29,7 +29,7 @@ What is read
 file) tells the four apart by their content.
 
 Conventions (verified on ``reference_data/yade``, YADE 2023.02a; see its README)
------------------------------------------------------------------------------
+--------------------------------------------------------------------------------
 * ``Interaction.id1`` is particle 1 and ``id2`` particle 2.  ``State.pos``
   is not wrapped into the periodic cell; the branch vector is
   ``l = x2 + hSize . cellDist - x1``.  ``hSize``'s *columns* are the cell

@@ -15,7 +15,7 @@ Both are also read by :func:`granfabric.adapters.yade.read` (format
 functions are re-exported by :mod:`granfabric.adapters.yade`.
 
 Conventions (verified on ``reference_data/yade``, YADE 2023.02a; see its README)
------------------------------------------------------------------------------
+--------------------------------------------------------------------------------
 * YADE's own exporters print 6 significant digits; ``VTKExporter`` writes
   positions **wrapped** into the periodic cell.  The VTK interaction file
   has no ids: its line ends are the wrapped body 1 and the image of body 2

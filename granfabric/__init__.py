@@ -7,6 +7,7 @@ media" (the seed paper of this project).
 """
 
 from . import analysis, fabric, laws, moments, networks, states, stress
+from ._version import __version__
 from .contacts import Cell, ContactSet, Frame, Particles, WallContacts, Walls
 from .errors import (
     ContactDataError,
@@ -14,12 +15,11 @@ from .errors import (
     GranfabricError,
     InputTypeError,
     InsufficientDataError,
+    MissingColumnError,
     MissingFieldError,
     OptionError,
 )
 from .io import iter_frames, read
-
-__version__ = "0.1.0"
 
 __all__ = [
     "Cell",
@@ -30,11 +30,13 @@ __all__ = [
     "GranfabricError",
     "InputTypeError",
     "InsufficientDataError",
+    "MissingColumnError",
     "MissingFieldError",
     "OptionError",
     "Particles",
     "WallContacts",
     "Walls",
+    "__version__",
     "analysis",
     "fabric",
     "iter_frames",

@@ -192,8 +192,11 @@ class UsageError(OptionError):
     """A command-line argument that does not make sense (the command exits with code 2)."""
 
 
-class NSCDError(ValueError, GranfabricError):
-    """Invalid input to the contact-dynamics solver (:mod:`granfabric.nscd`)."""
+class NSCDError(OptionError):
+    """Invalid input to the contact-dynamics solver (:mod:`granfabric.nscd`).
+
+    An :class:`OptionError` (hence a ``ValueError``) like every bad argument.
+    """
 
 
 class NSCDConvergenceWarning(UserWarning):

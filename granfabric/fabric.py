@@ -212,6 +212,7 @@ class Anisotropies:
     frame: str = "normal"
 
     def require_a_t(self) -> float:
+        """``a_t``, or :class:`~granfabric.MissingFieldError` when tangential forces are unknown."""
         from .errors import MissingFieldError
 
         if self.a_t is None:
@@ -430,14 +431,18 @@ def fourier_fit(contacts: ContactSet, *, bins: int = 36, order: int = 2) -> Four
     ------
     InsufficientDataError
         Empty contact set, or fewer non-empty bins than coefficients.
+    OptionError
+        A 3D contact set, an order other than 2 or 4, or too few bins.
     """
     if contacts.dim != 2:
-        raise ValueError("fourier_fit is 2D; in 3D use anisotropies() (spherical-harmonic/tensor form)")
+        raise OptionError(
+            "fourier_fit is 2D; in 3D use anisotropies() (spherical-harmonic/tensor form)", option="contacts"
+        )
     if order not in (2, 4):
         raise OptionError(f"order must be 2 or 4, got {order!r}", option="order", value=order, choices=(2, 4))
     ncoef = order + 1
     if bins < ncoef + 1:
-        raise ValueError(f"bins must be at least {ncoef + 1} for order {order}, got {bins}")
+        raise OptionError(f"bins must be at least {ncoef + 1} for order {order}, got {bins}", option="bins", value=bins)
     _require_contacts(contacts, "Fourier fit")
     n = contacts.normal
     theta = np.mod(np.arctan2(n[:, 1], n[:, 0]), np.pi)

@@ -51,7 +51,7 @@ from __future__ import annotations
 
 import dataclasses
 from functools import cache, cached_property
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -113,7 +113,8 @@ class Layout:
         """Columns of one block: ``count, sum_fn, sum_ell`` (one column) or ``lf, lfu, uu, fuu, euu, uf``."""
         idx = [k for k, nm in enumerate(self.names) if nm == block or (nm.rstrip("0123456789") == block)]
         if not idx:
-            raise KeyError(block)
+            blocks = sorted({nm.rstrip("0123456789") for nm in self.names})
+            raise OptionError(f"block must be one of {', '.join(blocks)}; got {block!r}", option="block", value=block)
         return slice(idx[0], idx[-1] + 1)
 
 
@@ -341,7 +342,7 @@ def features(contacts: ContactSet, *, frame: str = "normal") -> np.ndarray:
 
 
 def _sums(branch, normal, force, normal_force, frame, groups, n_groups, fn_out, ell_out) -> np.ndarray:
-    """(K, ncol) sums; fills ``fn_out``/``ell_out`` (f . n and |l| per contact) when they are given."""
+    """(K, ncol) sums; fills ``fn_out``/``ell_out`` (normal force and branch length per contact) when they are given."""
     n, d = branch.shape
     has_force = force is not None
     K = 1 if groups is None else n_groups
@@ -492,7 +493,7 @@ class ContactMoments:
 
 
 def contact_moments(contacts: ContactSet, fn_out: np.ndarray, ell_out: np.ndarray) -> ContactMoments:
-    """One pass over a contact set: its :class:`ContactMoments`, filling ``fn_out`` (f . n) and ``ell_out`` (|l|)."""
+    """The :class:`ContactMoments` of a contact set in one pass, filling ``fn_out`` with the normal forces and ``ell_out`` with the branch lengths."""
     b, n, f, fnrm, has_force = _arrays(contacts)
     data = _sums(b, n, f, fnrm, "normal", None, None, fn_out, ell_out)
     s = MomentSums(contacts.dim, "normal", has_force, data)
@@ -504,7 +505,7 @@ def contact_moments(contacts: ContactSet, fn_out: np.ndarray, ell_out: np.ndarra
         l_fn_n=s.lfu[0],
         nn=s.uu[0],
         fn_nn=s.fuu[0],
-        nf=s.uf[0] if has_force else None,
+        nf=None if s.uf is None else s.uf[0],
         ell_nn=s.euu[0],
         sums=s,
     )
@@ -775,15 +776,15 @@ def anisotropies_from_sums(sums: MomentSums, direction=None, *, method: str = "e
         mask = defined.reshape((K,) + (1,) * (v.ndim - 1))
         return np.where(mask, v, np.nan)
 
+    fields: dict[str, Any] = {k: nan_where_undefined(v) for k, v in {**vals, **abs_, **dirs, **vecs, **angles}.items()}
     return AnisotropyArrays(
         dim=d,
         method=method,
         frame=sums.frame,
         direction=m,
-        **{k: nan_where_undefined(v) for k, v in {**vals, **abs_, **dirs, **vecs}.items()},
-        **{k: (None if v is None else nan_where_undefined(v)) for k, v in angles.items()},
         fabric=F,
         mean_normal_force=fmean,
         mean_branch_length=lmean,
         defined=defined,
+        **fields,
     )

@@ -406,7 +406,8 @@ def sin_friction_angle(q_over_p: ArrayLike, *, dim: int) -> float | np.ndarray:
     that need an angle decide what to do with them.
     """
     check_choice("dim", dim, (2, 3))
-    qp = np.asarray(q_over_p, dtype=float) if np.ndim(q_over_p) else float(q_over_p)
+    arr = np.asarray(q_over_p, dtype=float)
+    qp = arr if arr.ndim else float(arr)
     return qp if dim == 2 else 3 * qp / (2 + qp)
 
 

@@ -41,7 +41,14 @@ import math
 import numpy as np
 
 from .contacts import ContactSet, Frame
-from .errors import InputTypeError, InsufficientDataError, OptionError, check_choice
+from .errors import (
+    InputTypeError,
+    InsufficientDataError,
+    MissingColumnError,
+    MissingFieldError,
+    OptionError,
+    check_choice,
+)
 from .laws import qp_exact_2d, qp_exact_coaxial_3d, qp_half_sum, qp_two_fifths
 from .moments import METHODS, MomentSums, anisotropies_from_sums, features, principal_directions
 from .stress import sin_friction_angle
@@ -164,6 +171,8 @@ def _quantities(sums: MomentSums, V: float, method: str) -> dict:
     p = w.mean(axis=1)
     q = (w[:, 0] - w[:, -1]) / (2 if d == 2 else 3)
     an = anisotropies_from_sums(sums, method=method)  # along each replicate's own major principal direction
+    if an.a_t is None or an.a_t_abs is None or an.vec_a_t is None:
+        raise MissingFieldError("force", "the bootstrap of a_t", "only normal forces are known")
     if d == 2:
         a, a_n, a_t = an.a_abs, an.a_n_abs, an.a_t_abs
         pred = qp_half_sum(an.a, an.a_n, an.a_t)
@@ -456,7 +465,9 @@ def critical_state_intervals(
         elif k in win and win[k].notna().all() and np.issubdtype(win[k].dtype, np.number):
             out[k] = win[k].to_numpy(float)
         elif columns is not None:
-            raise KeyError(f"critical_state_intervals: no complete numeric column {k!r} in the window")
+            raise MissingColumnError(
+                f"critical_state_intervals: no complete numeric column {k!r} in the window", column=k
+            )
     if not out:
         raise InsufficientDataError("critical_state_intervals: no column with values in the window")
     return block_bootstrap_mean(out, block=block, n_boot=n_boot, confidence=confidence, seed=seed)

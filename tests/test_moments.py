@@ -225,3 +225,12 @@ def test_moment_sums_is_a_plain_record():
     again = MomentSums(s.dim, s.frame, s.has_force, s.data.copy())
     np.testing.assert_array_equal(again.uu, s.uu)
     assert s.layout.names[:3] == ("count", "sum_fn", "sum_ell")
+
+
+def test_fourier_fit_bad_options_are_option_errors():
+    from granfabric.fabric import fourier_fit
+
+    with pytest.raises(OptionError, match="fourier_fit is 2D"):
+        fourier_fit(_sample(3, n=50))
+    with pytest.raises(OptionError, match="bins must be at least 6 for order 4, got 5"):
+        fourier_fit(_sample(2, n=50), bins=5, order=4)

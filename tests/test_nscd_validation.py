@@ -54,7 +54,7 @@ def test_small_biaxial_towards_the_critical_state():
     out = {}
     for route in ("dense", "loose"):
         prep, _, df = _run(300, route, 0.3, 40, 2e-3, 1)
-        z0 = coordination(frame_from_state(prep.sim, box=prep.box)).z_nonrattler
+        z0 = coordination(prep.frame0).z_nonrattler  # the prepared state (prep.sim has been sheared since)
         tail = df.iloc[int(0.6 * len(df)) :]
         m = {
             c: float(np.nanmean(tail[c]))

@@ -3,6 +3,7 @@ r"""The weak and strong force networks at a threshold :math:`\xi` (seed section 
 from __future__ import annotations
 
 import dataclasses
+from typing import Any
 
 import numpy as np
 
@@ -152,8 +153,8 @@ def weak_strong(
     ps = np.trace(inter.lf, axis1=-2, axis2=-1) / d / p_unit
     count = np.rint(inter.count).astype(np.int64)
 
-    def pick(k):
-        out = {}
+    def pick(k: int) -> dict[str, Any]:
+        out: dict[str, Any] = {}
         for name in ("a", "a_n", "a_t", "a_abs", "a_n_abs", "a_t_abs", "theta_b", "theta_n", "theta_t"):
             v = getattr(an, name)
             out[name] = None if v is None else float(v[k])
