@@ -1,9 +1,15 @@
-"""Neutral CSV tables and the `granfabric analyze` command, on the bundled data."""
+"""Neutral CSV tables and the `granfabric analyze` command, on the bundled data.
+
+The command runs in this process (``main([...])`` with capsys) except where
+the console script itself is the point: the exit code and the one-line
+error of a real process, ``--traceback``, and what ``granfabric`` imports.
+"""
 
 import json
 import pathlib
 import subprocess
 import sys
+import types
 
 import numpy as np
 import pytest
@@ -33,6 +39,7 @@ KEYS = [
 
 
 def run_cli(*args):
+    """The real command in a subprocess (exit code, stdout, stderr)."""
     # run outside the source tree, so that the installed package (with granfabric.adapters) is imported
     return subprocess.run(
         [sys.executable, "-m", "granfabric.cli", *map(str, args)],
@@ -40,6 +47,22 @@ def run_cli(*args):
         text=True,
         cwd=pathlib.Path(__file__).parent,
     )
+
+
+@pytest.fixture
+def cli(capsys):
+    """``granfabric.cli.main`` in this process; returns the same result object as :func:`run_cli`."""
+    from granfabric.cli import main
+
+    def run(*args):
+        try:
+            code = main([str(a) for a in args])
+        except SystemExit as exc:  # argparse errors and --help
+            code = exc.code
+        out, err = capsys.readouterr()
+        return types.SimpleNamespace(returncode=code, stdout=out, stderr=err)
+
+    return run
 
 
 def test_csv_round_trip_is_exact(tmp_path):
@@ -80,7 +103,7 @@ def test_bad_rows_name_file_line_and_column(tmp_path, body, match):
 
 def test_missing_column_and_contradictions(tmp_path):
     p = _write(tmp_path, "# granfabric-contacts 1\nid1,id2,lx,ly,nx,fx,fy\n1,2,1,0,1,1,0\n")
-    with pytest.raises(FormatError, match="missing column.*ny"):
+    with pytest.raises(FormatError, match=r"missing column.*ny"):
         read_contacts_csv(p)
     p = _write(tmp_path, HEAD + "1,2,1,0,1,0,1,0\n")
     with pytest.raises(FormatError, match="dim=3 given but the file says dim: 2"):
@@ -89,13 +112,13 @@ def test_missing_column_and_contradictions(tmp_path):
         read_contacts_csv(p, volume=2.0)
     other = tmp_path / "notes.txt"
     other.write_text("hello")
-    with pytest.raises(FormatError, match="cannot tell the format.*pass format= one of csv"):
+    with pytest.raises(FormatError, match=r"cannot tell the format.*pass format= one of csv"):
         read(other)
 
 
 @pytest.mark.parametrize("dim", [2, 3])
-def test_cli_json_matches_known_answers(dim):
-    out = run_cli("analyze", SYN / f"contacts_{dim}d.csv", "--json")
+def test_cli_json_matches_known_answers(dim, cli):
+    out = cli("analyze", SYN / f"contacts_{dim}d.csv", "--json")
     assert out.returncode == 0, out.stderr
     got = json.loads(out.stdout)
     want = json.loads((SYN / f"contacts_{dim}d.expected.json").read_text())
@@ -108,38 +131,73 @@ def test_cli_json_matches_known_answers(dim):
             assert got[k] == pytest.approx(want[k], abs=1e-10), k
 
 
-def test_cli_table_and_errors(tmp_path):
-    out = run_cli("analyze", SYN / "contacts_2d.csv")
+def test_cli_table_and_errors(tmp_path, cli):
+    out = cli("analyze", SYN / "contacts_2d.csv")
     assert out.returncode == 0 and "q_over_p_predicted" in out.stdout
     bad = _write(tmp_path, HEAD + "1,2,1,0,1,nan,1,0\n")
-    out = run_cli("analyze", bad)
-    assert out.returncode == 2
-    assert out.stderr.count("\n") == 1 and "Traceback" not in out.stderr
-    assert "line 5" in out.stderr
-    out = run_cli("analyze", SYN / "contacts_2d.csv", "--dim", "3")
+    for out in (run_cli("analyze", bad), cli("analyze", bad)):  # the real process, and in this one
+        assert out.returncode == 2
+        assert out.stderr.count("\n") == 1 and "Traceback" not in out.stderr
+        assert "line 5" in out.stderr
+    out = cli("analyze", SYN / "contacts_2d.csv", "--dim", "3")
     assert out.returncode == 2 and "dim=3 given but the file says dim: 2" in out.stderr
-    out = run_cli("analyze", tmp_path / "missing.csv")
+    out = cli("analyze", tmp_path / "missing.csv")
     assert out.returncode == 2 and "No such file" in out.stderr
-    out = run_cli("analyze", "--help")
+    out = cli("analyze", "--help")
     assert out.returncode == 0 and "examples:" in out.stdout
 
 
-def test_cli_derive():
-    out = run_cli("derive", "qp", "--dim", "2", "--exact")
+def test_cli_traceback_flag_shows_the_traceback(tmp_path):
+    bad = _write(tmp_path, HEAD + "1,2,1,0,1,nan,1,0\n")
+    out = run_cli("--traceback", "analyze", bad)
+    assert out.returncode == 1  # the exception propagates out of the interpreter
+    assert out.stderr.startswith("Traceback (most recent call last):")
+    assert "granfabric.errors.FormatError: " in out.stderr and "line 5" in out.stderr
+    assert "granfabric: error:" not in out.stderr
+
+
+def test_console_script_and_lazy_imports():
+    """The installed ``granfabric`` script runs; --help and analyze load no solver, matplotlib, sympy or tqdm."""
+    script = pathlib.Path(sys.executable).with_name("granfabric")
+    out = subprocess.run([script, "--help"], capture_output=True, text=True, cwd=pathlib.Path(__file__).parent)
+    assert out.returncode == 0, out.stderr
+    for cmd in ("analyze", "series", "plot", "derive", "simulate", "demo"):
+        assert f"    {cmd} " in out.stdout, cmd
+    code = (
+        "import contextlib, io, sys\n"
+        "from granfabric.cli import main\n"
+        "with contextlib.redirect_stdout(io.StringIO()):\n"
+        "    try:\n"
+        "        main(['--help'])\n"
+        "    except SystemExit:\n"
+        "        pass\n"
+        f"    assert main(['analyze', {str(SYN / 'contacts_2d.csv')!r}, '--json']) == 0\n"
+        "heavy = ('granfabric.nscd', 'granfabric.plot', 'granfabric.symbolic', 'matplotlib', 'sympy', 'tqdm')\n"
+        "print(sorted(m for m in heavy if m in sys.modules))\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, cwd=pathlib.Path(__file__).parent
+    )
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "[]"
+
+
+def test_cli_derive(cli):
+    out = cli("derive", "qp", "--dim", "2", "--exact")
     assert out.returncode == 0
     assert "q/p = (a + a_n + a_t)/(a*a_n + 2)" in out.stdout and r"\frac{a + a_{n} + a_{t}}{a a_{n} + 2}" in out.stdout
-    out = run_cli("derive", "qp", "--dim", "3", "--json")
+    out = cli("derive", "qp", "--dim", "3", "--json")
     assert json.loads(out.stdout)["q/p"]["text"] == "2*(a + a_n + a_t)/5"
-    out = run_cli("derive", "qp", "--dim", "2", "--exact", "--seed-sign")
+    out = cli("derive", "qp", "--dim", "2", "--exact", "--seed-sign")
     assert "(a + a_n - a_t)/(a*a_n + 2)" in out.stdout
-    out = run_cli("derive", "amax")
+    out = cli("derive", "amax")
     assert "2*(z_max - z_min)/(z_max + z_min)" in out.stdout
-    out = run_cli("derive", "qp", "--dim", "3", "--angles")
+    out = cli("derive", "qp", "--dim", "3", "--angles")
     assert out.returncode == 2 and out.stderr.strip() == "granfabric: error: --angles is 2D only"
 
 
-def test_cli_xi_curve_and_weak_network_keys():
-    out = run_cli("analyze", SYN / "contacts_2d.csv", "--json", "--xi-curve", "--xi", "0.5,1,2,100")
+def test_cli_xi_curve_and_weak_network_keys(cli):
+    out = cli("analyze", SYN / "contacts_2d.csv", "--json", "--xi-curve", "--xi", "0.5,1,2,100")
     assert out.returncode == 0, out.stderr
     got = json.loads(out.stdout)
     curve = got["xi_curve"]
@@ -151,13 +209,13 @@ def test_cli_xi_curve_and_weak_network_keys():
     for k in ("weak_fraction", "weak_p_share", "p_weak", "q_weak_over_p"):
         assert k in got
     assert got["weak_fraction"] == pytest.approx(curve["fraction"][1])
-    out = run_cli("analyze", SYN / "contacts_2d.csv", "--xi", "1,x", "--xi-curve")
+    out = cli("analyze", SYN / "contacts_2d.csv", "--xi", "1,x", "--xi-curve")
     assert out.returncode == 2 and "--xi expects comma-separated numbers" in out.stderr
 
 
-def test_cli_series_on_a_multi_frame_lammps_dump():
+def test_cli_series_on_a_multi_frame_lammps_dump(cli):
     lmp = ROOT / "reference_data" / "lammps"
-    out = run_cli(
+    out = cli(
         "analyze",
         lmp / "shear3d_triclinic.atoms_frames.dump.gz",
         "--contacts",
@@ -170,14 +228,14 @@ def test_cli_series_on_a_multi_frame_lammps_dump():
     rows = json.loads(out.stdout)["series"]
     assert [r["step"] for r in rows] == [100000, 120000, 140000, 160000]
     assert all(r["n_particles"] == 729 for r in rows)
-    out = run_cli("analyze", SYN / "contacts_2d.csv", "--critical-state")
+    out = cli("analyze", SYN / "contacts_2d.csv", "--critical-state")
     assert out.returncode == 2 and "--critical-state needs --series" in out.stderr
 
 
-def test_cli_series_subcommand_equals_analyze_series():
+def test_cli_series_subcommand_equals_analyze_series(cli):
     lmp = ROOT / "reference_data" / "lammps"
     args = (lmp / "biax2d.atoms_frames.dump.gz", "--contacts", lmp / "biax2d.contacts_frames.dump.gz", "-q", "--json")
-    a = run_cli("series", *args)
-    b = run_cli("analyze", *args, "--series")
+    a = cli("series", *args)
+    b = cli("analyze", *args, "--series")
     assert a.returncode == 0 and a.stdout == b.stdout
     assert len(json.loads(a.stdout)["series"]) >= 2

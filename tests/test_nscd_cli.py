@@ -1,5 +1,8 @@
-"""`granfabric simulate` and `granfabric demo` as subprocesses (run from the
-tests directory, tiny sizes), and the cli_support generators they use.
+"""`granfabric simulate` and `granfabric demo` (tiny sizes), and the simulation generators they use.
+
+The commands run in this process (``main([...])`` with capsys); one bad
+input of ``demo`` goes through a real process (from the tests directory) for
+its exit code and one-line message.
 """
 
 import json
@@ -7,6 +10,7 @@ import os
 import pathlib
 import subprocess
 import sys
+import types
 
 import numpy as np
 import pytest
@@ -17,17 +21,34 @@ HERE = pathlib.Path(__file__).resolve().parent
 
 
 def run_cli(*args):
+    """The real command in a subprocess (exit code, stdout, stderr)."""
     env = dict(os.environ, MPLBACKEND="Agg")
     return subprocess.run(
         [sys.executable, "-m", "granfabric.cli", *map(str, args)], capture_output=True, text=True, env=env, cwd=HERE
     )
 
 
-def test_simulate_biaxial_writes_nscd_frames(tmp_path):
+@pytest.fixture
+def cli(capsys):
+    """``granfabric.cli.main`` in this process; returns the same result object as :func:`run_cli`."""
+    from granfabric.cli import main
+
+    def run(*args):
+        try:
+            code = main([str(a) for a in args])
+        except SystemExit as exc:  # argparse errors
+            code = exc.code
+        out, err = capsys.readouterr()
+        return types.SimpleNamespace(returncode=code, stdout=out, stderr=err)
+
+    return run
+
+
+def test_simulate_biaxial_writes_nscd_frames(tmp_path, cli):
     from granfabric.io import iter_frames, read
 
     out = tmp_path / "run"
-    r = run_cli(
+    r = cli(
         "simulate", "biaxial", "--n", 30, "--strain", 0.01, "--every", 20, "--inertial", 1e-2, "--seed", 3, "-o", out
     )
     assert r.returncode == 0, r.stderr
@@ -41,9 +62,9 @@ def test_simulate_biaxial_writes_nscd_frames(tmp_path):
     assert m["axial_strain"] >= 0.01 and m["mu_s"] == 0.5 and m["preparation_static"] is True
 
 
-def test_simulate_quiet_and_triaxial(tmp_path):
+def test_simulate_quiet_and_triaxial(tmp_path, cli):
     out = tmp_path / "tri"
-    r = run_cli(
+    r = cli(
         "simulate",
         "triaxial",
         "--n",
@@ -80,16 +101,16 @@ def test_simulate_quiet_and_triaxial(tmp_path):
         (["--mu-s", "-1"], "--mu-s must be >= 0"),
     ],
 )
-def test_simulate_bad_input_is_one_line_exit_2(tmp_path, args, match):
-    r = run_cli("simulate", "biaxial", "-o", tmp_path / "x", *args)
+def test_simulate_bad_input_is_one_line_exit_2(tmp_path, args, match, cli):
+    r = cli("simulate", "biaxial", "-o", tmp_path / "x", *args)
     assert r.returncode == 2
     assert r.stderr.count("\n") == 1 and match in r.stderr and r.stderr.startswith("granfabric: error:")
     assert not (tmp_path / "x").exists()
 
 
-def test_demo_writes_figures_and_table(tmp_path):
+def test_demo_writes_figures_and_table(tmp_path, cli):
     out = tmp_path / "demo"
-    r = run_cli("demo", "-o", out, "--n", 40, "--strain", 0.03, "--every", 10, "--inertial", 5e-3, "-q")
+    r = cli("demo", "-o", out, "--n", 40, "--strain", 0.03, "--every", 10, "--inertial", 5e-3, "-q")
     assert r.returncode == 0, r.stderr
     assert "demo: 40 disks" in r.stdout and "q/p =" in r.stdout and "1/2(a + a_n + a_t)" in r.stdout
     assert ("critical state from" in r.stdout) or ("no critical-state window" in r.stdout)
@@ -107,9 +128,9 @@ def test_demo_bad_input(tmp_path):
     assert r.returncode == 2 and r.stderr.count("\n") == 1
 
 
-# ----------------------------------------------------------- cli_support
+# ------------------------------------------------------ granfabric.cli._simulation
 def test_simulate_biaxial_streams_frames_and_calls_progress(tmp_path):
-    from granfabric.nscd.cli_support import simulate_biaxial
+    from granfabric.cli._simulation import simulate_biaxial
     from granfabric.series import analyze_series
 
     seen = []
@@ -131,8 +152,8 @@ def test_simulate_biaxial_streams_frames_and_calls_progress(tmp_path):
 
 
 def test_simulate_triaxial_writes_when_asked(tmp_path):
+    from granfabric.cli._simulation import simulate_triaxial
     from granfabric.nscd import read_frames
-    from granfabric.nscd.cli_support import simulate_triaxial
 
     frames = list(
         simulate_triaxial(
@@ -154,17 +175,17 @@ def test_tqdm_progress_callback():
     import io
     from types import SimpleNamespace
 
-    from granfabric.nscd.cli_support import tqdm_progress
+    from granfabric.cli._simulation import tqdm_progress
 
     sink = io.StringIO()
     cb = tqdm_progress(0.1, file=sink)
-    meta = dict(
-        axial_strain=0.05,
-        q_over_p_walls=0.3,
-        solver_mean_iterations=12.0,
-        solver_unconverged_steps=0,
-        inertial_number=1e-3,
-    )
+    meta = {
+        "axial_strain": 0.05,
+        "q_over_p_walls": 0.3,
+        "solver_mean_iterations": 12.0,
+        "solver_unconverged_steps": 0,
+        "inertial_number": 1e-3,
+    }
     cb(SimpleNamespace(metadata=meta))
     assert cb.bar.n == pytest.approx(5.0)
     cb(SimpleNamespace(metadata={**meta, "axial_strain": 0.2}))  # past the end: clamped

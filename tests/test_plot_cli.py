@@ -1,4 +1,4 @@
-"""`granfabric plot` and `granfabric analyze --bootstrap/--csv`, run as subprocesses on the bundled data."""
+"""`granfabric plot` and `analyze --bootstrap/--csv` on the bundled data, in-process and via the real command."""
 
 import csv
 import io
@@ -48,10 +48,10 @@ def run_main(capsys, *args):
         ("network", BIAX, ".pdf"),
         ("xi", BIAX, ".svg"),
         ("pdf", BIAX, ".png"),
-        ("lambert", SHEAR + ["--axis", "major"], ".png"),
-        ("rose", SHEAR + ["--plane", "xz", "--quantity", "P"], ".svg"),
-        ("states", BIAX_FRAMES + ["--z-min", "3"], ".png"),
-        ("series", BIAX_FRAMES + ["--bootstrap", "30", "--seed", "1"], ".pdf"),
+        ("lambert", [*SHEAR, "--axis", "major"], ".png"),
+        ("rose", [*SHEAR, "--plane", "xz", "--quantity", "P"], ".svg"),
+        ("states", [*BIAX_FRAMES, "--z-min", "3"], ".png"),
+        ("series", [*BIAX_FRAMES, "--bootstrap", "30", "--seed", "1"], ".pdf"),
     ],
 )
 def test_plot_writes_each_kind(kind, data, ext, tmp_path, capsys):
@@ -117,7 +117,7 @@ def test_analyze_bootstrap_json_and_table(capsys):
     again = json.loads(run_main(capsys, "analyze", *BIAX, "--bootstrap", "200", "--seed", "3", "--json").stdout)
     assert again["intervals"] == d["intervals"]  # same seed, same intervals, in- or out-of-process
     t = run_main(capsys, "analyze", SYN, "--bootstrap", "100", "--seed", "3")
-    line = [ln for ln in t.stdout.splitlines() if ln.startswith("q_over_p ")][0]
+    line = next(ln for ln in t.stdout.splitlines() if ln.startswith("q_over_p "))
     assert line.count("[") == 1 and "95% percentile intervals" in t.stdout
 
 
@@ -129,7 +129,7 @@ def test_analyze_csv_row(capsys):
     row = rows[0]
     assert float(row["q_over_p_lo"]) < float(row["q_over_p"]) < float(row["q_over_p_hi"])
     assert float(row["a"]) == pytest.approx(0.3) and row["n_boot"] == "50"
-    plain = list(csv.DictReader(io.StringIO(run_main(capsys, "analyze", SYN, "--csv").stdout)))[0]
+    plain = next(iter(csv.DictReader(io.StringIO(run_main(capsys, "analyze", SYN, "--csv").stdout))))
     assert "p_lo" not in plain and float(plain["p"]) == pytest.approx(float(row["p"]))
 
 

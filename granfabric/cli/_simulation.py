@@ -1,0 +1,233 @@
+"""The simulations behind ``granfabric simulate`` and ``granfabric demo``.
+
+:func:`simulate_biaxial` and :func:`simulate_triaxial` prepare a sample by
+isotropic compaction (:func:`~granfabric.nscd.protocols.compact`), shear it
+(:func:`~granfabric.nscd.protocols.biaxial` / ``triaxial``) and, when
+``output`` is given, write every frame to ``output/frame_<step>.npz``
+(readable with :func:`granfabric.nscd.read_frames`).  They are generators of
+frames, so the caller can stream them into an analysis; ``progress`` (for
+instance :func:`tqdm_progress`) is called with each frame.
+
+Imports the solver (numba) at module level: the subcommands import this
+module inside their ``run``.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Iterator
+from typing import Any
+
+import numpy as np
+
+from ..contacts import Frame
+from ..nscd.frames import write_frames
+from ..nscd.protocols import biaxial, compact, triaxial
+
+__all__ = ["simulate_biaxial", "simulate_triaxial", "tqdm_progress"]
+
+
+class _TqdmProgress:
+    """Progress callback over a tqdm bar (see :func:`tqdm_progress`)."""
+
+    def __init__(self, bar: Any):
+        self.bar = bar
+
+    def __call__(self, frame: Frame) -> None:
+        bar, m = self.bar, frame.metadata
+        target = min(round(100 * m["axial_strain"], 2), bar.total)
+        bar.update(max(0.0, target - bar.n))
+        bar.set_postfix(
+            q_p=f"{m['q_over_p_walls']:.3f}",
+            it=f"{m['solver_mean_iterations']:.0f}",
+            unconv=m["solver_unconverged_steps"],
+            I=f"{m['inertial_number']:.1e}",
+        )
+
+
+def tqdm_progress(max_strain: float, **tqdm_kwargs: Any) -> _TqdmProgress:
+    """A progress callback showing axial strain, q/p and solver convergence.
+
+    Parameters
+    ----------
+    max_strain : float
+        Final axial strain: the bar advances in per cent of it.
+    **tqdm_kwargs
+        Passed to ``tqdm.tqdm`` (``desc``, ``file``, ...).
+
+    Returns
+    -------
+    callable
+        Called with each frame; shows the frame's ``q_over_p_walls``,
+        ``solver_mean_iterations``, ``solver_unconverged_steps`` and
+        ``inertial_number`` metadata.  Its ``bar`` attribute is the tqdm bar:
+        call ``bar.close()`` when done.
+    """
+    from tqdm import tqdm
+
+    return _TqdmProgress(tqdm(total=round(100 * max_strain, 2), unit="% strain", **tqdm_kwargs))
+
+
+def _simulate(
+    dim: int,
+    shear: Callable[..., Iterator[Frame]],
+    *,
+    n: int,
+    mu_s: float,
+    route: str,
+    pressure: float,
+    inertial: float,
+    max_strain: float,
+    every: int,
+    seed: int,
+    output: str | os.PathLike | None,
+    progress: Callable[[Frame], Any] | None,
+    size_ratio: float,
+    dt: float | None,
+    max_steps: int | None,
+    on_nonconvergence: str,
+) -> Iterator[Frame]:
+    rng = np.random.default_rng(seed)
+    prep = compact(
+        n,
+        dim,
+        pressure=pressure,
+        mu_s=mu_s,
+        route=route,
+        rng=rng,
+        size_ratio=size_ratio,
+        dt=dt,
+        on_nonconvergence=on_nonconvergence,
+    )
+    frames = shear(
+        prep,
+        sigma3=pressure,
+        inertial=inertial,
+        max_strain=max_strain,
+        every=every,
+        on_nonconvergence=on_nonconvergence,
+        max_steps=max_steps,
+    )
+    if output is not None:
+        frames = write_frames(frames, output)
+    for fr in frames:
+        if progress is not None:
+            progress(fr)
+        yield fr
+
+
+def simulate_biaxial(
+    n: int = 500,
+    *,
+    mu_s: float = 0.5,
+    route: str = "dense",
+    pressure: float = 1.0,
+    inertial: float = 1e-3,
+    max_strain: float = 0.3,
+    every: int = 100,
+    seed: int = 0,
+    output: str | os.PathLike | None = None,
+    progress: Callable[[Frame], Any] | None = None,
+    size_ratio: float = 2.0,
+    dt: float | None = None,
+    max_steps: int | None = None,
+    on_nonconvergence: str = "warn",
+) -> Iterator[Frame]:
+    """2D biaxial test of ``n`` polydisperse disks: compaction, then shear at constant lateral stress.
+
+    Parameters
+    ----------
+    n : int
+        Number of disks.
+    mu_s : float
+        Interparticle friction coefficient.
+    route : {"dense", "loose"}
+        Preparation: ``"dense"`` compacts without friction, ``"loose"`` with it.
+    pressure : float
+        The compaction pressure and the lateral stress ``sigma3``.
+    inertial : float
+        Inertial number ``I = eps_dot <d> sqrt(rho/p)`` of the shear.
+    max_strain : float
+        Final axial strain.
+    every : int
+        A frame every ``every`` time steps.
+    seed : int
+        Seed of ``numpy.random.default_rng`` for the initial packing.
+    output : path, optional
+        Directory to write every frame to, as ``frame_<step>.npz``.
+    progress : callable, optional
+        Called with each frame (e.g. :func:`tqdm_progress`).
+    size_ratio : float
+        Ratio of the largest to the smallest diameter.
+    dt : float, optional
+        Time step (default: that of :func:`~granfabric.nscd.protocols.compact`).
+    max_steps : int, optional
+        Stop shearing after this many steps.
+    on_nonconvergence : {"warn", "raise", "ignore"}
+        What the solver does when a Gauss-Seidel solve stops unconverged.
+
+    Yields
+    ------
+    Frame
+        One per output step, with the run's metadata (``axial_strain``,
+        ``q_over_p_walls``, ``inertial_number``, ``preparation_static``, ...).
+    """
+    return _simulate(
+        2,
+        biaxial,
+        n=n,
+        mu_s=mu_s,
+        route=route,
+        pressure=pressure,
+        inertial=inertial,
+        max_strain=max_strain,
+        every=every,
+        seed=seed,
+        output=output,
+        progress=progress,
+        size_ratio=size_ratio,
+        dt=dt,
+        max_steps=max_steps,
+        on_nonconvergence=on_nonconvergence,
+    )
+
+
+def simulate_triaxial(
+    n: int = 500,
+    *,
+    mu_s: float = 0.5,
+    route: str = "dense",
+    pressure: float = 1.0,
+    inertial: float = 1e-3,
+    max_strain: float = 0.3,
+    every: int = 100,
+    seed: int = 0,
+    output: str | os.PathLike | None = None,
+    progress: Callable[[Frame], Any] | None = None,
+    size_ratio: float = 2.0,
+    dt: float | None = None,
+    max_steps: int | None = None,
+    on_nonconvergence: str = "warn",
+) -> Iterator[Frame]:
+    """3D triaxial test of ``n`` polydisperse spheres: compaction, then shear at constant lateral stress.
+
+    The parameters and the frames yielded are those of :func:`simulate_biaxial`.
+    """
+    return _simulate(
+        3,
+        triaxial,
+        n=n,
+        mu_s=mu_s,
+        route=route,
+        pressure=pressure,
+        inertial=inertial,
+        max_strain=max_strain,
+        every=every,
+        seed=seed,
+        output=output,
+        progress=progress,
+        size_ratio=size_ratio,
+        dt=dt,
+        max_steps=max_steps,
+        on_nonconvergence=on_nonconvergence,
+    )

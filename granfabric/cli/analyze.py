@@ -1,0 +1,209 @@
+"""``granfabric analyze``: stress, anisotropies and the stress-force-fabric law of one contact table.
+
+With ``--series``, every frame of a multi-frame file becomes one row of a
+table (:func:`granfabric.series.analyze_series`); ``--bootstrap`` adds
+percentile intervals, ``--xi-curve`` and ``--pdf`` the force-network
+statistics.  The output is a plain-text table, JSON (``--json``) or CSV
+(``--csv``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from ..errors import UsageError
+from ._common import add_bootstrap_arguments, columns, csv_row, json_default, read_options, table
+
+__all__ = ["EPILOG", "SUMMARY", "add_arguments", "run"]
+
+SUMMARY = "stress, anisotropies and the stress-force-fabric law of one contact table"
+
+EPILOG = """examples:
+  granfabric analyze reference_data/synthetic/contacts_2d.csv
+  granfabric analyze contacts.csv --dim 3 --volume 8.0 --json
+  granfabric analyze dump.atoms.gz --contacts dump.contacts.gz
+  granfabric analyze dump.atoms --contacts dump.local --map id1=c_pp[1] --map id2=c_pp[2] \\
+      --map force=c_pl[2],c_pl[3],c_pl[4] --map force_on=id1
+  granfabric analyze reference_data/synthetic/contacts_2d.csv --bootstrap 1000 --seed 1   # 95% intervals
+  granfabric analyze reference_data/synthetic/contacts_2d.csv --csv > row.csv
+"""
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Add the arguments of ``granfabric analyze`` (and ``granfabric series``) to ``p``."""
+    p.add_argument("file", help="contact file (neutral granfabric CSV, or a simulator format)")
+    p.add_argument("--format", help="file format (default: detected)")
+    p.add_argument("--dim", type=int, choices=(2, 3), help="dimension (checked against the file)")
+    p.add_argument("--volume", type=float, help="control volume (area in 2D), if the file lacks it")
+    p.add_argument(
+        "--method",
+        choices=("exact", "linear"),
+        default="exact",
+        help="inversion of the anisotropy moments (default: exact)",
+    )
+    p.add_argument("--contacts", help="contact file paired with an atom file (LAMMPS/LIGGGHTS dump local)")
+    p.add_argument("--walls", help="LIGGGHTS wall/gran/local dump paired with the atom file (--format liggghts-dump)")
+    p.add_argument("--step", type=int, help="timestep to read from a multi-frame file (default: the first)")
+    p.add_argument(
+        "--map",
+        action="append",
+        default=[],
+        metavar="KEY=COLUMN[,COLUMN...]",
+        help="what a contact column means (id1, id2, force, force_normal, force_tangential, force_on, ...)",
+    )
+    p.add_argument(
+        "--xi-curve",
+        action="store_true",
+        help="partial stresses and anisotropies of S(xi) against the force threshold xi",
+    )
+    p.add_argument("--xi", help="comma-separated xi grid for --xi-curve (default: 201 points from 0 to max)")
+    p.add_argument("--pdf", choices=("linear", "log"), help="force PDF of f_n/<f_n> with this binning")
+    p.add_argument(
+        "--series",
+        action="store_true",
+        help="every frame of a multi-frame file -> one table (CSV, or JSON with --json)",
+    )
+    p.add_argument(
+        "--critical-state",
+        action="store_true",
+        help="with --series: detect the stationary window and print its means",
+    )
+    p.add_argument("--mu-s", type=float, help="interparticle friction coefficient (sliding statistics)")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    add_bootstrap_arguments(p)
+    out = p.add_mutually_exclusive_group()
+    out.add_argument("--json", action="store_true", help="print JSON with stable keys")
+    out.add_argument(
+        "--csv",
+        action="store_true",
+        help="print CSV: one row (intervals as <name>_lo, <name>_hi), or the series table",
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    """Analyse one frame (or, with ``--series``, every frame) and print the result; returns 0.
+
+    Raises
+    ------
+    UsageError
+        Options that do not go together (``--critical-state`` without
+        ``--series``, ``--xi`` without ``--xi-curve``, ``--csv`` with
+        ``--xi-curve`` or ``--pdf``) or a bad ``--xi`` grid.
+    """
+    from .. import networks
+    from ..analysis import analyze
+    from ..io import read
+
+    opts = read_options(args)
+    if args.critical_state and not args.series:
+        raise UsageError("--critical-state needs --series")
+    if args.series:
+        return _run_series(args, opts)
+    frame = read(args.file, args.format, **opts)
+    contacts = frame.contacts
+    if contacts.volume is None and frame.volume is not None:
+        contacts = contacts.with_volume(frame.volume)
+    res = analyze(contacts, method=args.method).to_dict()
+    weak = networks.weak_strong(contacts, method=args.method).to_dict()
+    res.update({k: weak[k] for k in ("weak_fraction", "weak_p_share", "p_weak", "q_weak_over_p")})
+    intervals = None
+    if args.bootstrap:
+        from ..uncertainty import bootstrap
+
+        bs = bootstrap(
+            frame
+            if frame.contacts is contacts
+            else type(frame)(contacts, frame.particles, frame.cell, step=frame.step),
+            n_boot=args.bootstrap,
+            confidence=args.confidence,
+            seed=args.seed,
+            method=args.method,
+        )
+        intervals = bs.intervals
+        if "z" in bs.estimates:
+            res.setdefault("z", bs.estimates["z"])
+        res["intervals"] = {k: list(v) for k, v in intervals.items()}
+        res["bootstrap"] = {k: v for k, v in bs.to_dict().items() if k not in ("intervals",)}
+    extra = {}
+    if args.xi_curve:
+        grid = _parse_grid(args.xi)
+        extra["xi_curve"] = networks.xi_curve(contacts, grid, method=args.method).to_dict()
+    elif args.xi:
+        raise UsageError("--xi needs --xi-curve")
+    if args.pdf:
+        extra["pdf"] = networks.force_pdf(contacts, scale=args.pdf).to_dict()
+    if args.json:
+        print(json.dumps({**res, **extra}, indent=2, default=json_default))
+    elif args.csv:
+        if extra:
+            raise UsageError("--csv prints one row; use --json with --xi-curve or --pdf")
+        print(csv_row(res), end="")
+    else:
+        plain = {k: v for k, v in res.items() if k not in ("intervals", "bootstrap")}
+        print(table(plain, intervals))
+        if intervals:
+            b = res["bootstrap"]
+            print(
+                f"\n[{100 * b['confidence']:g}% percentile intervals: {b['n_boot']} bootstrap replicates "
+                f"over contacts (z over particles), seed {b['seed']}]"
+            )
+        for key, block in extra.items():
+            print(f"\n[{key}]")
+            print(columns(block))
+    return 0
+
+
+def _parse_grid(text: str | None) -> list[float] | None:
+    if text is None:
+        return None
+    try:
+        vals = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise UsageError(f"--xi expects comma-separated numbers, got {text!r}") from None
+    if not vals:
+        raise UsageError("--xi is empty")
+    return vals
+
+
+def _run_series(args: argparse.Namespace, opts: dict) -> int:
+    """Every frame -> one table (CSV or JSON), with bootstrap bands and the critical state when asked."""
+    from ..io import iter_frames
+    from ..series import analyze_series, critical_state
+
+    opts.pop("step", None)
+    frames = iter_frames(args.file, args.format, **opts)
+    df = analyze_series(frames, mu_s=args.mu_s, method=args.method, progress=not args.quiet)
+    out = {"series": df}
+    if args.bootstrap:
+        from ..uncertainty import bootstrap_series
+
+        bands = bootstrap_series(
+            iter_frames(args.file, args.format, **opts),
+            n_boot=args.bootstrap,
+            confidence=args.confidence,
+            seed=args.seed,
+            method=args.method,
+        )
+        df = df.merge(bands, on="frame", how="left")
+        out["series"] = df
+    if args.critical_state:
+        cs = critical_state(df)
+        out["critical_state"] = cs.to_dict()
+        if args.bootstrap:
+            from ..uncertainty import critical_state_intervals
+
+            ci = critical_state_intervals(df, cs, n_boot=args.bootstrap, confidence=args.confidence, seed=args.seed)
+            out["critical_state"]["intervals"] = {k: list(v) for k, v in ci.intervals.items()}
+            out["critical_state"]["bootstrap"] = {k: v for k, v in ci.to_dict().items() if k != "intervals"}
+    if args.json:
+        payload = {"series": json.loads(df.to_json(orient="records"))}
+        if "critical_state" in out:
+            payload["critical_state"] = out["critical_state"]
+        print(json.dumps(payload, indent=2, default=json_default))
+    else:
+        print(df.to_csv(index=False), end="")
+        if "critical_state" in out:
+            print("\n[critical_state]")
+            print(columns(out["critical_state"]))
+    return 0
