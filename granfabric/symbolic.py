@@ -30,6 +30,9 @@ from __future__ import annotations
 from functools import cache
 
 import sympy as sp
+from sympy.simplify.fu import TR8
+
+from .errors import OptionError, check_choice
 
 __all__ = [
     "accessible_states_envelope",
@@ -45,7 +48,7 @@ z, z_min, z_max = sp.symbols("z z_min z_max", positive=True)
 _c, _phi, _eps = sp.symbols("c phi epsilon", real=True)
 
 
-def symbols() -> dict:
+def symbols() -> dict[str, sp.Symbol]:
     """The sympy symbols used by this module, by name."""
     return {
         "a": a,
@@ -63,14 +66,44 @@ def symbols() -> dict:
 
 
 def _sign(tangential_sign: str) -> int:
-    if tangential_sign == "granfabric":
-        return -1
-    if tangential_sign == "seed":
-        return 1
-    raise ValueError(f"tangential_sign must be 'granfabric' or 'seed', got {tangential_sign!r}")
+    check_choice("tangential_sign", tangential_sign, ("granfabric", "seed"))
+    return -1 if tangential_sign == "granfabric" else 1
+
+
+def _trig_sum(expr: sp.Expr) -> sp.Expr:
+    """``expr`` with every product or power of sines and cosines written as a sum of single ones, expanded.
+
+    Trigonometric polynomials then have one canonical form: the harmonic
+    forms' integrals come out as sums of ``cos 2(theta_x - theta_y)``-type
+    terms, and polynomials in the anisotropies stay expanded polynomials.
+    """
+    return sp.expand(TR8(sp.expand(expr)))
+
+
+def _integrate_half_turn(expr: sp.Expr) -> sp.Expr:
+    """``integral of expr over theta in [0, pi]`` for a polynomial in ``cos theta`` and ``sin theta``.
+
+    The integral is linear in the monomials ``cos^m sin^k``: each distinct
+    monomial is integrated once by sympy (:func:`_monomial_integral`) and
+    the coefficients (anything free of ``theta``) are carried along.
+    """
+    poly = sp.Poly(sp.expand(sp.expand_trig(expr)), sp.cos(theta), sp.sin(theta))
+    if any(c.has(theta) for c in poly.coeffs()):
+        raise AssertionError(f"not a polynomial in cos(theta), sin(theta): {expr}")  # pragma: no cover
+    return sp.Add(*(coeff * _monomial_integral(m, k) for (m, k), coeff in poly.terms()))
 
 
 @cache
+def _monomial_integral(m: int, k: int) -> sp.Expr:
+    return sp.integrate(sp.cos(theta) ** m * sp.sin(theta) ** k, (theta, 0, sp.pi))
+
+
+def _first_order(expr: sp.Expr) -> sp.Expr:
+    """Linearise in the anisotropies: ``a_k -> eps a_k``, the first-order Taylor polynomial in ``eps`` at 1."""
+    e = expr.subs({a: _eps * a, a_n: _eps * a_n, a_t: _eps * a_t}, simultaneous=True)
+    return e.subs(_eps, 0) + sp.diff(e, _eps).subs(_eps, 0)
+
+
 def stress_components(dim: int = 2, *, coaxial: bool = True, tangential_sign: str = "granfabric") -> dict:
     r"""Stress components from the harmonic forms, per unit ``n_b <l> <f>``.
 
@@ -81,13 +114,42 @@ def stress_components(dim: int = 2, *, coaxial: bool = True, tangential_sign: st
 
     3D (axisymmetric about z): the same integral over the unit sphere.
 
+    Parameters
+    ----------
+    dim : {2, 3}
+    coaxial : bool
+        2D: privileged directions all along x (``True``) or the general
+        angles ``theta_b``, ``theta_n``, ``theta_t`` (``False``).  3D is
+        coaxial only.
+    tangential_sign : {"granfabric", "seed"}
+        Sign of the ``<f_t>`` form (see the module docstring).
+
     Returns
     -------
     dict
-        2D: ``xx, yy, xy, yx`` (general angles unless ``coaxial``);
-        3D: ``zz, xx`` (``yy = xx``).
+        2D: ``xx, yy, xy, yx``; 3D: ``zz, xx`` (``yy = xx``).  Expanded
+        polynomials in the anisotropies, with products of sines and cosines
+        of the angles written as sums (e.g. ``a*a_n*cos(2*theta_b - 2*theta_n)/4``).
+
+    Raises
+    ------
+    OptionError
+        ``dim`` not 2 or 3, an unknown ``tangential_sign``, or
+        ``coaxial=False`` in 3D.
+
+    Notes
+    -----
+    The result is cached: asking again for the same components costs nothing.
     """
-    s = _sign(tangential_sign)
+    check_choice("dim", dim, (2, 3))
+    sign = _sign(tangential_sign)
+    if dim == 3 and not coaxial:
+        raise OptionError("3D derivation is axisymmetric (coaxial) only", option="coaxial", value=coaxial)
+    return dict(_stress_components(int(dim), bool(coaxial), sign))
+
+
+@cache
+def _stress_components(dim: int, coaxial: bool, s: int) -> dict:
     if dim == 2:
         tb, tn, tt = (0, 0, 0) if coaxial else (theta_b, theta_n, theta_t)
         P = (1 + a * sp.cos(2 * (theta - tb))) / sp.pi
@@ -97,38 +159,27 @@ def stress_components(dim: int = 2, *, coaxial: bool = True, tangential_sign: st
         t = (-sp.sin(theta), sp.cos(theta))
         out = {}
         for name, (i, j) in {"xx": (0, 0), "yy": (1, 1), "xy": (0, 1), "yx": (1, 0)}.items():
-            integrand = sp.expand(sp.expand_trig(P * n[i] * (fn * n[j] + ft * t[j])))
-            out[name] = sp.simplify(sp.integrate(integrand, (theta, 0, sp.pi)))
+            out[name] = _trig_sum(_integrate_half_turn(P * n[i] * (fn * n[j] + ft * t[j])))
         return out
-    if dim == 3:
-        if not coaxial:
-            raise ValueError("3D derivation is axisymmetric (coaxial) only")
-        # c = cos(Theta); dOmega = dc dphi; sin^2 = 1 - c^2
-        X = 3 * _c**2 - 1
-        P = (1 + a * X) / (4 * sp.pi)
-        fn = 1 + a_n * X
-        # f_t along e_Theta = (c cos phi, c sin phi, -s): f_t = s * a_t * sin(2 Theta) = 2 s c (sign s)
-        s2 = 1 - _c**2
-        # zz: n_z = c, (e_Theta)_z = -s  -> n_z f_z = fn c^2 + ft c (-s) with ft = sign*a_t*2 s c
-        zz_int = P * (fn * _c**2 + s * a_t * 2 * _c * (-_c) * s2)
-        # xx: n_x = s cos phi, (e_Theta)_x = c cos phi -> fn s^2 cos^2 + ft s c cos^2 with ft = sign a_t 2 s c
-        xx_int = P * (fn * s2 + s * a_t * 2 * _c**2 * s2) * sp.cos(_phi) ** 2
-        zz = sp.integrate(sp.integrate(sp.expand(zz_int), (_c, -1, 1)), (_phi, 0, 2 * sp.pi))
-        xx = sp.integrate(sp.integrate(sp.expand(xx_int), (_c, -1, 1)), (_phi, 0, 2 * sp.pi))
-        return {"zz": sp.simplify(zz), "xx": sp.simplify(xx)}
-    raise ValueError(f"dim must be 2 or 3, got {dim!r}")
+    # c = cos(Theta); dOmega = dc dphi; sin^2 = 1 - c^2
+    X = 3 * _c**2 - 1
+    P = (1 + a * X) / (4 * sp.pi)
+    fn = 1 + a_n * X
+    # f_t along e_Theta = (c cos phi, c sin phi, -s): f_t = s * a_t * sin(2 Theta) = 2 s c (sign s)
+    s2 = 1 - _c**2
+    # zz: n_z = c, (e_Theta)_z = -s  -> n_z f_z = fn c^2 + ft c (-s) with ft = sign*a_t*2 s c
+    zz_int = P * (fn * _c**2 + s * a_t * 2 * _c * (-_c) * s2)
+    # xx: n_x = s cos phi, (e_Theta)_x = c cos phi -> (fn s^2 + ft s c) cos^2 phi with ft = sign a_t 2 s c;
+    # the integrands separate into a polynomial in c times a function of phi
+    xx_int = P * (fn * s2 + s * a_t * 2 * _c**2 * s2)
+    zz = sp.integrate(sp.expand(zz_int), (_c, -1, 1)) * sp.integrate(1, (_phi, 0, 2 * sp.pi))
+    xx = sp.integrate(sp.expand(xx_int), (_c, -1, 1)) * sp.integrate(sp.cos(_phi) ** 2, (_phi, 0, 2 * sp.pi))
+    return {"zz": sp.expand(zz), "xx": sp.expand(xx)}
 
 
-def _first_order(expr):
-    """Linearise in the anisotropies: a_k -> eps a_k, first order in eps."""
-    e = expr.subs({a: _eps * a, a_n: _eps * a_n, a_t: _eps * a_t}, simultaneous=True)
-    return sp.simplify(sp.series(e, _eps, 0, 2).removeO().subs(_eps, 1))
-
-
-@cache
 def stress_fabric_relation(
     dim: int = 2, exact: bool = True, *, angles: bool = False, tangential_sign: str = "granfabric"
-):
+) -> sp.Expr:
     r"""q/p as a function of the anisotropies, derived from the stress integral.
 
     Parameters
@@ -138,7 +189,8 @@ def stress_fabric_relation(
         ``p = tr/3``, ``q = (s1 - s3)/3`` as in the seed.
     exact : bool
         Keep the cross terms (``True``), or linearise in the anisotropies
-        (``False``: seed eqs. qcp, qcp3D, and qa with ``angles``).
+        (``False``: the first-order Taylor polynomial, seed eqs. qcp, qcp3D,
+        and qa with ``angles``).
     angles : bool
         2D only: general privileged directions; ``q`` is then measured along
         ``theta_sigma`` (``q = (s_xx - s_yy)/2 cos 2 theta_sigma + s_xy sin 2 theta_sigma``,
@@ -149,34 +201,51 @@ def stress_fabric_relation(
     Returns
     -------
     sympy expression
-        2D exact, coaxial: ``(a + a_n + a_t)/(2 + a*a_n)``;
-        3D first order: ``2*(a + a_n + a_t)/5``.
+        2D exact, coaxial: ``(a + a_n + a_t)/(a*a_n + 2)``;
+        3D first order: ``2*(a + a_n + a_t)/5``; 2D first order with angles:
+        ``a*cos(2*theta_b - 2*theta_sigma)/2 + ...`` (seed eq. qa).  Coaxial
+        relations are factored rational functions; with ``angles``, the
+        numerator and the denominator are sums of cosines of angle
+        differences.
+
+    Raises
+    ------
+    OptionError
+        ``dim`` not 2 or 3, an unknown ``tangential_sign``, or ``angles``
+        in 3D.
+
+    Notes
+    -----
+    The result is cached: asking again for the same relation costs nothing.
     """
-    if dim == 2:
-        sig = stress_components(2, coaxial=not angles, tangential_sign=tangential_sign)
-        sxy = (sig["xy"] + sig["yx"]) / 2
-        p = (sig["xx"] + sig["yy"]) / 2
-        if angles:
-            q = (sig["xx"] - sig["yy"]) / 2 * sp.cos(2 * theta_sigma) + sxy * sp.sin(2 * theta_sigma)
-        else:
-            q = (sig["xx"] - sig["yy"]) / 2
-        rel = sp.simplify(q / p)
-    elif dim == 3:
-        if angles:
-            raise ValueError("angles=True is 2D only")
-        sig = stress_components(3, tangential_sign=tangential_sign)
-        p = (sig["zz"] + 2 * sig["xx"]) / 3
-        q = (sig["zz"] - sig["xx"]) / 3
-        rel = sp.simplify(q / p)
-    else:
-        raise ValueError(f"dim must be 2 or 3, got {dim!r}")
-    if exact:
-        return sp.factor(rel) if not angles else rel
-    lin = _first_order(rel)
-    return sp.factor(lin) if not angles else sp.simplify(sp.expand_trig(lin))
+    check_choice("dim", dim, (2, 3))
+    sign = _sign(tangential_sign)
+    if dim == 3 and angles:
+        raise OptionError("angles=True is 2D only", option="angles", value=angles)
+    return _stress_fabric_relation(int(dim), bool(exact), bool(angles), sign)
 
 
 @cache
+def _stress_fabric_relation(dim: int, exact: bool, angles: bool, s: int) -> sp.Expr:
+    sig = _stress_components(dim, not angles, s)
+    if dim == 2:
+        p = (sig["xx"] + sig["yy"]) / 2
+        if angles:
+            sxy = (sig["xy"] + sig["yx"]) / 2
+            q = (sig["xx"] - sig["yy"]) / 2 * sp.cos(2 * theta_sigma) + sxy * sp.sin(2 * theta_sigma)
+        else:
+            q = (sig["xx"] - sig["yy"]) / 2
+    else:
+        p = (sig["zz"] + 2 * sig["xx"]) / 3
+        q = (sig["zz"] - sig["xx"]) / 3
+    # 2D: 4p = 2 + a a_n cos 2(theta_b - theta_n), so that (4q)/(4p) reads like (a + a_n + a_t)/(2 + a a_n)
+    num, den = _trig_sum(4 * q), _trig_sum(4 * p)
+    if exact:
+        return sp.factor(num / den) if not angles else num / den
+    lin = _first_order(num / den)
+    return sp.factor(lin) if not angles else _trig_sum(lin)
+
+
 def force_moments(dim: int = 2) -> dict:
     r"""Moments of the harmonic forms that the moment method inverts.
 
@@ -190,36 +259,52 @@ def force_moments(dim: int = 2) -> dict:
         :math:`\chi_n = \langle f_n n\otimes n\rangle/\langle f_n\rangle`,
         :math:`\chi_t = \langle \mathrm{sym}(n\otimes f_t)\rangle/\langle f_n\rangle`.
         3D: the zz components of the deviators, ``F_dev``, ``chi_n_dev``,
-        ``chi_t_dev``.  Also ``mean_fn`` (per unit ``<f>``).
+        ``chi_t_dev``.  Also ``mean_fn`` (per unit ``<f>``).  ``mean_fn``
+        and ``F_dev`` are expanded polynomials, the ratios factored.
+
+    Raises
+    ------
+    OptionError
+        ``dim`` not 2 or 3.
+
+    Notes
+    -----
+    The result is cached: asking again for the same moments costs nothing.
     """
+    check_choice("dim", dim, (2, 3))
+    return dict(_force_moments(int(dim)))
+
+
+@cache
+def _force_moments(dim: int) -> dict:
     if dim == 2:
         P = (1 + a * sp.cos(2 * theta)) / sp.pi
         fn = 1 + a_n * sp.cos(2 * theta)
         ft = -a_t * sp.sin(2 * theta)
         n = (sp.cos(theta), sp.sin(theta))
         t = (-sp.sin(theta), sp.cos(theta))
-        I = lambda e: sp.integrate(sp.expand(sp.expand_trig(P * e)), (theta, 0, sp.pi))  # noqa: E731
-        mean_fn = sp.simplify(I(fn))
-        F_dev = sp.simplify(I(n[0] ** 2 - n[1] ** 2))
-        chi_n = sp.simplify(I(fn * (n[0] ** 2 - n[1] ** 2)) / mean_fn)
-        chi_t = sp.simplify(I(ft * (n[0] * t[0] - n[1] * t[1])) / mean_fn)
+
+        mean_fn = sp.expand(_integrate_half_turn(P * fn))
+        F_dev = sp.expand(_integrate_half_turn(P * (n[0] ** 2 - n[1] ** 2)))
+        chi_n = sp.factor(_integrate_half_turn(P * fn * (n[0] ** 2 - n[1] ** 2)) / mean_fn)
+        chi_t = sp.factor(_integrate_half_turn(P * ft * (n[0] * t[0] - n[1] * t[1])) / mean_fn)
         return {"mean_fn": mean_fn, "F_dev": F_dev, "chi_n_dev": chi_n, "chi_t_dev": chi_t}
-    if dim == 3:
-        X = 3 * _c**2 - 1
-        P = (1 + a * X) / 2  # after the azimuthal integral, density in c on [-1, 1]
-        fn = 1 + a_n * X
-        ft = -a_t * 2 * _c * sp.sqrt(1 - _c**2)
-        I = lambda e: sp.integrate(sp.expand(P * e), (_c, -1, 1))  # noqa: E731
-        mean_fn = sp.simplify(I(fn))
-        # n_z t_z with t = e_Theta: c * (-s); sym(n x t)_zz = -c s; deviator zz of n n: c^2 - 1/3
-        F_dev = sp.simplify(I(_c**2 - sp.Rational(1, 3)))
-        chi_n = sp.simplify(I(fn * (_c**2 - sp.Rational(1, 3))) / mean_fn)
-        chi_t = sp.simplify(I(sp.expand(ft * (-_c * sp.sqrt(1 - _c**2)))) / mean_fn)
-        return {"mean_fn": mean_fn, "F_dev": F_dev, "chi_n_dev": chi_n, "chi_t_dev": chi_t}
-    raise ValueError(f"dim must be 2 or 3, got {dim!r}")
+    X = 3 * _c**2 - 1
+    P = (1 + a * X) / 2  # after the azimuthal integral, density in c on [-1, 1]
+    fn = 1 + a_n * X
+    ft = -a_t * 2 * _c * sp.sqrt(1 - _c**2)
+
+    def Ic(e):
+        return sp.integrate(sp.expand(P * e), (_c, -1, 1))
+
+    mean_fn = sp.expand(Ic(fn))
+    # n_z t_z with t = e_Theta: c * (-s); sym(n x t)_zz = -c s; deviator zz of n n: c^2 - 1/3
+    F_dev = sp.expand(Ic(_c**2 - sp.Rational(1, 3)))
+    chi_n = sp.factor(Ic(fn * (_c**2 - sp.Rational(1, 3))) / mean_fn)
+    chi_t = sp.factor(Ic(sp.expand(ft * (-_c * sp.sqrt(1 - _c**2)))) / mean_fn)
+    return {"mean_fn": mean_fn, "F_dev": F_dev, "chi_n_dev": chi_n, "chi_t_dev": chi_t}
 
 
-@cache
 def accessible_states_envelope() -> dict:
     r"""Derive the accessible-states envelope from the state function (seed eq. E).
 
@@ -237,24 +322,33 @@ def accessible_states_envelope() -> dict:
         ``a_c_pointwise``, ``a_c_seed``: the envelope at ``z_c``
         (``a_c_seed = 2 (z_max - z_min)/(z_max + z_min)``, eq. ac with the
         seed's typo ``a_max, a_min`` read as ``z_max, z_min``).
+
+    Notes
+    -----
+    The result is cached: asking again costs nothing.
     """
+    return dict(_accessible_states_envelope())
+
+
+@cache
+def _accessible_states_envelope() -> dict:
     E = z / sp.pi * (1 + a * sp.cos(2 * (theta - theta_b)))
     crit = sp.solve(sp.diff(E, theta), theta)
     # the extremes of E over theta, ordered for 0 < a < 1: z(1 - a)/pi, then z(1 + a)/pi
     values = sorted(
-        {sp.simplify(E.subs(theta, th)) for th in crit},
+        {sp.factor(E.subs(theta, th)) for th in crit},
         key=lambda e: float(e.subs({a: sp.Rational(1, 2), z: 1, theta_b: 0})),
     )
     e_min, e_max = values[0], values[-1]
     lower = sp.solve(sp.Eq(e_min, z_min / sp.pi), a)[0]  # a = 1 - z_min/z
     upper = sp.solve(sp.Eq(e_max, z_max / sp.pi), a)[0]  # a = z_max/z - 1
-    pointwise = sp.Min(sp.simplify(lower), sp.simplify(upper))
+    pointwise = sp.Min(sp.cancel(lower), sp.cancel(upper))
     seed = sp.Min(2 * (1 - z_min / z), 2 * (z_max / z - 1))
     zc = sp.solve(sp.Eq(lower, upper), z)[0]
     return {
         "pointwise": pointwise,
         "seed": seed,
-        "z_c": sp.simplify(zc),
-        "a_c_pointwise": sp.simplify(lower.subs(z, zc)),
-        "a_c_seed": sp.simplify(2 * lower.subs(z, zc)),
+        "z_c": sp.expand(zc),
+        "a_c_pointwise": sp.factor(lower.subs(z, zc)),
+        "a_c_seed": sp.factor(2 * lower.subs(z, zc)),
     }

@@ -5,6 +5,7 @@ import pytest
 import sympy as sp
 
 from granfabric import laws, symbolic
+from granfabric.errors import OptionError
 from granfabric.fabric import _invert_2d, _invert_3d_axi
 
 S = symbolic.symbols()
@@ -116,3 +117,51 @@ def test_accessible_states_envelope():
         pw = float(env["pointwise"].subs({**vals, z: zz}))
         sd = float(env["seed"].subs({**vals, z: zz}))
         assert sd == pytest.approx(2 * pw)
+
+
+def test_first_order_with_angles_is_seed_eq_qa_symbolically():
+    """1/2 [a cos 2(theta_b - theta_sigma) + a_n cos 2(theta_n - theta_sigma) + a_t cos 2(theta_t - theta_sigma)]."""
+    ts = S["theta_sigma"]
+    qa = (
+        a * sp.cos(2 * (S["theta_b"] - ts))
+        + a_n * sp.cos(2 * (S["theta_n"] - ts))
+        + a_t * sp.cos(2 * (S["theta_t"] - ts))
+    ) / 2
+    rel = symbolic.stress_fabric_relation(dim=2, exact=False, angles=True)
+    assert sp.expand(sp.expand_trig(rel - qa)) == 0
+    # the exact relation with angles reduces to the coaxial one when every direction is along x
+    exact = symbolic.stress_fabric_relation(dim=2, exact=True, angles=True)
+    coaxial = exact.subs({S["theta_b"]: 0, S["theta_n"]: 0, S["theta_t"]: 0, ts: 0})
+    assert same(coaxial, symbolic.stress_fabric_relation(dim=2, exact=True))
+
+
+def test_results_are_cached_and_not_shared():
+    first = symbolic.stress_components(2)
+    first["xx"] = 0  # the caller's copy
+    again = symbolic.stress_components(2)
+    assert again["xx"] != 0 and again is not first
+    assert symbolic.stress_fabric_relation(3, False) is symbolic.stress_fabric_relation(3, False)
+
+
+@pytest.mark.parametrize(
+    "call, match",
+    [
+        (lambda: symbolic.stress_components(4), r"dim must be one of 2, 3; got 4"),
+        (lambda: symbolic.stress_components(3, coaxial=False), r"3D derivation is axisymmetric \(coaxial\) only"),
+        (
+            lambda: symbolic.stress_components(2, tangential_sign="plus"),
+            r"tangential_sign must be one of 'granfabric', 'seed'; got 'plus'",
+        ),
+        (lambda: symbolic.stress_fabric_relation(dim=1), r"dim must be one of 2, 3; got 1"),
+        (lambda: symbolic.stress_fabric_relation(dim=[2]), r"dim must be one of 2, 3; got \[2\]"),
+        (lambda: symbolic.stress_fabric_relation(dim=3, angles=True), r"angles=True is 2D only"),
+        (
+            lambda: symbolic.stress_fabric_relation(tangential_sign=None),
+            r"tangential_sign must be one of 'granfabric', 'seed'; got None",
+        ),
+        (lambda: symbolic.force_moments(5), r"dim must be one of 2, 3; got 5"),
+    ],
+)
+def test_bad_options_raise_option_error(call, match):
+    with pytest.raises(OptionError, match=match):
+        call()
