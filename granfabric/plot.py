@@ -6,10 +6,22 @@ seed paper.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 
-from .contacts import ContactSet
+from .contacts import ContactSet, Frame
+from .errors import InputTypeError, InsufficientDataError, MissingFieldError, OptionError, check_choice
 from .fabric import FourierFit, fourier_fit
+
+if TYPE_CHECKING:
+    import pandas as pd
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from .networks import XiCurve
+    from .series import CriticalState
+    from .states import AccessibleStatesFit
 
 __all__ = [
     "NETWORK_GREYS",
@@ -49,19 +61,21 @@ def _plt():
     return plt
 
 
+_KINDS = ("P", "fn", "ft")
+
+
 def _series(fit: FourierFit, kind: str):
+    check_choice("kind", kind, _KINDS)
     if kind == "P":
         return fit.density, np.ones_like(fit.valid), fit.P
     if kind == "fn":
         return fit.fn_mean, fit.valid, fit.fn
-    if kind == "ft":
-        if fit.ft_mean is None:
-            fit.ft(0.0)  # raises MissingFieldError naming the field
-        return fit.ft_mean, fit.valid, fit.ft
-    raise ValueError(f"kind must be 'P', 'fn' or 'ft', got {kind!r}")
+    if fit.ft_mean is None:
+        fit.ft(0.0)  # raises MissingFieldError naming the field
+    return fit.ft_mean, fit.valid, fit.ft
 
 
-def fourier_fit_figure(fit: FourierFit, *, fig=None):
+def fourier_fit_figure(fit: FourierFit, *, fig: Figure | None = None) -> Figure:
     """Goodness of fit of :func:`granfabric.fabric.fourier_fit`.
 
     For each of P(theta), <f_n>(theta) and <f_t>(theta) (when known): the
@@ -98,8 +112,15 @@ def fourier_fit_figure(fit: FourierFit, *, fig=None):
 
 
 def rose(
-    contacts: ContactSet, *, kind: str = "P", bins: int = 36, ax=None, fit: bool = True, plane=None, band: float = 15.0
-):
+    contacts: ContactSet,
+    *,
+    kind: str = "P",
+    bins: int = 36,
+    ax: Axes | None = None,
+    fit: bool = True,
+    plane: str | Any | None = None,
+    band: float = 15.0,
+) -> Axes:
     """Polar rose diagram of P(theta), <f_n>(theta) or <f_t>(theta).
 
     2D: bars are the binned data over [0, 2 pi) (each contact counted at
@@ -135,7 +156,15 @@ def rose(
     Returns
     -------
     matplotlib.axes.Axes (polar)
+
+    Raises
+    ------
+    OptionError
+        An unknown ``kind``; in 3D a bad ``plane``.
+    MissingFieldError
+        ``kind="ft"`` without tangential forces.
     """
+    check_choice("kind", kind, _KINDS)
     plt = _plt()
     if contacts.dim == 3:
         if ax is None:
@@ -161,15 +190,20 @@ def rose(
 # --------------------------------------------------------------------------
 # helpers
 # --------------------------------------------------------------------------
-def _contacts_and_particles(obj, particles=None):
+def _frame_parts(obj, what: str, particles=None):
     """(contacts, particles, cell) from a Frame or a ContactSet (+ particles)."""
-    from .contacts import Frame
-
     if isinstance(obj, Frame):
         return obj.contacts, particles if particles is not None else obj.particles, obj.cell
     if isinstance(obj, ContactSet):
         return obj, particles, None
-    raise TypeError(f"expected a Frame or a ContactSet, got {type(obj).__name__}")
+    raise InputTypeError(f"{what}: expected a ContactSet or a Frame, got {type(obj).__name__}", option="contacts")
+
+
+def _contacts_of(obj, what: str) -> ContactSet:
+    """The contact set of a Frame (which must carry contacts) or a ContactSet."""
+    if isinstance(obj, Frame) and not obj.contacts_known:
+        raise MissingFieldError("contacts", what, "this frame was read from a file without contact information")
+    return _frame_parts(obj, what)[0]
 
 
 def _new_ax(ax, figsize=(4.5, 4.0), **kw):
@@ -187,16 +221,16 @@ NETWORK_GREYS = ("0.68", "0.0")
 # force network (seed Fig. forces)
 # --------------------------------------------------------------------------
 def force_network(
-    frame,
+    frame: Frame | ContactSet,
     *,
-    particles=None,
+    particles: Any = None,
     xi: float = 1.0,
     mean_over: str = "all",
     max_width: float = 3.0,
     circles: bool = True,
-    greys=NETWORK_GREYS,
-    ax=None,
-):
+    greys: tuple[str, str] = NETWORK_GREYS,
+    ax: Axes | None = None,
+) -> Axes:
     r"""Weak and strong normal forces as segments between particle centres (2D).
 
     Each contact is a segment from the centre of particle 1 to the centre of
@@ -241,20 +275,25 @@ def force_network(
 
     Raises
     ------
-    ValueError
+    OptionError
         For 3D data.
+    InputTypeError
+        ``frame`` is neither a Frame nor a ContactSet.
     MissingFieldError
         Neither particle centres nor contact points known.
     """
     from matplotlib.collections import EllipseCollection, LineCollection
     from matplotlib.lines import Line2D
 
-    from .errors import MissingFieldError
     from .networks import mean_normal_force
 
-    c, parts, cell = _contacts_and_particles(frame, particles)
+    c, parts, cell = _frame_parts(frame, "force_network", particles)
     if c.dim != 2:
-        raise ValueError("force_network draws 2D frames; for 3D use direction_density() or rose(..., plane=...)")
+        raise OptionError(
+            "force_network draws 2D frames; for 3D use direction_density() or rose(..., plane=...)",
+            option="frame",
+            value=c.dim,
+        )
     fn = c.f_n
     if parts is not None:
         start = parts.position[parts.index_of(c.id1)]
@@ -318,7 +357,9 @@ def force_network(
 # --------------------------------------------------------------------------
 # xi curve (seed Fig. qxi)
 # --------------------------------------------------------------------------
-def xi_figure(curve, *, ax=None, xi_max: float | None = None, **xi_curve_options):
+def xi_figure(
+    curve: XiCurve | ContactSet | Frame, *, ax: Axes | None = None, xi_max: float | None = None, **xi_curve_options: Any
+) -> Axes:
     r"""Partial deviator :math:`q(\xi)/p` and anisotropies :math:`a(\xi), a_n(\xi), a_t(\xi)` against :math:`\xi`.
 
     The seed's partial-stress figure (section 6, Fig. qxi): for the contacts
@@ -388,26 +429,28 @@ def _trajectories(trajectories):
     for t in trajectories:
         if hasattr(t, "columns"):
             if "z" not in t or "a" not in t:
-                raise ValueError("a trajectory table needs columns 'z' and 'a'")
+                raise OptionError("a trajectory table needs columns 'z' and 'a'", option="trajectories")
             z, a = t["z"].to_numpy(float), t["a"].to_numpy(float)
         else:
             z, a = (np.asarray(v, float) for v in t)
         if z.shape != a.shape or z.ndim != 1:
-            raise ValueError(f"a trajectory is (z, a) of equal 1D lengths, got shapes {z.shape} and {a.shape}")
+            raise OptionError(
+                f"a trajectory is (z, a) of equal 1D lengths, got shapes {z.shape} and {a.shape}", option="trajectories"
+            )
         ok = np.isfinite(z) & np.isfinite(a)
         out.append((z[ok], a[ok]))
     return out
 
 
 def accessible_states(
-    z_min,
+    z_min: float | AccessibleStatesFit,
     z_max: float | None = None,
-    trajectories=None,
+    trajectories: Any = None,
     *,
-    labels=None,
+    labels: list[str] | None = None,
     form: str = "seed",
-    ax=None,
-):
+    ax: Axes | None = None,
+) -> Axes:
     r"""Domain of accessible geometrical states :math:`a \le a_{max}(z)` with measured trajectories.
 
     Draws seed eq. amax, :math:`a_{max}(z) = k\min\{1 - z_{min}/z,\ z_{max}/z - 1\}`
@@ -434,6 +477,13 @@ def accessible_states(
     -------
     matplotlib.axes.Axes
         The envelope is the line labelled ``a_max(z)``; trajectories follow.
+
+    Raises
+    ------
+    OptionError
+        No ``z_max``; a trajectory that is not a ``(z, a)`` pair of equal
+        1D lengths or a table with columns ``z`` and ``a``; as many
+        ``labels`` as trajectories not given.
     """
     from .states import AccessibleStatesFit, a_max, critical_point
 
@@ -441,7 +491,7 @@ def accessible_states(
         fit = z_min
         z_min, z_max, form = fit.z_min, fit.z_max, fit.form
     if z_max is None:
-        raise ValueError("give z_max (or an AccessibleStatesFit as the first argument)")
+        raise OptionError("give z_max (or an AccessibleStatesFit as the first argument)", option="z_max")
     ax = _new_ax(ax)
     zc, ac = critical_point(z_min, z_max, form=form)
     z = np.linspace(z_min, z_max, 401)
@@ -452,7 +502,7 @@ def accessible_states(
     ax.plot([zc], [ac], "*", color=PALETTE["vermillion"], ms=11, label=rf"critical $(z_c, a_c)$ = ({zc:.3g}, {ac:.3g})")
     trajs = _trajectories(trajectories)
     if labels is not None and len(labels) != len(trajs):
-        raise ValueError(f"{len(labels)} labels for {len(trajs)} trajectories")
+        raise OptionError(f"{len(labels)} labels for {len(trajs)} trajectories", option="labels", value=labels)
     colours = [PALETTE[k] for k in ("black", "orange", "green", "purple", "vermillion", "sky")]
     zs, as_ = [z_min, z_max], [0.0, ac]
     for k, (tz, ta) in enumerate(trajs):
@@ -482,7 +532,9 @@ def _band(ax, x, df, col, colour):
         ax.fill_between(x, df[lo].to_numpy(float), df[hi].to_numpy(float), color=colour, alpha=0.2, lw=0)
 
 
-def series_figure(df, *, critical=None, strain: str = "strain_q", fig=None):
+def series_figure(
+    df: pd.DataFrame, *, critical: CriticalState | None = None, strain: str = "strain_q", fig: Figure | None = None
+) -> Figure:
     r"""Evolution with the cumulative shear strain :math:`\varepsilon_q`.
 
     Four panels sharing the abscissa (seed Figs. qp, ae, ane_ate, qpp):
@@ -509,8 +561,6 @@ def series_figure(df, *, critical=None, strain: str = "strain_q", fig=None):
     """
     plt = _plt()
     if len(df) == 0:
-        from .errors import InsufficientDataError
-
         raise InsufficientDataError("series figure: the table has no rows")
     if strain in df and df[strain].notna().all():
         x = df[strain].to_numpy(float)
@@ -521,7 +571,7 @@ def series_figure(df, *, critical=None, strain: str = "strain_q", fig=None):
     if fig is None:
         fig = plt.figure(figsize=(5.0, 8.0), layout="constrained")
     axes = fig.subplots(4, 1, sharex=True, squeeze=True)
-    mk = dict(ms=3, lw=1.2)
+    mk = {"ms": 3, "lw": 1.2}
     panels = [
         (
             axes[0],
@@ -566,7 +616,9 @@ def series_figure(df, *, critical=None, strain: str = "strain_q", fig=None):
 # --------------------------------------------------------------------------
 # force PDFs
 # --------------------------------------------------------------------------
-def force_pdf_figure(contacts, *, bins: int = 40, mean_over: str = "all", fig=None):
+def force_pdf_figure(
+    contacts: ContactSet | Frame, *, bins: int = 40, mean_over: str = "all", fig: Figure | None = None
+) -> Figure:
     r"""Probability density of :math:`f_n/\langle f_n\rangle` on linear and logarithmic axes, with the fits.
 
     Left: linear bins and axes, the weak part's uniform density on
@@ -590,7 +642,7 @@ def force_pdf_figure(contacts, *, bins: int = 40, mean_over: str = "all", fig=No
     matplotlib.figure.Figure
         Two axes: linear, then logarithmic.
     """
-    from .networks import _contacts_of, force_pdf
+    from .networks import force_pdf
 
     c = _contacts_of(contacts, "force_pdf_figure")
     plt = _plt()
@@ -649,7 +701,8 @@ def force_pdf_figure(contacts, *, bins: int = 40, mean_over: str = "all", fig=No
 # --------------------------------------------------------------------------
 # 3D directions
 # --------------------------------------------------------------------------
-def _axis_vector(axis, contacts):
+def _axis_vector(axis, contacts, option: str = "axis"):
+    """Unit vector of ``"x"``, ``"y"``, ``"z"``, ``"major"`` (principal stress direction) or a 3-vector."""
     if isinstance(axis, str):
         if axis in ("x", "y", "z"):
             v = np.zeros(3)
@@ -659,10 +712,18 @@ def _axis_vector(axis, contacts):
             from .fabric import reference_direction
 
             return reference_direction(contacts)
-        raise ValueError(f"axis must be 'x', 'y', 'z', 'major' or a vector, got {axis!r}")
-    v = np.asarray(axis, float)
+        raise OptionError(
+            f"{option} must be 'x', 'y', 'z', 'major' or a vector, got {axis!r}",
+            option=option,
+            value=axis,
+            choices=("x", "y", "z", "major"),
+        )
+    try:
+        v = np.asarray(axis, float)
+    except (TypeError, ValueError):
+        v = np.zeros(0)
     if v.shape != (3,) or not np.linalg.norm(v) > 0:
-        raise ValueError(f"axis must be a non-zero 3-vector, got {axis!r}")
+        raise OptionError(f"{option} must be a non-zero 3-vector, got {axis!r}", option=option, value=axis)
     return v / np.linalg.norm(v)
 
 
@@ -675,15 +736,15 @@ def _frame_about(u):
 
 
 def direction_density(
-    contacts,
+    contacts: ContactSet | Frame,
     *,
-    axis="z",
+    axis: str | Any = "z",
     rings: int | None = None,
     sectors: int | None = None,
-    ax=None,
+    ax: Axes | None = None,
     colorbar: bool = True,
     cmap: str = "cividis",
-):
+) -> Axes:
     r"""3D contact-direction density :math:`4\pi P(\boldsymbol n)` in a Lambert equal-area projection.
 
     Normals are folded onto the hemisphere around ``axis`` (contacts have no
@@ -716,22 +777,25 @@ def direction_density(
     matplotlib.axes.Axes
         ``ax.collections[0]`` is the mesh; its array holds the (rings x
         sectors) values of :math:`4\pi P`.
-    """
-    from .networks import _contacts_of
 
+    Raises
+    ------
+    OptionError
+        2D contacts, non-positive ``rings`` or ``sectors``, a bad ``axis``.
+    InsufficientDataError
+        No contacts.
+    """
     c = _contacts_of(contacts, "direction_density")
     if c.dim != 3:
-        raise ValueError("direction_density is for 3D contacts; in 2D use rose()")
+        raise OptionError("direction_density is for 3D contacts; in 2D use rose()", option="contacts", value=c.dim)
     if len(c) == 0:
-        from .errors import InsufficientDataError
-
         raise InsufficientDataError("direction density undefined: the contact set is empty")
     if rings is None:
-        rings = max(3, int(round(np.sqrt(min(max(len(c) / 30, 36), 2400) / 4))))
+        rings = max(3, round(float(np.sqrt(min(max(len(c) / 30, 36), 2400) / 4))))
     if sectors is None:
         sectors = 4 * rings
     if int(rings) < 1 or int(sectors) < 1:
-        raise ValueError(f"rings and sectors must be positive, got {rings!r} and {sectors!r}")
+        raise OptionError(f"rings and sectors must be positive, got {rings!r} and {sectors!r}", option="rings")
     rings, sectors = int(rings), int(sectors)
     u = _axis_vector(axis, c)
     e1, e2, e3 = _frame_about(u)
@@ -769,15 +833,16 @@ def _plane_basis(plane, contacts):
         return v[:, 0], v[:, 2], "major-minor stress plane"
     if isinstance(plane, str):
         if len(plane) != 2 or not set(plane) <= set("xyz") or plane[0] == plane[1]:
-            raise ValueError(f"plane must be two of 'xyz' (e.g. 'xz') or a normal vector, got {plane!r}")
+            raise OptionError(
+                f"plane must be two of 'xyz' (e.g. 'xz') or a normal vector, got {plane!r}", option="plane", value=plane
+            )
         e = np.eye(3)
         return e["xyz".index(plane[0])], e["xyz".index(plane[1])], f"{plane} plane"
-    e1, e2, _ = _frame_about(_axis_vector(plane, contacts))
+    e1, e2, _ = _frame_about(_axis_vector(plane, contacts, "plane"))
     return e1, e2, "plane normal to (" + ", ".join(f"{v:.2g}" for v in np.asarray(plane, float)) + ")"
 
 
 def _rose_3d(c, kind, bins, ax, fit, plane, band):
-    from .errors import InsufficientDataError
     from .fabric import anisotropies
 
     e1, e2, name = _plane_basis(plane, c)
@@ -802,7 +867,7 @@ def _rose_3d(c, kind, bins, ax, fit, plane, band):
         values = counts / (inb.sum() * width)
         g = 1 + an.a * (3 * cosT**2 - 1)
         curve = g / (np.sum(g) * (th[1] - th[0]))  # normalised over [0, pi) like the bars
-    elif kind in ("fn", "ft"):
+    else:  # "fn" or "ft", checked by rose()
         safe = np.maximum(counts, 1)
         if kind == "fn":
             val = c.f_n[inb]
@@ -816,8 +881,6 @@ def _rose_3d(c, kind, bins, ax, fit, plane, band):
             val = np.einsum("ij,ij->i", f, e_th)
             curve = -f0 * an.require_a_t() * 2 * cosT * np.sqrt(np.clip(1 - cosT**2, 0, None))
         values = np.where(counts > 0, np.bincount(idx, weights=val, minlength=bins) / safe, 0.0)
-    else:
-        raise ValueError(f"kind must be 'P', 'fn' or 'ft', got {kind!r}")
     ax.bar(
         np.concatenate([centres, centres + np.pi]),
         np.concatenate([values, values]),

@@ -157,7 +157,10 @@ def test_cli_traceback_flag_shows_the_traceback(tmp_path):
 
 
 def test_console_script_and_lazy_imports():
-    """The installed ``granfabric`` script runs; --help and analyze load no solver, matplotlib, sympy or tqdm."""
+    """The installed ``granfabric`` script runs; --help and analyze load no solver, matplotlib, sympy or tqdm.
+
+    Nor does ``import granfabric.plot``.
+    """
     script = pathlib.Path(sys.executable).with_name("granfabric")
     out = subprocess.run([script, "--help"], capture_output=True, text=True, cwd=pathlib.Path(__file__).parent)
     assert out.returncode == 0, out.stderr
@@ -174,12 +177,14 @@ def test_console_script_and_lazy_imports():
         f"    assert main(['analyze', {str(SYN / 'contacts_2d.csv')!r}, '--json']) == 0\n"
         "heavy = ('granfabric.nscd', 'granfabric.plot', 'granfabric.symbolic', 'matplotlib', 'sympy', 'tqdm')\n"
         "print(sorted(m for m in heavy if m in sys.modules))\n"
+        "import granfabric.plot\n"  # the figures import matplotlib when they draw
+        "print(sorted(m for m in ('matplotlib', 'sympy', 'tqdm') if m in sys.modules))\n"
     )
     out = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, cwd=pathlib.Path(__file__).parent
     )
     assert out.returncode == 0, out.stderr
-    assert out.stdout.strip() == "[]"
+    assert out.stdout.splitlines() == ["[]", "[]"]
 
 
 def test_cli_derive(cli):

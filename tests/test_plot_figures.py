@@ -14,10 +14,12 @@ import pytest
 from granfabric import (
     ContactSet,
     Frame,
+    GranfabricError,
     MissingFieldError,
     Particles,
     plot,
 )
+from granfabric.errors import InputTypeError, OptionError
 from granfabric.io import iter_frames, read
 from granfabric.networks import force_pdf, xi_curve
 from granfabric.series import analyze_series
@@ -118,11 +120,11 @@ def test_accessible_states_envelope_and_trajectories(biax_series):
     )
     labels = _labels(ax)
     assert r"$a_{max}(z)$" in labels and "LAMMPS biax2d" in labels and "made up" in labels
-    env = [ln for ln in ax.lines if ln.get_label() == r"$a_{max}(z)$"][0]
+    env = next(ln for ln in ax.lines if ln.get_label() == r"$a_{max}(z)$")
     assert env.get_ydata().max() == pytest.approx(2 / 7, rel=1e-4)  # seed: z_c = 3.5, a_c = 2/7
     assert any("3.5" in t for t in labels)
     assert ax.get_xlabel().endswith("$z$") and ax.get_ylabel().endswith("$a$")
-    traj = [ln for ln in ax.lines if ln.get_label() == "LAMMPS biax2d"][0]
+    traj = next(ln for ln in ax.lines if ln.get_label() == "LAMMPS biax2d")
     np.testing.assert_allclose(traj.get_xdata(), df["z"])
     # a fit result works as the first argument
     fit = fit_accessible_states([3.2, 3.5, 3.8], [0.1, 0.2, 0.1], z_min=3.0)
@@ -151,7 +153,7 @@ def test_series_figure_panels_window_and_bands(biax_series):
     np.testing.assert_allclose(axes[0].lines[0].get_xdata(), df["strain_q"])
     # the critical window is shaded on each panel, from the window's first strain
     for ax in axes:
-        spans = [p for p in ax.patches]
+        spans = list(ax.patches)
         assert len(spans) == 1
         x0 = spans[0].get_x() if hasattr(spans[0], "get_x") else spans[0].get_xy()[0][0]
         assert x0 == pytest.approx(df["strain_q"].iloc[2])
@@ -206,3 +208,65 @@ def test_rose_on_a_plane_3d():
     plot.rose(cs, kind="ft", bins=12, plane=[0, 1, 0])
     with pytest.raises(ValueError, match="plane"):
         plot.rose(cs, plane="xx")
+
+
+def _trajectory_table_without_a():
+    import pandas as pd
+
+    return pd.DataFrame({"z": [3.2, 3.4]})
+
+
+@pytest.mark.parametrize(
+    "call, error, match",
+    [
+        (lambda c2, c3: plot.rose(c2, kind="bogus"), OptionError, r"kind must be one of 'P', 'fn', 'ft'; got 'bogus'"),
+        (lambda c2, c3: plot.rose(c3, kind="f_n"), OptionError, r"kind must be one of 'P', 'fn', 'ft'; got 'f_n'"),
+        (lambda c2, c3: plot.rose(c3, plane="xx"), OptionError, r"plane must be two of 'xyz' \(e\.g\. 'xz'\)"),
+        (lambda c2, c3: plot.rose(c3, plane=[0, 0, 0]), OptionError, r"plane must be a non-zero 3-vector"),
+        (
+            lambda c2, c3: plot.force_network(np.zeros((3, 2))),
+            InputTypeError,
+            r"force_network: expected a ContactSet or a Frame, got ndarray",
+        ),
+        (lambda c2, c3: plot.force_network(c3), OptionError, r"force_network draws 2D frames; for 3D use"),
+        (lambda c2, c3: plot.accessible_states(3.0), OptionError, r"give z_max \(or an AccessibleStatesFit"),
+        (
+            lambda c2, c3: plot.accessible_states(3.0, 4.0, _trajectory_table_without_a()),
+            OptionError,
+            r"a trajectory table needs columns 'z' and 'a'",
+        ),
+        (
+            lambda c2, c3: plot.accessible_states(3.0, 4.0, ([3.1, 3.2], [0.1])),
+            OptionError,
+            r"a trajectory is \(z, a\) of equal 1D lengths, got shapes \(2,\) and \(1,\)",
+        ),
+        (
+            lambda c2, c3: plot.accessible_states(3.0, 4.0, [([3.1], [0.1])], labels=["a", "b"]),
+            OptionError,
+            r"2 labels for 1 trajectories",
+        ),
+        (
+            lambda c2, c3: plot.direction_density(c3, axis="w"),
+            OptionError,
+            r"axis must be 'x', 'y', 'z', 'major' or a vector, got 'w'",
+        ),
+        (lambda c2, c3: plot.direction_density(c3, axis=[0, 0, 0]), OptionError, r"axis must be a non-zero 3-vector"),
+        (
+            lambda c2, c3: plot.direction_density(c2),
+            OptionError,
+            r"direction_density is for 3D contacts; in 2D use rose",
+        ),
+        (lambda c2, c3: plot.direction_density(c3, rings=0), OptionError, r"rings and sectors must be positive"),
+        (
+            lambda c2, c3: plot.force_pdf_figure("contacts.csv"),
+            InputTypeError,
+            r"force_pdf_figure: expected a ContactSet or a Frame, got str",
+        ),
+    ],
+)
+def test_bad_arguments_raise_the_documented_errors(call, error, match):
+    c2, c3 = harmonic_contacts_2d(0.3, 0.2, 0.1, n=200), harmonic_contacts_3d(0.3, 0.2, 0.1, n=400)
+    with pytest.raises(error, match=match) as info:
+        call(c2, c3)
+    assert isinstance(info.value, GranfabricError)
+    assert isinstance(info.value, ValueError if error is OptionError else TypeError)
