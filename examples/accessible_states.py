@@ -20,7 +20,8 @@ DATA = pathlib.Path(__file__).resolve().parents[1] / "reference_data" / "lammps"
 out = pathlib.Path(sys.argv[1] if len(sys.argv) > 1 else os.environ.get("GRANFABRIC_OUTPUT", "."))
 out.mkdir(parents=True, exist_ok=True)
 
-print("seed's worked example: z_min = 3, z_max = 4 ->", "z_c = %.3g, a_c = %.4g" % critical_point(3, 4))
+zc, ac = critical_point(3, 4)
+print(f"seed's worked example: z_min = 3, z_max = 4 -> z_c = {zc:.3g}, a_c = {ac:.4g}")
 
 frames = iter_frames(DATA / "biax2d.atoms_frames.dump.gz", contacts=DATA / "biax2d.contacts_frames.dump.gz")
 df = analyze_series(frames, progress=False)

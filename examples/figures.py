@@ -29,7 +29,7 @@ ax = plot.force_network(disks)  # seed Fig. forces: weak and strong networks in 
 ax.figure.savefig(out / "force_network.png", dpi=120)
 
 fig, axes = plt.subplots(1, 3, subplot_kw={"projection": "polar"}, figsize=(10, 3.6), layout="constrained")
-for ax, kind in zip(axes, ("P", "fn", "ft")):  # seed eq. Pff with the fitted harmonic forms
+for ax, kind in zip(axes, ("P", "fn", "ft"), strict=True):  # seed eq. Pff with the fitted harmonic forms
     plot.rose(disks.contacts, kind=kind, ax=ax)
 fig.savefig(out / "roses.png", dpi=120)
 

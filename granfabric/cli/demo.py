@@ -261,7 +261,7 @@ def run_demo(
 
     # figures
     last = frames[-1]
-    figs = {}
+    figs: dict[str, Any] = {}
     figs["series"] = plot.series_figure(df, critical=cs)
     figs["xi"] = plot.xi_figure(last.contacts).figure
     figs["network"] = plot.force_network(last).figure

@@ -82,6 +82,7 @@ def run(args: argparse.Namespace) -> int:
     finally:
         if progress is not None:
             progress.bar.close()
+    assert last is not None  # the shear yields a frame every --every steps and at the end
     m = last.metadata
     print(
         f"{count} frames in {args.output}: axial strain {m['axial_strain']:.4f}, q/p (walls) "
