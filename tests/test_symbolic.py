@@ -5,7 +5,6 @@ import pytest
 import sympy as sp
 
 from granfabric import laws, symbolic
-from granfabric.errors import OptionError
 from granfabric.fabric import _invert_2d, _invert_3d_axi
 
 S = symbolic.symbols()
@@ -163,5 +162,7 @@ def test_results_are_cached_and_not_shared():
     ],
 )
 def test_bad_options_raise_option_error(call, match):
+    from granfabric.errors import OptionError
+
     with pytest.raises(OptionError, match=match):
         call()
