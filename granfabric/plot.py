@@ -18,7 +18,9 @@ if TYPE_CHECKING:
     import pandas as pd
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
+    from numpy.typing import ArrayLike
 
+    from .contacts import Particles
     from .networks import XiCurve
     from .series import CriticalState
     from .states import AccessibleStatesFit
@@ -118,7 +120,7 @@ def rose(
     bins: int = 36,
     ax: Axes | None = None,
     fit: bool = True,
-    plane: str | Any | None = None,
+    plane: str | ArrayLike | None = None,
     band: float = 15.0,
 ) -> Axes:
     """Polar rose diagram of P(theta), <f_n>(theta) or <f_t>(theta).
@@ -223,7 +225,7 @@ NETWORK_GREYS = ("0.68", "0.0")
 def force_network(
     frame: Frame | ContactSet,
     *,
-    particles: Any = None,
+    particles: Particles | None = None,
     xi: float = 1.0,
     mean_over: str = "all",
     max_width: float = 3.0,
@@ -738,7 +740,7 @@ def _frame_about(u):
 def direction_density(
     contacts: ContactSet | Frame,
     *,
-    axis: str | Any = "z",
+    axis: str | ArrayLike = "z",
     rings: int | None = None,
     sectors: int | None = None,
     ax: Axes | None = None,

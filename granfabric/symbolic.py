@@ -10,6 +10,13 @@ expressions, and these expressions against the seed's printed equations.
 Symbols are named ``a``, ``a_n``, ``a_t`` (and ``theta_b``, ``theta_n``,
 ``theta_t``, ``theta_sigma``, ``z``, ``z_min``, ``z_max``).
 
+The integrals are done by sympy term by term and the results brought into
+shape with ``expand``, ``factor`` and product-to-sum rewriting, not the
+general ``simplify``.  Each derivation is cached: asking again for the same
+relation costs nothing (dicts are returned as fresh copies; sympy
+expressions are immutable).  sympy is imported by this module only, never
+by ``import granfabric``.
+
 Where the derivation and the seed disagree
 ------------------------------------------
 * **Sign of a_t.**  With the seed's printed form ``<f_t> = <f> a_t sin
@@ -73,9 +80,9 @@ def _sign(tangential_sign: str) -> int:
 def _trig_sum(expr: sp.Expr) -> sp.Expr:
     """``expr`` with every product or power of sines and cosines written as a sum of single ones, expanded.
 
-    Trigonometric polynomials then have one canonical form: the harmonic
-    forms' integrals come out as sums of ``cos 2(theta_x - theta_y)``-type
-    terms, and polynomials in the anisotropies stay expanded polynomials.
+    The harmonic forms' integrals then come out as sums of terms like
+    ``a*a_n*cos(2*theta_b - 2*theta_n)``, and polynomials in the
+    anisotropies stay expanded polynomials.
     """
     return sp.expand(TR8(sp.expand(expr)))
 

@@ -88,7 +88,3 @@ def main(argv: Sequence[str] | None = None) -> int:
         msg = str(exc).replace("\n", " ")
         print(f"granfabric: error: {msg}", file=sys.stderr)
         return 2
-
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())

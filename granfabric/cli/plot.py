@@ -126,9 +126,9 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _vector_or_name(text: str | None, names: tuple[str, ...]) -> str | list[float] | None:
+def _vector_or_name(text: str, names: tuple[str, ...]) -> str | list[float]:
     """``text`` if it is one of ``names``, else three comma-separated numbers."""
-    if text is None or text in names:
+    if text in names:
         return text
     try:
         v = [float(x) for x in text.split(",")]
