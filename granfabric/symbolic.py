@@ -96,6 +96,7 @@ def _integrate_half_turn(expr: sp.Expr) -> sp.Expr:
     """
     poly = sp.Poly(sp.expand(sp.expand_trig(expr)), sp.cos(theta), sp.sin(theta))
     if any(c.has(theta) for c in poly.coeffs()):
+        # builtin-raise: an internal invariant of the derivations, never a user's input
         raise AssertionError(f"not a polynomial in cos(theta), sin(theta): {expr}")  # pragma: no cover
     return sp.Add(*(coeff * _monomial_integral(m, k) for (m, k), coeff in poly.terms()))
 

@@ -141,6 +141,7 @@ def json_default(o: object) -> Any:
         return o.tolist()
     if isinstance(o, np.generic):
         return o.item()
+    # builtin-raise: json.dumps' default= hook must raise TypeError for what it cannot encode
     raise TypeError(f"not JSON serialisable: {type(o).__name__}")
 
 

@@ -1,0 +1,54 @@
+"""Package hygiene: what ``import granfabric`` loads, and that errors stay in the documented hierarchy."""
+
+import ast
+import pathlib
+import subprocess
+import sys
+
+import granfabric
+
+ROOT = pathlib.Path(granfabric.__file__).parent
+HEAVY = ("numba", "pandas", "matplotlib", "sympy", "tqdm", "scipy", "granfabric.nscd", "granfabric.cli")
+
+
+def test_import_granfabric_loads_no_heavy_dependency():
+    code = f"import sys, granfabric; print(' '.join(m for m in {HEAVY!r} if m in sys.modules))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
+    assert out == "", f"import granfabric loaded {out}"
+
+
+def _package_files():
+    import granfabric.adapters
+
+    roots = [ROOT, pathlib.Path(granfabric.adapters.__file__).parent]
+    files = []
+    for r in roots:
+        files += [p for p in r.rglob("*.py") if "yade_export" not in p.name]
+    return files
+
+
+BUILTINS = {"ValueError", "TypeError", "KeyError", "IndexError", "RuntimeError", "Exception", "AssertionError"}
+
+
+def _bare_raises(path):
+    text = path.read_text(encoding="utf-8")
+    lines = text.splitlines()
+    tree = ast.parse(text)
+    out = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Raise) and node.exc is not None:
+            exc = node.exc.func if isinstance(node.exc, ast.Call) else node.exc
+            allowed = node.lineno >= 2 and "# builtin-raise:" in lines[node.lineno - 2]
+            if isinstance(exc, ast.Name) and exc.id in BUILTINS and not allowed:
+                out.append(f"{path.name}:{node.lineno} raise {exc.id}")
+    return out
+
+
+def test_no_builtin_exception_is_raised_by_the_package():
+    """Every error a user can meet is a GranfabricError (most also a builtin: FormatError is a ValueError).
+
+    A raise that must be a builtin (a protocol that demands it, an internal
+    invariant) says why in a ``# builtin-raise:`` comment on the line above.
+    """
+    found = [r for p in _package_files() for r in _bare_raises(p)]
+    assert not found, "raise a granfabric.errors class instead:\n" + "\n".join(found)
