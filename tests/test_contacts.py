@@ -7,14 +7,14 @@ from granfabric import Cell, ContactDataError, ContactSet, Frame, MissingFieldEr
 
 
 def two_contacts(**kw):
-    args = dict(
-        id1=[1, 2],
-        id2=[2, 3],
-        branch=[[1.0, 0.0], [0.0, 2.0]],
-        normal=[[1.0, 0.0], [0.0, 1.0]],
-        force=[[3.0, 1.0], [2.0, 0.5]],
-        volume=4.0,
-    )
+    args = {
+        "id1": [1, 2],
+        "id2": [2, 3],
+        "branch": [[1.0, 0.0], [0.0, 2.0]],
+        "normal": [[1.0, 0.0], [0.0, 1.0]],
+        "force": [[3.0, 1.0], [2.0, 0.5]],
+        "volume": 4.0,
+    }
     args.update(kw)
     return ContactSet(**args)
 
@@ -48,20 +48,20 @@ def test_3d_tangential_magnitude():
 @pytest.mark.parametrize(
     "kw, match",
     [
-        (dict(branch=[[1.0, 0.0]]), r"normal: expected shape \(1, 2\), got \(2, 2\) \(N = 1, d = 2 from branch\)"),
-        (dict(normal=[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]), r"normal: expected shape \(2, 2\), got \(2, 3\)"),
-        (dict(force=[[1.0, np.nan], [1.0, 0.0]]), r"force: non-finite value .* at contact 0"),
-        (dict(branch=[[1.0, 0.0], [np.inf, 0.0]]), r"branch: non-finite .* at contact 1"),
-        (dict(normal=[[1.0, 0.0], [0.0, 0.0]]), r"zero-length normal at contact 1"),
-        (dict(branch=[[1.0, 0.0], [0.0, 0.0]]), r"zero-length branch vector at contact 1"),
-        (dict(normal=[[1.0, 0.0], [0.0, 1.1]]), r"not a unit vector at contact 1"),
-        (dict(normal=[[-1.0, 0.0], [0.0, 1.0]]), r"points from particle 2 to particle 1 at contact 0"),
-        (dict(volume=0.0), r"volume must be finite and positive"),
-        (dict(volume=-1.0), r"volume must be finite and positive"),
-        (dict(id1=[1.5, 2]), r"id1: id 1.5 at contact 0 is not an integer"),
-        (dict(id2=[1]), r"id2: expected shape \(2,\)"),
-        (dict(force=None), r"give the contact forces"),
-        (dict(normal_force=[1.0, 2.0]), r"give force or normal_force, not both"),
+        ({"branch": [[1.0, 0.0]]}, r"normal: expected shape \(1, 2\), got \(2, 2\) \(N = 1, d = 2 from branch\)"),
+        ({"normal": [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]}, r"normal: expected shape \(2, 2\), got \(2, 3\)"),
+        ({"force": [[1.0, np.nan], [1.0, 0.0]]}, r"force: non-finite value .* at contact 0"),
+        ({"branch": [[1.0, 0.0], [np.inf, 0.0]]}, r"branch: non-finite .* at contact 1"),
+        ({"normal": [[1.0, 0.0], [0.0, 0.0]]}, r"zero-length normal at contact 1"),
+        ({"branch": [[1.0, 0.0], [0.0, 0.0]]}, r"zero-length branch vector at contact 1"),
+        ({"normal": [[1.0, 0.0], [0.0, 1.1]]}, r"not a unit vector at contact 1"),
+        ({"normal": [[-1.0, 0.0], [0.0, 1.0]]}, r"points from particle 2 to particle 1 at contact 0"),
+        ({"volume": 0.0}, r"volume must be finite and positive"),
+        ({"volume": -1.0}, r"volume must be finite and positive"),
+        ({"id1": [1.5, 2]}, r"id1: id 1.5 at contact 0 is not an integer"),
+        ({"id2": [1]}, r"id2: expected shape \(2,\)"),
+        ({"force": None}, r"give the contact forces"),
+        ({"normal_force": [1.0, 2.0]}, r"give force or normal_force, not both"),
     ],
 )
 def test_bad_input_is_refused_with_a_precise_message(kw, match):
@@ -100,7 +100,7 @@ def test_normal_force_only_sets_refuse_tangential_quantities():
     cs = ContactSet([1], [2], [[1.0, 0.0]], [[1.0, 0.0]], normal_force=[2.0])
     assert cs.f_n[0] == 2.0
     with pytest.raises(MissingFieldError, match="missing field 'force': the tangential force needs it"):
-        cs.f_t
+        _ = cs.f_t
 
 
 def test_dataframe_round_trip_exact():
@@ -115,7 +115,7 @@ def test_dataframe_round_trip_exact():
 
 def test_dataframe_missing_column_named():
     df = two_contacts().to_dataframe().drop(columns=["ny"])
-    with pytest.raises(ContactDataError, match="missing column.*ny"):
+    with pytest.raises(ContactDataError, match=r"missing column.*ny"):
         ContactSet.from_dataframe(df)
 
 
@@ -150,7 +150,7 @@ def test_pickle_round_trip_keeps_immutability():
     import pickle
 
     cs = two_contacts()
-    cs.f_n  # a cached quantity travels too
+    _ = cs.f_n  # a cached quantity travels too
     f = Frame(cs, particles=Particles([1, 2, 3], [[0, 0], [1, 0], [1, 2]]), metadata={"mu_s": 0.5})
     g = pickle.loads(pickle.dumps(f))
     np.testing.assert_array_equal(g.contacts.force, cs.force)

@@ -1,5 +1,7 @@
 """Force networks: exact answers on hand-built networks and property tests."""
 
+import itertools
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -213,7 +215,7 @@ def test_property_rattler_rule_idempotent_and_order_free(g):
     assert np.all(d2[alive] >= k)
     np.testing.assert_array_equal(deg[alive], d2[alive])
     # idempotent
-    alive2, _, it2 = remove_rattlers(i1[keep], i2[keep], n_nodes, k)
+    alive2, _, _ = remove_rattlers(i1[keep], i2[keep], n_nodes, k)
     np.testing.assert_array_equal(alive2, alive)  # same core: nobody else is removed
     # independent of particle labels and contact order
     rng = np.random.default_rng(seed)
@@ -280,7 +282,7 @@ def test_property_monotone_additive_and_full_at_infinity(data):
     assert np.all(np.diff(cur.n_contacts) >= 0)
     # S(xi) nested: masks are monotone
     masks = [subnetwork_mask(c, x) for x in grid]
-    for m0, m1 in zip(masks, masks[1:]):
+    for m0, m1 in itertools.pairwise(masks):
         assert np.all(m1 | ~m0)
     total = love_weber_stress(c)
     np.testing.assert_allclose(cur.sigma[-1], total, atol=1e-12 * np.abs(total).max())

@@ -29,7 +29,7 @@ def _frame(i, n=300, seed=0, a=None):
 def test_rows_and_columns():
     frames = [_frame(i) for i in range(5)]
     df = analyze_series(frames, progress=False)
-    assert list(df.columns) == list(SERIES_COLUMNS) + ["notes"]
+    assert list(df.columns) == [*SERIES_COLUMNS, "notes"]
     assert len(df) == 5 and df.attrs["dim"] == 2
     assert list(df["step"]) == [0, 10, 20, 30, 40]
     assert df["strain_q"].iloc[0] == 0.0 and np.all(np.diff(df["strain_q"]) > 0)
@@ -166,7 +166,7 @@ def test_critical_state_finds_the_plateau():
 
 
 def test_critical_state_refuses_a_drifting_series():
-    with pytest.raises(InsufficientDataError, match="no stationary window.*'q_over_p' drifts"):
+    with pytest.raises(InsufficientDataError, match=r"no stationary window.*'q_over_p' drifts"):
         critical_state(_synthetic(plateau=False))
     with pytest.raises(InsufficientDataError, match="rows, need at least"):
         critical_state(_synthetic(n=3))

@@ -2,7 +2,6 @@
 
 import numpy as np
 import pytest
-import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -46,9 +45,9 @@ def test_negative_outside_domain():
 @pytest.mark.parametrize(
     "kwargs, match",
     [
-        (dict(z_min=4, z_max=3), "z_min < z_max"),
-        (dict(z_min=0, z_max=3), "z_min must be positive"),
-        (dict(z_min=3, z_max=4, form="half"), "form must be 'seed'"),
+        ({"z_min": 4, "z_max": 3}, "z_min < z_max"),
+        ({"z_min": 0, "z_max": 3}, "z_min must be positive"),
+        ({"z_min": 3, "z_max": 4, "form": "half"}, "form must be 'seed'"),
     ],
 )
 def test_bad_bounds(kwargs, match):
@@ -82,7 +81,6 @@ def test_against_symbolic_envelope():
     from granfabric.symbolic import accessible_states_envelope
 
     env = accessible_states_envelope()
-    zs, zmins, zmaxs = sp.symbols("z z_min z_max", positive=True)
     free = {s.name: s for s in set().union(*(e.free_symbols for e in env.values()))}
     for zmin, zmax in [(3, 4), (2.5, 5.5), (4.2, 6.0)]:
         sub = {free["z_min"]: zmin, free["z_max"]: zmax}

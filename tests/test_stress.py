@@ -63,8 +63,9 @@ def test_invariants_2d_and_3d():
 
 
 def test_axisymmetric_deviator_and_b():
-    """q_axisymmetric averages the two minor stresses; it equals q when
-    s2 = s3; b = (s2 - s3)/(s1 - s3).
+    """q_axisymmetric averages the two minor stresses; b = (s2 - s3)/(s1 - s3).
+
+    q_axisymmetric equals q when s2 = s3.
     """
     inv = invariants(np.diag([1.0, 3.0, 1.0]))
     assert inv.q_axisymmetric == pytest.approx(inv.q) and inv.b == 0.0
@@ -76,17 +77,17 @@ def test_axisymmetric_deviator_and_b():
     inv2 = invariants(np.diag([3.0, 1.0]))
     assert inv2.q_axisymmetric == inv2.q
     with pytest.raises(InsufficientDataError, match="3D only"):
-        inv2.b
+        _ = inv2.b
     with pytest.raises(InsufficientDataError, match="isotropic"):
-        invariants(np.eye(3)).b
+        _ = invariants(np.eye(3)).b
     with pytest.raises(InsufficientDataError, match="not positive"):
-        invariants(-np.diag([1.0, 2.0, 3.0])).q_over_p_axisymmetric
+        _ = invariants(-np.diag([1.0, 2.0, 3.0])).q_over_p_axisymmetric
 
 
 def test_no_friction_angle_under_tension():
     inv = invariants(np.diag([3.0, -1.0]))
     with pytest.raises(InsufficientDataError, match="a principal stress is tensile"):
-        inv.phi
+        _ = inv.phi
 
 
 def test_friction_angle_function():
@@ -99,10 +100,10 @@ def test_friction_angle_function():
 def test_zero_stress_is_loud():
     e = ContactSet.empty(2, volume=1.0)
     np.testing.assert_array_equal(love_weber_stress(e), np.zeros((2, 2)))
-    with pytest.raises(InsufficientDataError, match="mean stress p = 0.0 is not positive"):
-        invariants(love_weber_stress(e)).q_over_p
+    with pytest.raises(InsufficientDataError, match=r"mean stress p = 0\.0 is not positive"):
+        _ = invariants(love_weber_stress(e)).q_over_p
     with pytest.raises(InsufficientDataError, match="q is zero"):
-        stress_split(e).q_t_over_q
+        _ = stress_split(e).q_t_over_q
 
 
 def test_missing_volume_and_force():
@@ -115,7 +116,7 @@ def test_missing_volume_and_force():
 
 
 def test_principal_sorted_descending():
-    vals, vecs = principal(np.array([[1.0, 0.0, 0.0], [0.0, 5.0, 0.0], [0.0, 0.0, 3.0]]))
+    vals, _ = principal(np.array([[1.0, 0.0, 0.0], [0.0, 5.0, 0.0], [0.0, 0.0, 3.0]]))
     np.testing.assert_array_equal(vals, [5.0, 3.0, 1.0])
     with pytest.raises(ValueError, match="2x2 or 3x3"):
         principal(np.eye(4))
@@ -129,7 +130,7 @@ def test_mohr_coulomb_exact_and_noisy():
     fit = mohr_coulomb_fit(np.column_stack([s1, s3]))
     assert fit.c == pytest.approx(c, abs=1e-10) and fit.phi == pytest.approx(phi, abs=1e-12)
     assert fit.mu == pytest.approx(math.tan(phi))
-    tensors = [np.diag([a, b]) for a, b in zip(s1, s3)]
+    tensors = [np.diag([a, b]) for a, b in zip(s1, s3, strict=True)]
     assert mohr_coulomb_fit(tensors).c == pytest.approx(c, abs=1e-10)
     rng = np.random.default_rng(3)
     s3n = np.linspace(10, 100, 30)
