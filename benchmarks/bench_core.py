@@ -46,6 +46,32 @@ def best(fn, repeat):
     return min(times)
 
 
+def bench_one(n: int, dim: int, rng, repeat: int) -> str:
+    """One table row: the timings and peak memory of one size and dimension."""
+    ids, l, nrm, f = make_arrays(n, dim, rng)
+    build = lambda: ContactSet(ids, ids + 1, l, nrm, f, volume=1.0, copy=False)  # noqa: E731
+    cs = build()
+    t_plain = best(lambda: (l.sum(), nrm.sum(), f.sum()), repeat)
+    t_stress = best(lambda: love_weber_stress(cs), repeat)
+    fresh_sets = iter([build() for _ in range(repeat)])
+    t_full = best(lambda: analyze(next(fresh_sets)), repeat)
+    t_build = best(build, repeat)
+    input_bytes = l.nbytes + nrm.nbytes + f.nbytes + 2 * ids.nbytes
+    fresh = build()
+    tracemalloc.start()
+    analyze(fresh)
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    rate = lambda t: f"{n / t / 1e6:7.1f} M/s"  # noqa: E731
+    return (
+        f"{n:9.0e} {dim:2d} {t_plain * 1e3:8.1f} ms "
+        f"{rate(t_stress)} {t_stress / t_plain:5.2f}x "
+        f"{rate(t_full)} {t_full / t_plain:5.2f}x "
+        f"{rate(t_build)} {t_build / t_plain:5.2f}x "
+        f"{peak / input_bytes:7.2f}x"
+    )
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--sizes", type=float, nargs="+", default=[1e6, 1e7])
@@ -58,30 +84,8 @@ def main(argv=None):
     for size in args.sizes:
         n = int(size)
         for dim in (2, 3):
-            ids, l, nrm, f = make_arrays(n, dim, rng)
-            build = lambda: ContactSet(ids, ids + 1, l, nrm, f, volume=1.0, copy=False)  # noqa: E731
-            cs = build()
-            t_plain = best(lambda: (l.sum(), nrm.sum(), f.sum()), args.repeat)
-            t_stress = best(lambda: love_weber_stress(cs), args.repeat)
-            fresh_sets = iter([build() for _ in range(args.repeat)])
-            t_full = best(lambda: analyze(next(fresh_sets)), args.repeat)
-            t_build = best(build, args.repeat)
-            input_bytes = l.nbytes + nrm.nbytes + f.nbytes + 2 * ids.nbytes
-            fresh = build()
-            tracemalloc.start()
-            analyze(fresh)
-            _, peak = tracemalloc.get_traced_memory()
-            tracemalloc.stop()
-            rate = lambda t: f"{n / t / 1e6:7.1f} M/s"  # noqa: E731
-            print(
-                f"{n:9.0e} {dim:2d} {t_plain * 1e3:8.1f} ms "
-                f"{rate(t_stress)} {t_stress / t_plain:5.2f}x "
-                f"{rate(t_full)} {t_full / t_plain:5.2f}x "
-                f"{rate(t_build)} {t_build / t_plain:5.2f}x "
-                f"{peak / input_bytes:7.2f}x",
-                flush=True,
-            )
-            del ids, l, nrm, f, cs, fresh
+            # the arrays and contact sets of one row are freed when bench_one returns
+            print(bench_one(n, dim, rng, args.repeat), flush=True)
 
 
 if __name__ == "__main__":

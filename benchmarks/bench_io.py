@@ -75,7 +75,7 @@ def _fmt_rows(int_cols, float_cols, ffmt):
     fmt = " ".join(["%d"] * len(int_cols) + [ffmt] * len(float_cols))
     ints = [c.tolist() for c in int_cols]
     flts = [c.tolist() for c in float_cols]
-    return fmt, list(zip(*ints, *flts))
+    return fmt, list(zip(*ints, *flts, strict=True))
 
 
 def atom_block(n, rng, ffmt):
@@ -137,14 +137,14 @@ def gf_iter_dump(path):
     from granfabric.adapters.lammps import iter_dump
 
     for blk in iter_dump(path):
-        blk.data
+        _ = blk.data  # the parsed table of the frame
 
 
 def gf_iter_frames(atoms, contacts):
     from granfabric.adapters.lammps import iter_frames
 
     for fr in iter_frames(atoms, contacts, dim=3):
-        fr.contacts.branch
+        _ = fr.contacts.branch  # the branch vectors (minimum image) of the frame
 
 
 def ase_read(path):
@@ -338,10 +338,10 @@ def main(argv=None):
             return "granfabric iter_dump" + (f" {t} thr" if t else "")
 
         for fname, path, size, off in (("atoms", apath, asize, aoff), ("contacts", cpath, csize, coff)):
-            rec(fname, "pandas read_csv(sep=' ')", size, lambda: pandas_read(path, off))
+            rec(fname, "pandas read_csv(sep=' ')", size, lambda path=path, off=off: pandas_read(path, off))
             for t in args.threads:
                 lammps.PARSE_THREADS = t or None
-                rec(fname, gf_name(t), size, lambda: gf_iter_dump(path))
+                rec(fname, gf_name(t), size, lambda path=path: gf_iter_dump(path))
             lammps.PARSE_THREADS = None
         if "frames" not in args.skip:
             rec("both", "granfabric iter_frames", asize + csize, lambda: gf_iter_frames(apath, cpath))

@@ -123,7 +123,10 @@ def analyse(case, atoms_file, contacts_file, expected, tag):
     out["coordination contact/atom"] = expected["coordination_number_contact_atom"]
     # compute fabric, as implemented in src/GRANULAR/compute_fabric.cpp (n = (x_i - x_j)/r)
     nc = len(C)
-    comp = lambda T: np.array([T[0, 0], T[1, 1], T[2, 2], T[0, 1], T[0, 2], T[1, 2]])
+
+    def comp(T):
+        return np.array([T[0, 0], T[1, 1], T[2, 2], T[0, 1], T[0, 2], T[1, 2]])
+
     phi = np.einsum("ci,cj->ij", n, n) / nc
     Ac = 7.5 * (phi - np.trace(phi) / 3 * np.eye(3))
     pref = 1.0 / (nc * (1.0 + np.einsum("ci,ij,cj->c", n, Ac, n)))
@@ -131,7 +134,10 @@ def analyse(case, atoms_file, contacts_file, expected, tag):
     fn = -np.einsum("ij,ij->i", fnorm_on1, n)  # normal force, repulsive > 0
     Xfn = np.einsum("c,ci,cj->ij", pref * fn, n, n)
     Xft = np.einsum("c,ci,cj->ij", pref * ftan_mag, n, n)
-    dev = lambda T: T - np.trace(T) / 3 * np.eye(3)
+
+    def dev(T):
+        return T - np.trace(T) / 3 * np.eye(3)
+
     mine = {
         "contact": comp(Ac),
         "branch": comp(15 / (6 * np.trace(D) / 3) * dev(D)),
@@ -169,7 +175,7 @@ def main(case):
         ref = {int(r[0]): r for r in np.loadtxt(frames_file, ndmin=2)}
         atoms = read_frames(os.path.join(HERE, f"{case}.atoms_frames.dump.gz"))
         conts = read_frames(os.path.join(HERE, f"{case}.contacts_frames.dump.gz"))
-        for (sa, hdr, box, acols, A), (sc, _, _, ccols, C) in zip(atoms, conts):
+        for (sa, hdr, box, acols, A), (sc, _, _, ccols, C) in zip(atoms, conts, strict=True):
             assert sa == sc
             cell = cell_from_header(hdr, box)
             dim = expected["dimension"]
@@ -185,7 +191,7 @@ def main(case):
             f = -(C[:, [c["c_pl[2]"], c["c_pl[3]"], c["c_pl[4]"]]] + C[:, [c["c_pl[5]"], c["c_pl[6]"], c["c_pl[7]"]]])
             vol = np.linalg.det(cell) if dim == 3 else cell[0, 0] * cell[1, 1]
             sigma = np.einsum("ci,cj->ij", l, f) / vol
-            P = dict(zip(PAIRS, ref[sa][1:7]))
+            P = dict(zip(PAIRS, ref[sa][1:7], strict=True))
             scale = max(abs(v) for v in P.values())
             err = max(abs(sigma[i, j] - P[k]) for k, (i, j) in PAIRS.items()) / scale
             print(

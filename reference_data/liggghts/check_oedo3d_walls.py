@@ -99,7 +99,8 @@ def analyse(tag, expected):
     ]
     _, _, _, W = one(os.path.join(HERE, f"{CASE}.walls_full.dump.gz"))
     wp = where[W[:, 8].astype(int)]
-    wforce, wn, wt, wdelta, wcp = W[:, 9:12], W[:, 12:15], W[:, 15:18], W[:, 18], W[:, 19:22]
+    # cols 13-15 and 16-18 (normal and tangential parts of the wall force) are not used here
+    wforce, wdelta, wcp = W[:, 9:12], W[:, 18], W[:, 19:22]
     out["wall contacts"] = len(W)
     out["wall cols 4-6 == particle position, max diff"] = float(np.abs(W[:, 3:6] - X[wp]).max())
     out["wall cols 1-3: z values"] = sorted(set(np.round(W[:, 2], 12).tolist()))
@@ -160,7 +161,6 @@ def analyse(tag, expected):
         float(sig_box[2, 2]),
         float(wforce[bottom, 2].sum() / area),
     ]
-    rows_per_particle = np.bincount(np.unique(W[:, 6:9], axis=0)[:, 2].astype(int)).max()
     out["max wall rows per particle; duplicated (mesh, triangle, particle) rows"] = [
         int(np.bincount(W[:, 8].astype(int)).max()),
         int(len(W) - len(np.unique(W[:, 6:9], axis=0))),
@@ -173,21 +173,20 @@ def analyse(tag, expected):
 
 def frames(expected):
     ref = {int(r[0]): r for r in np.loadtxt(os.path.join(HERE, f"{CASE}.frames_pressure.txt"), ndmin=2)}
-    b = expected["box"]
-    for (sa, hdr, acols, A), (sc, _, _, C) in zip(
+    for (sa, hdr, _, _), (sc, _, _, C) in zip(
         read_frames(os.path.join(HERE, f"{CASE}.atoms_frames.dump.gz")),
         read_frames(os.path.join(HERE, f"{CASE}.contacts_frames.dump.gz")),
+        strict=True,
     ):
         assert sa == sc
         # the header has 6 digits; the cell volume is in frames_pressure.txt, Lz is fixed (walls)
         box = np.array([[float(v) for v in r.split()] for r in hdr[1:4]])
         L = box[:, 1] - box[:, 0]
         vol = ref[sa][8]
-        a = {c: k for k, c in enumerate(acols)}
         d = C[:, 3:6] - C[:, 0:3]
         d[:, :2] -= np.round(d[:, :2] / L[:2]) * L[:2]
         sigma = np.einsum("ci,cj->ij", d, -C[:, 9:12]) / vol
-        P = dict(zip(PAIRS, ref[sa][1:7]))
+        P = dict(zip(PAIRS, ref[sa][1:7], strict=True))
         scale = max(abs(v) for v in P.values())
         err = max(abs(sigma[i, j] - P[k]) for k, (i, j) in PAIRS.items()) / scale
         print(

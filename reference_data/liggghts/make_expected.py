@@ -21,7 +21,7 @@ def main(case, log, version):
     rows = [r for r in rows if len(r) == len(KEYS) and r[0].isdigit()]
     if len(rows) != 1:
         raise SystemExit(f"{log}: expected one thermo line of {len(KEYS)} values, got {rows}")
-    v = dict(zip(KEYS, rows[0]))
+    v = dict(zip(KEYS, rows[0], strict=True))  # rows have len(KEYS) values
     f = {k: float(x) for k, x in v.items()}
     out = {
         "simulator": "LIGGGHTS",

@@ -16,7 +16,8 @@ def plate(path, z, lo, hi, nz):
         for tri in triangles:
             fh.write(f"  facet normal 0 0 {nz}\n    outer loop\n")
             for k in tri:
-                fh.write("      vertex %r %r %r\n" % corners[k])
+                x, y, zk = corners[k]
+                fh.write(f"      vertex {x!r} {y!r} {zk!r}\n")
             fh.write("    endloop\n  endfacet\n")
         fh.write("endsolid wall\n")
 

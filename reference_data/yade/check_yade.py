@@ -73,7 +73,7 @@ def read_vtk_polydata(path):
 def main(case):
     with open(os.path.join(HERE, f"{case}.expected.json")) as fh:
         J = json.load(fh)
-    header, cols, rows = read_table(os.path.join(HERE, f"{case}.interactions.txt.gz"))
+    _, cols, rows = read_table(os.path.join(HERE, f"{case}.interactions.txt.gz"))
     c = {n: k for k, n in enumerate(cols)}
     T = np.array([[float(v) for v in r] for r in rows])
     ids1, ids2 = T[:, c["id1"]].astype(int), T[:, c["id2"]].astype(int)
@@ -153,7 +153,7 @@ def main(case):
         )
         # the stress of the box from the wall forces alone
         ws = np.array(J["wall_stress"])
-        wp = {w: np.array(x) for w, x in zip(J["wall_ids"], J["wall_pos"])}
+        wp = {w: np.array(x) for w, x in zip(J["wall_ids"], J["wall_pos"], strict=True)}
         wid = J["triax_wall_ids"]
         L = np.array(
             [

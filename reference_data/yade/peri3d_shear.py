@@ -54,7 +54,7 @@ if not stage["compressed"]:
 print("compressed at iter", O.iter, "stress", utils.getStress(), "unbalanced", utils.unbalancedForce())
 triax.doneHook = ""
 gamma_dot = 2.0
-steps = int(round(0.20 / (gamma_dot * O.dt)))
+steps = round(0.20 / (gamma_dot * O.dt))  # an int: O.dt is a float (double-precision YADE)
 O.cell.velGrad = Matrix3(0, gamma_dot, 0, 0, 0, 0, 0, 0, 0)
 # PeriTriaxController rewrites the diagonal of velGrad each step (normal stresses held at 100 kPa)
 # and leaves the imposed xy shear rate alone
@@ -81,8 +81,9 @@ print("sheared at iter", O.iter, "hSize", O.cell.hSize, "stress", utils.getStres
 # one more step with velGrad = 0 so that the exported forces belong to the exported positions
 # VTKRecorder (XML VTK) placed last, so that it records the state of that same final step
 # (its "intr" recorder segfaults in this periodic scene after writing its file, so only spheres here)
-O.engines = O.engines + [
-    VTKRecorder(fileName="peri3d_shear.vtkrec-", recorders=["spheres", "velocity", "id"], iterPeriod=1, ascii=True)
+O.engines = [
+    *O.engines,
+    VTKRecorder(fileName="peri3d_shear.vtkrec-", recorders=["spheres", "velocity", "id"], iterPeriod=1, ascii=True),
 ]
 O.run(1, True)
 
@@ -130,8 +131,8 @@ export.textExt(
     comment="id vx vy vz fx fy fz",
 )
 vtk = export.VTKExporter(f"{CASE}.vtk")
-vtk.exportSpheres(what=dict(id="b.id", vel="b.state.vel"), numLabel=0)
+vtk.exportSpheres(what={"id": "b.id", "vel": "b.state.vel"}, numLabel=0)
 # (an integer vector such as i.cellDist in `what` gives "wrong 'what' parameter" and is dropped)
-vtk.exportInteractions(what=dict(normalForce="i.phys.normalForce", shearForce="i.phys.shearForce"), numLabel=0)
+vtk.exportInteractions(what={"normalForce": "i.phys.normalForce", "shearForce": "i.phys.shearForce"}, numLabel=0)
 vtk.exportPeriodicCell(numLabel=0)
 print("done", CASE, O.iter)

@@ -47,7 +47,7 @@ O.engines = [
 ]
 
 # isotropic compression until the mean wall stress is within 1 % of 100 kPa and the packing is static
-for k in range(400):
+for _ in range(400):
     O.run(1000, True)
     if abs(triax.meanStress + 1e5) / 1e5 < 0.01 and utils.unbalancedForce() < 0.01:
         break
@@ -60,7 +60,7 @@ triax.stressMask = 5
 triax.goal1 = triax.goal3 = -1e5
 triax.goal2 = -1.0
 e0 = triax.strain[1]  # TriaxialStressController.strain: compression negative
-for k in range(200):
+for _ in range(200):
     O.run(1000, True)
     if not e0 - triax.strain[1] < 0.05:
         break
@@ -69,10 +69,11 @@ for k in range(200):
 triax.goal2 = 0.0
 # VTKRecorder (XML VTK) placed last, so that it records the state of that same final step
 # (its "intr" recorder segfaults in this build right after writing its file, so no interactions here)
-O.engines = O.engines + [
+O.engines = [
+    *O.engines,
     VTKRecorder(
         fileName="walls3d_triax.vtkrec-", recorders=["spheres", "velocity", "id", "boxes"], iterPeriod=1, ascii=True
-    )
+    ),
 ]
 O.run(1, True)
 
@@ -139,6 +140,6 @@ export.textExt(
     comment="id vx vy vz fx fy fz",
 )
 vtk = export.VTKExporter(f"{CASE}.vtk")
-vtk.exportSpheres(what=dict(id="b.id", vel="b.state.vel"), numLabel=0)
-vtk.exportInteractions(what=dict(normalForce="i.phys.normalForce", shearForce="i.phys.shearForce"), numLabel=0)
+vtk.exportSpheres(what={"id": "b.id", "vel": "b.state.vel"}, numLabel=0)
+vtk.exportInteractions(what={"normalForce": "i.phys.normalForce", "shearForce": "i.phys.shearForce"}, numLabel=0)
 print("done", CASE, O.iter)
