@@ -183,7 +183,14 @@ def test_text_helpers():
 
 # ------------------------------------------------------------ import cost
 def _run(code):
-    out = subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True, text=True, timeout=600)
+    # cwd: not the repository root, whose granfabric/ folder would shadow the installed package
+    out = subprocess.run(
+        [sys.executable, "-c", textwrap.dedent(code)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        cwd=pathlib.Path(__file__).parent,
+    )
     assert out.returncode == 0, out.stderr
     return out.stdout
 

@@ -13,7 +13,10 @@ HEAVY = ("numba", "pandas", "matplotlib", "sympy", "tqdm", "scipy", "granfabric.
 
 def test_import_granfabric_loads_no_heavy_dependency():
     code = f"import sys, granfabric; print(' '.join(m for m in {HEAVY!r} if m in sys.modules))"
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
+    # cwd: not the repository root, whose granfabric/ folder would shadow the installed package
+    here = pathlib.Path(__file__).parent
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=here).stdout
+    out = out.strip()
     assert out == "", f"import granfabric loaded {out}"
 
 

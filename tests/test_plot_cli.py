@@ -24,8 +24,13 @@ MAGIC = {".png": b"\x89PNG", ".pdf": b"%PDF", ".svg": b"<?xml"}
 def run_cli(*args):
     """The real command in a subprocess (exit code, stdout, stderr)."""
     env = dict(os.environ, MPLBACKEND="Agg")
+    # cwd: not the repository root, whose granfabric/ folder would shadow the installed package
     return subprocess.run(
-        [sys.executable, "-m", "granfabric.cli", *map(str, args)], capture_output=True, text=True, env=env, cwd=ROOT
+        [sys.executable, "-m", "granfabric.cli", *map(str, args)],
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=pathlib.Path(__file__).parent,
     )
 
 
