@@ -8,6 +8,7 @@ media" (the seed paper of this project).
 
 from . import analysis, fabric, laws, moments, networks, states, stress
 from ._version import __version__
+from .ase import from_ase
 from .contacts import Cell, ContactSet, Frame, Particles, WallContacts, Walls
 from .errors import (
     ContactDataError,
@@ -39,6 +40,7 @@ __all__ = [
     "__version__",
     "analysis",
     "fabric",
+    "from_ase",
     "iter_frames",
     "laws",
     "moments",

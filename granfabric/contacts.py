@@ -939,6 +939,22 @@ class Frame(_Picklable):
             parts.append(f"step={self.step}")
         return "Frame(" + ", ".join(parts) + ")"
 
+    def to_ase(self, *, contacts: bool = False) -> Any:
+        """The particles (and cell) of the frame as an :class:`ase.Atoms`; see :func:`granfabric.ase.to_ase`.
+
+        Parameters
+        ----------
+        contacts : bool
+            Also store the contact set in ``atoms.info["granfabric_contacts"]``.
+
+        Returns
+        -------
+        ase.Atoms
+        """
+        from .ase import to_ase
+
+        return to_ase(self, contacts=contacts)
+
     @property
     def volume(self) -> float | None:
         """The contacts' control volume, else the cell volume, else None."""

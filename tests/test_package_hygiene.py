@@ -8,7 +8,7 @@ import sys
 import granfabric
 
 ROOT = pathlib.Path(granfabric.__file__).parent
-HEAVY = ("numba", "pandas", "matplotlib", "sympy", "tqdm", "scipy", "granfabric.nscd", "granfabric.cli")
+HEAVY = ("numba", "pandas", "matplotlib", "sympy", "tqdm", "scipy", "ase", "granfabric.nscd", "granfabric.cli")
 
 
 def test_import_granfabric_loads_no_heavy_dependency():

@@ -1,4 +1,4 @@
-"""The README's Python examples run as written, from the repository root."""
+"""The README's Python examples run as written, as from the repository root."""
 
 import os
 import pathlib
@@ -11,8 +11,10 @@ BLOCKS = re.findall(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), fl
 
 
 @pytest.mark.parametrize("code", BLOCKS, ids=[f"block{i}" for i in range(len(BLOCKS))])
-def test_readme_python_block_runs(code, monkeypatch, capsys):
-    monkeypatch.chdir(ROOT)
+def test_readme_python_block_runs(code, monkeypatch, capsys, tmp_path):
+    # as from the repository root (the examples name reference_data/...), but what they write lands in tmp_path
+    (tmp_path / "reference_data").symlink_to(ROOT / "reference_data")
+    monkeypatch.chdir(tmp_path)
     exec(compile(code, "README.md", "exec"), {"__name__": "__readme__"})
     assert capsys.readouterr().out  # each example prints its result
 
