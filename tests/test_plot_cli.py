@@ -71,7 +71,7 @@ def test_plot_writes_each_kind(kind, data, ext, tmp_path, capsys):
     "args, match",
     [
         (["plot", "network", SYN, "-o", "x.png"], "missing field 'particles'"),
-        (["plot", "rose", SYN, "-o", "x.gif"], "unknown figure format '.gif'"),
+        (["plot", "rose", SYN, "-o", "x.docx"], "unknown figure format '.docx'"),
         (["plot", "lambert", SYN, "-o", "x.png"], "3D"),
         (["plot", "rose", *SHEAR, "--plane", "1,0", "-o", "x.png"], "three components"),
         (["plot", "rose", ROOT / "no_such_file.csv", "-o", "x.png"], "no_such_file"),
@@ -143,3 +143,27 @@ def test_series_bootstrap_adds_band_columns(capsys):
     assert r.returncode == 0, r.stderr
     rows = list(csv.DictReader(io.StringIO(r.stdout)))
     assert len(rows) == 4 and "q_over_p_lo" in rows[0] and "z_hi" in rows[0]
+
+
+def test_any_figure_format_matplotlib_writes(tmp_path, capsys):
+    out = tmp_path / "rose.jpg"
+    r = run_main(capsys, "plot", "rose", SYN, "-o", out)
+    assert r.returncode == 0 and out.read_bytes().startswith(b"\xff\xd8")  # JPEG
+    r = run_main(capsys, "plot", "rose", SYN, "-o", tmp_path / "rose.docx")
+    assert r.returncode == 2 and ".jpg" in r.stderr and ".tiff" in r.stderr  # the list is matplotlib's
+    assert not (tmp_path / "rose.docx").exists()
+
+
+def test_version_and_traceback_after_the_subcommand(capsys):
+    import granfabric
+    from granfabric import FormatError
+    from granfabric.cli import main
+
+    r = run_main(capsys, "--version")
+    assert r.returncode == 0 and r.stdout.strip() == f"granfabric {granfabric.__version__}"
+    with pytest.raises(FormatError, match="no_such_file"):
+        main(["analyze", str(SYN.parent / "no_such_file.csv"), "--traceback"])
+    with pytest.raises(FormatError, match="no_such_file"):
+        main(["--traceback", "analyze", str(SYN.parent / "no_such_file.csv")])
+    r = run_main(capsys, "analyze", SYN.parent / "no_such_file.csv")
+    assert r.returncode == 2 and r.stderr.startswith("granfabric: error:")

@@ -37,7 +37,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     Each subparser's ``_run`` default is the module's ``run``.
     """
+    from .._version import __version__
+
     parser = argparse.ArgumentParser(prog="granfabric", description=DESCRIPTION)
+    parser.add_argument("--version", action="version", version=f"granfabric {__version__}")
     parser.add_argument("--traceback", action="store_true", help="show the full traceback on errors")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name, module_name in COMMANDS.items():
@@ -50,6 +53,10 @@ def build_parser() -> argparse.ArgumentParser:
             formatter_class=argparse.RawDescriptionHelpFormatter,
         )
         cmd.add_arguments(p)
+        # also after the subcommand; SUPPRESS keeps the top-level value when it is not repeated here
+        p.add_argument(
+            "--traceback", action="store_true", default=argparse.SUPPRESS, help="show the full traceback on errors"
+        )
         p.set_defaults(_run=cmd.run)
     return parser
 

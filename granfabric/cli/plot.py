@@ -14,7 +14,7 @@ from typing import Any
 from ..errors import GranfabricError, UsageError
 from ._common import add_bootstrap_arguments, read_options
 
-__all__ = ["EPILOG", "FIGURE_FORMATS", "KINDS", "SUMMARY", "add_arguments", "run"]
+__all__ = ["EPILOG", "KINDS", "SUMMARY", "add_arguments", "run"]
 
 SUMMARY = "write one of the seed's figures (PNG, PDF or SVG by the extension of -o)"
 
@@ -42,14 +42,18 @@ examples:
 #: Figure kinds, as listed in :data:`EPILOG`.
 KINDS = ("rose", "network", "xi", "pdf", "lambert", "states", "series")
 #: Extensions of ``-o`` that matplotlib writes here.
-FIGURE_FORMATS = (".png", ".pdf", ".svg")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """Add the arguments of ``granfabric plot`` to ``p``."""
     p.add_argument("kind", choices=KINDS, help="figure type (see below)")
     p.add_argument("file", help="contact file (neutral CSV or a simulator format)")
-    p.add_argument("-o", "--output", required=True, help="output figure: .png, .pdf or .svg")
+    p.add_argument(
+        "-o",
+        "--output",
+        required=True,
+        help="output figure: any format matplotlib writes (.png, .pdf, .svg, .jpg, ...)",
+    )
     p.add_argument("--format", help="file format (default: detected)")
     p.add_argument("--contacts", help="contact file paired with an atom file (LAMMPS/LIGGGHTS dump local)")
     p.add_argument("--walls", help="LIGGGHTS wall/gran/local dump paired with the atom file (--format liggghts-dump)")
@@ -99,18 +103,21 @@ def run(args: argparse.Namespace) -> int:
     Raises
     ------
     UsageError
-        An unknown figure extension, ``--bins`` below 2, a bad direction.
+        A figure extension matplotlib does not write, ``--bins`` below 2, a bad direction.
     """
     out = args.output
     ext = os.path.splitext(out)[1].lower()
-    if ext not in FIGURE_FORMATS:
-        raise UsageError(f"-o {out}: unknown figure format {ext or '(none)'!r}; use one of {', '.join(FIGURE_FORMATS)}")
     if args.bins is not None and args.bins < 2:
         raise UsageError(f"--bins must be at least 2, got {args.bins}")
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    formats = sorted("." + k for k in FigureCanvasBase.get_supported_filetypes())
+    if ext not in formats:
+        raise UsageError(f"-o {out}: unknown figure format {ext or '(none)'!r}; use one of {', '.join(formats)}")
 
     opts = read_options(args)
     try:
