@@ -34,7 +34,12 @@ from .moments import ContactMoments, contact_moments
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["Cell", "ContactSet", "Frame", "Particles", "WallContacts", "Walls"]
+__all__ = ["Cell", "ContactSet", "Frame", "Particles", "WallContacts", "Walls", "from_particles"]
+
+_GEOMETRIC = (
+    "this contact set is geometric (found from particle positions, e.g. by granfabric.contacts.from_particles): "
+    "it carries no forces"
+)
 
 #: Default tolerance on ``| |n| - 1 |`` for normals given as unit vectors.
 UNIT_TOL = 1e-6
@@ -159,6 +164,12 @@ class ContactSet(_Picklable):
         Control volume V (an area in 2D).  Needed by the stress.
     dim : {2, 3}, optional
         Dimension; only needed to build an empty set from shapeless input.
+    geometric : bool, default False
+        A contact set without any forces (neither ``force`` nor
+        ``normal_force``): contacts found from particle positions
+        (:func:`from_particles`).  The fabric, the coordination numbers and
+        P(k) work on it; every quantity that needs forces raises
+        :class:`~granfabric.errors.MissingFieldError`.
     normalize : bool, default False
         Rescale normals to unit length instead of refusing normals whose
         length differs from 1 by more than ``unit_tol``.
@@ -191,6 +202,7 @@ class ContactSet(_Picklable):
     volume: float | None = None
     # None only until __post_init__ sets it from the branch vectors: always an int afterwards
     dim: int = None  # type: ignore[assignment]
+    geometric: bool = False
     normalize: dataclasses.InitVar[bool] = False
     unit_tol: dataclasses.InitVar[float] = UNIT_TOL
     check_orientation: dataclasses.InitVar[bool] = True
@@ -230,7 +242,10 @@ class ContactSet(_Picklable):
         set_("id1", _id_array(self.id1, "id1", n, copy=copy))
         set_("id2", _id_array(self.id2, "id2", n, copy=copy))
 
-        if self.force is None and self.normal_force is None:
+        if self.geometric:
+            if self.force is not None or self.normal_force is not None:
+                raise ContactDataError("a geometric contact set carries no forces", field="geometric")
+        elif self.force is None and self.normal_force is None:
             raise ContactDataError("give the contact forces: force (N, d) or normal_force (N,)", field="force")
         if self.force is not None and self.normal_force is not None:
             raise ContactDataError(
@@ -238,7 +253,7 @@ class ContactSet(_Picklable):
             )
         if self.force is not None:
             set_("force", vec(self.force, "force"))
-        else:
+        elif self.normal_force is not None:
             nf = self.normal_force if np.asarray(self.normal_force).size else np.zeros(0)
             set_("normal_force", _float_array(nf, "normal_force", (n,), copy=copy))
         if self.contact_point is not None:
@@ -319,6 +334,22 @@ class ContactSet(_Picklable):
         """True when full force vectors (hence tangential forces) are known."""
         return self.force is not None
 
+    @property
+    def forces_known(self) -> bool:
+        """False for a geometric contact set (contacts found from positions, no forces)."""
+        return not self.geometric
+
+    def require_forces(self, needed_by: str) -> None:
+        """Raise :class:`~granfabric.errors.MissingFieldError` for a geometric contact set (no forces at all).
+
+        Parameters
+        ----------
+        needed_by : str
+            The quantity that needs forces, for the message.
+        """
+        if self.geometric:
+            raise MissingFieldError("force", needed_by, _GEOMETRIC)
+
     def require_force(self, needed_by: str) -> np.ndarray:
         """Return the force vectors or raise :class:`~granfabric.errors.MissingFieldError`.
 
@@ -333,6 +364,7 @@ class ContactSet(_Picklable):
             :attr:`force`.
         """
         if self.force is None:
+            self.require_forces(needed_by)
             raise MissingFieldError(
                 "force", needed_by, "this contact set carries only normal_force, so tangential forces are unknown"
             )
@@ -361,7 +393,8 @@ class ContactSet(_Picklable):
         """Normal force ``f_n = f . n``, shape (N,); positive when repulsive."""
         if self.force is not None:
             return _readonly(_rowdot(self.force, self.normal))
-        assert self.normal_force is not None  # __post_init__ requires force or normal_force
+        self.require_forces("the normal forces f_n")
+        assert self.normal_force is not None  # __post_init__ requires force or normal_force unless geometric
         return self.normal_force
 
     @cached_property
@@ -402,7 +435,8 @@ class ContactSet(_Picklable):
         n = len(self)
         fn, ell = np.empty(n), np.empty(n)
         m = contact_moments(self, fn, ell)
-        self.__dict__.setdefault("f_n", _readonly(fn))
+        if not self.geometric:  # a geometric set's f_n raises; the moments' force sums are zeros there
+            self.__dict__.setdefault("f_n", _readonly(fn))
         self.__dict__.setdefault("branch_length", _readonly(ell))
         return m
 
@@ -439,6 +473,7 @@ class ContactSet(_Picklable):
             contact_point=take(self.contact_point),
             volume=self.volume,
             dim=self.dim,
+            geometric=self.geometric,
             check_orientation=False,
             unit_tol=np.inf,
             copy=False,
@@ -606,7 +641,9 @@ class ContactSet(_Picklable):
 
     def __repr__(self) -> str:
         vol = "None" if self.volume is None else f"{self.volume:g}"
-        extra = "" if self.force is not None else ", normal forces only"
+        extra = (
+            "" if self.force is not None else (", geometric, no forces" if self.geometric else ", normal forces only")
+        )
         return f"ContactSet(N={len(self)}, dim={self.dim}, volume={vol}{extra})"
 
 
@@ -961,3 +998,25 @@ class Frame(_Picklable):
         if self.contacts.volume is not None:
             return self.contacts.volume
         return None if self.cell is None else self.cell.volume
+
+
+def from_particles(frame: Frame | Particles, *, cell: Cell | None = None, gap: float = 0.0) -> ContactSet:
+    """Geometric contacts (no forces) from particle positions and radii; see :func:`granfabric.neighbours.from_particles`.
+
+    Parameters
+    ----------
+    frame : Frame or Particles
+        Needs radii; a Frame supplies its cell.
+    cell : Cell, optional
+        Overrides the frame's cell.
+    gap : float
+        Pairs with centre distance ``d <= (1 + gap)(r_i + r_j)`` touch.
+
+    Returns
+    -------
+    ContactSet
+        A geometric contact set (``geometric=True``).
+    """
+    from .neighbours import from_particles as _from_particles
+
+    return _from_particles(frame, cell=cell, gap=gap)

@@ -56,8 +56,10 @@ from .moments import FRAMES, METHODS, anisotropies_from_sums, moment_sums
 
 __all__ = [
     "Anisotropies",
+    "FabricAnisotropy",
     "FourierFit",
     "anisotropies",
+    "fabric_anisotropy",
     "fabric_tensor",
     "force_tensors",
     "fourier_fit",
@@ -104,6 +106,58 @@ def fabric_tensor(contacts: ContactSet, *, order: int = 2) -> np.ndarray:
 
 
 @dataclasses.dataclass(frozen=True)
+class FabricAnisotropy:
+    """The fabric anisotropy from the fabric tensor alone (see :func:`fabric_anisotropy`).
+
+    Attributes
+    ----------
+    a : float
+        2D ``2 (F1 - F2)``; 3D ``5/2 (F1 - F3)``.
+    direction : ndarray (d,)
+        Major principal direction of ``F`` (where most contacts point).
+    theta_b : float or None
+        2D: its angle in ``[0, pi)``; None in 3D.
+    fabric : ndarray (d, d)
+        ``F = <n (x) n>``.
+    """
+
+    a: float
+    direction: np.ndarray
+    theta_b: float | None
+    fabric: np.ndarray
+
+
+def fabric_anisotropy(contacts: ContactSet) -> FabricAnisotropy:
+    r"""The fabric anisotropy ``a`` from the eigenvalues of :math:`F = \langle n\otimes n\rangle` alone.
+
+    2D: :math:`a = 2(F_1 - F_2)` (equal to the ``a`` of :func:`anisotropies`,
+    exactly); 3D: :math:`a = \tfrac52 (F_1 - F_3)` (the first-order,
+    axisymmetric value).  It needs no forces, so it works on geometric
+    contact sets (:func:`granfabric.contacts.from_particles`), for the
+    accessible states of :mod:`granfabric.states`.
+
+    Parameters
+    ----------
+    contacts : ContactSet
+
+    Returns
+    -------
+    FabricAnisotropy
+
+    Raises
+    ------
+    InsufficientDataError
+        For an empty contact set.
+    """
+    F = fabric_tensor(contacts)
+    w, v = np.linalg.eigh(F)
+    m = v[:, -1]
+    if contacts.dim == 2:
+        return FabricAnisotropy(float(2 * (w[-1] - w[0])), m, float(np.mod(np.arctan2(m[1], m[0]), np.pi)), F)
+    return FabricAnisotropy(float(2.5 * (w[-1] - w[0])), m, None, F)
+
+
+@dataclasses.dataclass(frozen=True)
 class ForceTensors:
     """Second-order moment tensors of a contact set (see :func:`force_tensors`)."""
 
@@ -132,6 +186,7 @@ def force_tensors(contacts: ContactSet) -> ForceTensors:
         Empty set, or a non-positive total normal force.
     """
     _require_contacts(contacts, "force tensors")
+    contacts.require_forces("the force tensors")
     mom = contacts.moments
     sfn, sl, n = mom.sum_fn, mom.sum_ell, mom.n
     _require_positive_force(sfn)
@@ -155,6 +210,7 @@ def reference_direction(contacts: ContactSet) -> np.ndarray:
     matter).  With normal forces only, ``sum f_n l (x) n`` is used.
     """
     _require_contacts(contacts, "the principal stress direction")
+    contacts.require_forces("the principal stress direction")
     mom = contacts.moments
     s = mom.lf if mom.lf is not None else mom.l_fn_n
     _w, v = np.linalg.eigh(0.5 * (s + s.T))
@@ -276,6 +332,7 @@ def anisotropies(contacts: ContactSet, *, method: str = "exact", direction=None,
     check_choice("method", method, METHODS)
     check_choice("frame", frame, FRAMES)
     _require_contacts(contacts, "anisotropies")
+    contacts.require_forces("the force anisotropies (fabric_anisotropy gives a from the fabric alone)")
     d = contacts.dim
     mom = contacts.moments
     sums = mom.sums if frame == "normal" else moment_sums(contacts, frame=frame)

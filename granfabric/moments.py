@@ -318,7 +318,10 @@ def _chunk_total(branch, normal, force, normal_force, frame, has_force) -> tuple
 
 def _arrays(contacts: ContactSet):
     has_force = contacts.force is not None
-    return contacts.branch, contacts.normal, contacts.force, contacts.normal_force, has_force
+    fn = contacts.normal_force
+    if fn is None and not has_force:  # a geometric set: the force sums are zeros, its users check forces_known
+        fn = np.zeros(len(contacts))
+    return contacts.branch, contacts.normal, contacts.force, fn, has_force
 
 
 def features(contacts: ContactSet, *, frame: str = "normal") -> np.ndarray:

@@ -265,7 +265,8 @@ def coordination(
     if P == 0:
         raise InsufficientDataError("coordination undefined: no particles (empty contact set and no particle data)")
     i1, i2 = inv[:m], inv[m:]
-    bearing = np.abs(c.f_n) > force_tol
+    # a geometric set (contacts from positions) has no forces: every contact counts
+    bearing = np.abs(c.f_n) > force_tol if c.forces_known else np.ones(len(c), bool)
     nf = int(bearing.sum())
     alive, deg, it = remove_rattlers(i1[bearing], i2[bearing], P, kmin)
     full_deg = np.bincount(i1[bearing], minlength=P) + np.bincount(i2[bearing], minlength=P)
