@@ -20,10 +20,26 @@ from granfabric.errors import ContactDataError, FormatError, check_choice
 if TYPE_CHECKING:
     from .lammps import DumpBlock
 
-__all__ = ["MAX_ID", "atom_particles", "cell_of_dim", "detect_dim", "integer_ids", "positions", "sphere_contacts"]
+__all__ = [
+    "BOX_TOLERANCE",
+    "MAX_ID",
+    "atom_particles",
+    "cell_of_dim",
+    "check_inside",
+    "check_unique_pairs",
+    "detect_dim",
+    "integer_ids",
+    "positions",
+    "sphere_contacts",
+]
 
 #: Integers above this cannot all be represented in the float64 the parser reads.
 MAX_ID = 2**53
+
+#: How far (a fraction of the box edge, plus the largest atom diameter) an atom may lie outside
+#: the box along a non-periodic axis: LAMMPS moves shrink-wrapped boundaries and drops lost atoms
+#: only when it rebuilds its neighbour lists, so between rebuilds atoms stray by up to half the skin.
+BOX_TOLERANCE = 0.05
 
 
 def integer_ids(block: DumpBlock, name: str) -> np.ndarray:
@@ -103,11 +119,85 @@ def atom_particles(block: DumpBlock, cell: Cell, dim: int) -> Particles:
         om = np.column_stack([block.column(c) for c in ("omegax", "omegay", "omegaz")])
         om = om[:, 2] if dim == 2 else om
     mass = block.column("mass") if "mass" in cols else None
+    ids = integer_ids(block, "id")
     try:
-        return Particles(integer_ids(block, "id"), pos, radius=radius, velocity=vel, angular_velocity=om, mass=mass)
+        return Particles(ids, pos, radius=radius, velocity=vel, angular_velocity=om, mass=mass)
     except ContactDataError as exc:
-        line = None if exc.index is None else block.first_line + exc.index
-        raise FormatError(str(exc), path=block.path, line=line) from None
+        index = exc.index
+        if index is None and exc.field == "ids":  # a repeated id: name its second row
+            order = np.argsort(ids, kind="stable")
+            s = ids[order]
+            index = int(order[1:][s[1:] == s[:-1]].min())
+        line = None if index is None else block.first_line + index
+        raise FormatError(str(exc), path=block.path, line=line, column="id" if exc.field == "ids" else None) from None
+
+
+def check_inside(block: DumpBlock, cell: Cell) -> None:
+    """Refuse atoms outside the box: along a non-periodic axis, and along every axis for wrapped positions.
+
+    Unwrapped positions (``xu``, ``xsu``) are checked along the
+    non-periodic axes only (along a periodic one they leave the box by
+    design).  An atom may stray outside by :data:`BOX_TOLERANCE` of the
+    edge plus the largest diameter (LAMMPS moves boundaries, remaps atoms
+    into a periodic box and drops lost atoms only when it rebuilds its
+    neighbour lists).  Further out, the box lines and the positions
+    contradict each other (a box line swapped or edited).
+
+    Raises
+    ------
+    FormatError
+        Naming the row of the first atom too far outside.
+    """
+    cols = set(block.columns)
+    wrapped = {"x", "y", "z"} <= cols or ({"xs", "ys", "zs"} <= cols and not {"xu", "yu", "zu"} <= cols)
+    axes = [k for k in range(3) if wrapped or not cell.periodic[k]]
+    if not axes or block.data is None or not len(block.data):
+        return
+    r = positions(block, cell)
+    s = np.linalg.solve(cell.matrix.T, (r - cell.origin).T).T  # fractional coordinates
+    diameter = 0.0
+    if "radius" in cols:
+        diameter = 2 * float(np.max(np.abs(block.column("radius"))))
+    elif "diameter" in cols:
+        diameter = float(np.max(np.abs(block.column("diameter"))))
+    lengths = np.linalg.norm(cell.matrix, axis=1)
+    for k in axes:
+        tol = BOX_TOLERANCE + diameter / lengths[k]
+        out = (s[:, k] < -tol) | (s[:, k] > 1 + tol)
+        if out.any():
+            i = int(np.flatnonzero(out)[0])
+            raise FormatError(
+                f"atom {float(block.column('id')[i]) if 'id' in cols else i:g} lies outside the box along "
+                f"{'the non-periodic axis ' if not cell.periodic[k] else ''}{'xyz'[k]} (fractional coordinate "
+                f"{s[i, k]:.4g}): the box lines "
+                f"(line {block.box_line}) and the positions disagree",
+                path=block.path,
+                line=block.first_line + i,
+            )
+
+
+def check_unique_pairs(block: DumpBlock, id1: np.ndarray, id2: np.ndarray) -> None:
+    """Refuse a contact listed twice (the same two atom ids, in either order).
+
+    A hash table (O(n)); the sort that names the row runs only when there is a duplicate.
+
+    Raises
+    ------
+    FormatError
+        ``duplicated contact between atoms a and b``, naming the second row.
+    """
+    if not len(id1):
+        return
+    import pandas as pd
+
+    a, b = np.minimum(id1, id2), np.maximum(id1, id2)
+    key = a * (int(b.max()) + 1) + b
+    if pd.Index(key).is_unique:
+        return
+    order = np.argsort(key, kind="stable")
+    s = key[order]
+    i = int(order[1:][s[1:] == s[:-1]].min())
+    raise FormatError(f"duplicated contact between atoms {a[i]} and {b[i]}", path=block.path, line=block.first_line + i)
 
 
 def detect_dim(block: DumpBlock, cell: Cell, dim: int | None) -> int:
@@ -125,7 +215,12 @@ def detect_dim(block: DumpBlock, cell: Cell, dim: int | None) -> int:
         if dim == 2:
             z = positions(block, cell)[:, 2]
             if z.size and np.ptp(z) > 0:
-                raise FormatError(f"dim=2 but the z coordinates vary (range {np.ptp(z):g})", path=block.path)
+                i = int(np.flatnonzero(z != z[0])[0])
+                raise FormatError(
+                    f"dim=2 but the z coordinates vary (range {np.ptp(z):g})",
+                    path=block.path,
+                    line=block.first_line + i,
+                )
         return dim
     z = positions(block, cell)[:, 2]
     return 2 if z.size and np.ptp(z) == 0 else 3

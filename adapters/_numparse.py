@@ -13,6 +13,12 @@ subnormal or overflowing results) are listed for the caller to convert with
 Importing this module imports numba; :mod:`granfabric.adapters._table`
 imports it only when a table is large enough for the compiled parser.
 
+The compiled parser is cached on disk (numba's ``cache=True``), never in
+the installed package: in ``NUMBA_CACHE_DIR`` when it is set, else in the
+user's cache directory (``$XDG_CACHE_HOME/granfabric/numba``, by default
+``~/.cache/granfabric/numba``); where neither can be written it is
+compiled in each process and not cached (:func:`cache_dir`).
+
 References
 ----------
 D. Lemire, "Number parsing at a gigabyte per second", Softw. Pract. Exp. 51
@@ -24,11 +30,15 @@ suffices.
 from __future__ import annotations
 
 import math
+import os
+import tempfile
 
 import numba
 import numpy as np
 
-__all__ = ["compile_parser", "parse_lines"]
+from ._text import MAX_LINE_BYTES
+
+__all__ = ["cache_dir", "compile_parser", "parse_lines"]
 
 
 def _pow5_128():
@@ -50,13 +60,54 @@ def _pow5_128():
     return hi, lo
 
 
-def _jit(**kw):
-    """numba.njit, with the on-disk cache when numba can place one."""
+def _writable(path: str) -> bool:
     try:
+        os.makedirs(path, exist_ok=True)
+        tempfile.TemporaryFile(dir=path).close()
+    except OSError:
+        return False
+    return True
+
+
+def cache_dir() -> str | None:
+    """Where the compiled parser is cached: ``NUMBA_CACHE_DIR``, else the user's cache directory.
+
+    The user's directory is ``$XDG_CACHE_HOME/granfabric/numba``
+    (``~/.cache/granfabric/numba`` without ``XDG_CACHE_HOME``).  None when
+    the directory cannot be created or written: the parser is then not
+    cached.  Never the package's own directory.
+    """
+    if numba.config.CACHE_DIR:
+        return numba.config.CACHE_DIR if _writable(numba.config.CACHE_DIR) else None
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    path = os.path.join(base, "granfabric", "numba")
+    return path if os.path.isabs(path) and _writable(path) else None
+
+
+def _jit(**kw):
+    """numba.njit; with ``cache=True``, cached in :func:`cache_dir` (not cached when it is None).
+
+    numba picks a cache's directory when a function is decorated, from
+    ``numba.config.CACHE_DIR`` (what ``NUMBA_CACHE_DIR`` sets): it is set
+    to the directory for this decoration only and restored afterwards.
+    """
+    if not kw.pop("cache", False):
         return numba.njit(**kw)
-    except RuntimeError:  # pragma: no cover - no writable cache location
-        kw.pop("cache", None)
+    where = cache_dir()
+    if where is None:
         return numba.njit(**kw)
+
+    def decorate(fn):
+        saved = numba.config.CACHE_DIR
+        numba.config.CACHE_DIR = where
+        try:
+            return numba.njit(cache=True, **kw)(fn)
+        except RuntimeError:  # pragma: no cover - numba found no usable locator
+            return numba.njit(**kw)(fn)
+        finally:
+            numba.config.CACHE_DIR = saved
+
+    return decorate
 
 
 _P5_HI, _P5_LO = _pow5_128()
@@ -132,7 +183,8 @@ def parse_lines(buf, start, stop, final, colmap, out, row0, nrows, slow, nslow):
     ends at b"\n", or at ``stop`` when ``final``.  An unfinished line is left unread.
     Tokens whose value is left to float() are listed in ``slow`` (row, column, start,
     end) from index ``nslow``.  Returns (next offset, lines read, nslow, first bad line
-    or -1): a bad line (not exactly ``len(colmap)`` numbers) is still consumed.
+    or -1): a bad line (not exactly ``len(colmap)`` numbers, or longer than
+    :data:`~granfabric.adapters._text.MAX_LINE_BYTES`) is still consumed.
     """
     ncols = colmap.shape[0]
     cap = slow.shape[0]
@@ -248,6 +300,8 @@ def parse_lines(buf, start, stop, final, colmap, out, row0, nrows, slow, nslow):
         if not eol:
             i, nslow = line, ns_line
             break
+        if i - line > MAX_LINE_BYTES:
+            ok = False  # the caller's slow path names the line
         if (c != ncols or not ok) and bad < 0:
             bad = r
         r += 1

@@ -34,11 +34,20 @@ from granfabric.errors import FormatError
 if TYPE_CHECKING:
     from concurrent.futures import ThreadPoolExecutor
 
-from ._text import DECOMPRESSION_ERRORS, compression, open_binary
+from ._text import (
+    DECOMPRESSION_ERRORS,
+    MAX_LINE_BYTES,
+    bytes_left,
+    bytes_left_estimate,
+    check_line_lengths,
+    compression,
+    open_binary,
+)
 
 __all__ = ["CHUNK", "MIN_PIECE", "Lines", "TableReader", "check_finite", "reread", "thread_count"]
 
 CHUNK = 1 << 23  # bytes of the reusable read buffer (grown only for a longer line)
+PIECE_READ = 1 << 20  # bytes asked of a compressed stream at a time (its data up to a break is kept)
 SLOW = 4096  # tokens per buffer left to float(); more make the block take the pandas path
 MIN_PIECE = 1 << 20  # bytes of text per parsing thread, at least
 
@@ -57,6 +66,13 @@ class Lines:
     before each read), so reading a frame allocates no text: the compiled
     parser (:func:`stream_parse`) converts rows straight out of the buffer.
     :meth:`block` copies a frame's text out of it for the pandas path.
+
+    Compressed streams are read piece by piece: when the data is corrupt or
+    cut, everything before the break is still delivered, and the error is
+    raised (:meth:`broken`) only when a reader needs bytes beyond it, naming
+    the line it breaks in and :attr:`where` (set by the caller, e.g. the
+    frame being read).  A line longer than
+    :data:`~granfabric.adapters._text.MAX_LINE_BYTES` is a FormatError.
     """
 
     def __init__(self, path, fh, size=None):
@@ -64,6 +80,9 @@ class Lines:
         self._alloc(size or CHUNK)
         self.pos = self.end = 0
         self.eof = False
+        self.error: BaseException | None = None  # a decompression error, raised when its bytes are needed
+        self.kind = compression(fh)
+        self.where = ""  # e.g. " in the frame at timestep 100", for the error messages
         self.consumed = 0  # bytes read from the (decompressed) stream so far
 
     def _alloc(self, size, keep=b""):
@@ -71,48 +90,100 @@ class Lines:
         buf[: len(keep)] = keep
         self.buf, self.arr, self.mv = buf, np.frombuffer(buf, np.uint8), memoryview(buf)
 
-    def _guard(self, fn):
-        try:
-            return fn()
-        except DECOMPRESSION_ERRORS as exc:
-            raise FormatError(
-                f"corrupt or truncated compressed data ({exc})", path=self.path, line=self.lineno + 1
-            ) from None
+    def broken(self, line: int) -> FormatError:
+        """The FormatError for the decompression error met at ``line``."""
+        return FormatError(
+            f"corrupt or truncated compressed data{self.where} ({self.kind or 'stream'}: {self.error})",
+            path=self.path,
+            line=line,
+        )
 
-    def fill(self) -> int:
+    def _read_into(self, k: int) -> int:
+        """Read after byte ``k`` of the buffer, as much as fits; keep a decompression error for later."""
+        if self.kind is None:
+            mv = self.mv[k:]
+            try:
+                return self.fh.readinto(mv) or 0
+            except DECOMPRESSION_ERRORS as exc:
+                self.error = exc
+                return 0
+            finally:
+                mv.release()
+        got, room = 0, len(self.buf) - k
+        while got < room:
+            try:
+                b = self.fh.read1(min(PIECE_READ, room - got))
+            except DECOMPRESSION_ERRORS as exc:
+                self.error = exc
+                break
+            if not b:
+                break
+            self.buf[k + got : k + got + len(b)] = b
+            got += len(b)
+        return got
+
+    def fill(self, line: int | None = None) -> int:
         """Move the unread bytes to the front of the buffer and read more after them; 0 at end of file.
 
-        The buffer grows only when it is full of one unfinished line.
+        ``line`` is the number of the unfinished line the unread bytes hold
+        (default the line after :attr:`lineno`).  The buffer grows only when
+        it is full of one unfinished line.
+
+        Raises
+        ------
+        FormatError
+            The unfinished line is already longer than ``MAX_LINE_BYTES``.
         """
         if self.eof:
             return 0
         k = self.end - self.pos
+        if k > MAX_LINE_BYTES:
+            check_line_lengths(self.mv[self.pos : self.end], self.path, self.lineno + 1 if line is None else line)
         if self.pos:
             self.arr[:k] = self.arr[self.pos : self.end]  # numpy copes with the overlap
         self.pos, self.end = 0, k
         if k == len(self.buf):
             self._alloc(2 * len(self.buf), self.mv[:k])
-        mv = self.mv[k:]
-        got = self._guard(lambda: self.fh.readinto(mv)) or 0
-        mv.release()
+        got = self._read_into(k)
         self.consumed += got
         self.end += got
         self.eof = got == 0
         return got
+
+    def left(self) -> int | None:
+        """An upper bound on the bytes left to read (None when unknown: compressed or not a regular file)."""
+        raw = bytes_left(self.fh)
+        return None if raw is None else raw + self.end - self.pos
+
+    def left_estimate(self) -> int | None:
+        """An estimate of the bytes left (see :func:`~granfabric.adapters._text.bytes_left_estimate`)."""
+        raw = bytes_left_estimate(self.fh, self.consumed)
+        return None if raw is None else raw + self.end - self.pos
 
     def offset(self) -> int:
         """Offset of the next unread byte in the (decompressed) stream."""
         return self.consumed - (self.end - self.pos)
 
     def next(self) -> bytes | None:
+        """The next line (with its line end), or None at the end of the file.
+
+        Raises
+        ------
+        FormatError
+            Corrupt or cut compressed data; a line longer than ``MAX_LINE_BYTES``.
+        """
         while True:
             i = self.buf.find(b"\n", self.pos, self.end)
             if i >= 0:
+                if i + 1 - self.pos > MAX_LINE_BYTES:
+                    check_line_lengths(self.mv[self.pos : i + 1], self.path, self.lineno + 1)
                 line = self.mv[self.pos : i + 1].tobytes()
                 self.pos = i + 1
                 self.lineno += 1
                 return line
             if not self.fill():
+                if self.error is not None:
+                    raise self.broken(self.lineno + 1)
                 if self.pos == self.end:
                     return None
                 line = self.mv[self.pos : self.end].tobytes()  # unterminated last line
@@ -136,12 +207,15 @@ class Lines:
         return line
 
     def value(self, conv, what: str):
+        """The next line converted by ``conv`` (bytes -> value; FormatError or ValueError if it cannot)."""
         line = self.next()
         if line is None:
             raise FormatError(f"file ends before the {what}", path=self.path, line=self.lineno + 1)
         try:
-            return conv(line.decode().strip())
-        except (ValueError, UnicodeDecodeError):
+            return conv(line)
+        except FormatError:
+            raise
+        except ValueError:
             raise FormatError(f"cannot read the {what} from {line[:40]!r}", path=self.path, line=self.lineno) from None
 
     def block(self, n: int) -> tuple:
@@ -152,16 +226,19 @@ class Lines:
         """
         parts = []
         need = n
+        run = 0  # length of the line the previous piece ended in
         while need:
             if self.pos == self.end and not self.fill():
+                if self.error is not None:
+                    raise self.broken(self.lineno + n - need + 1)
                 break  # an error names the block's first line, as before
             c = _count_newlines(self.arr, self.pos, self.end)
+            end = _nth_newline(self.buf, self.arr, self.pos, self.end, need) if c >= need else self.end
+            run = check_line_lengths(self.mv[self.pos : end], self.path, self.lineno + n - need + 1, run=run)
+            parts.append(self.mv[self.pos : end].tobytes())
             if c >= need:
-                end = _nth_newline(self.buf, self.arr, self.pos, self.end, need)
-                parts.append(self.mv[self.pos : end].tobytes())
                 self.pos, need = end, 0
                 break
-            parts.append(self.mv[self.pos : self.end].tobytes())
             need -= c
             self.pos = self.end
         # as iterating over the file would, count an unterminated last line
@@ -185,6 +262,28 @@ def _nth_newline(buf, arr, pos: int, end: int, k: int) -> int:
     return pos + int(nl[k - 1]) + 1
 
 
+def _capacity(rd: Lines, n: int, ncols: int) -> int:
+    """Rows to allocate before reading a table of ``n`` rows: ``n``, unless the file cannot hold them.
+
+    A header count is never trusted for an allocation: the rows are
+    estimated from the bytes left in the file (the compression ratio so far
+    for a compressed one) and the length of the rows in the read buffer,
+    with a margin of two; the array grows if the estimate is short.
+    """
+    if rd.end == rd.pos:
+        rd.fill()
+    est = rd.left_estimate()
+    if est is None:
+        return min(n, 1 << 16)
+    sample = rd.buf.find(b"\n", rd.pos, min(rd.end, rd.pos + 64 * 4096))
+    row_bytes = max(2 * ncols, (sample - rd.pos + 1) if sample >= 0 else 2 * ncols)
+    rows = 2 * est // row_bytes + 1024
+    hard = rd.left()  # a plain file: every row takes at least 2 bytes per column
+    if hard is not None:
+        rows = min(rows, (hard + 1) // (2 * ncols))
+    return max(1, min(n, rows))
+
+
 def stream_parse(rd: Lines, n: int, colmap: np.ndarray, nthreads: int, pool, scratch: dict):
     """Parse the next ``n`` rows straight out of ``rd``'s read buffer into a (kept columns, n) array.
 
@@ -194,13 +293,21 @@ def stream_parse(rd: Lines, n: int, colmap: np.ndarray, nthreads: int, pool, scr
     starts into pieces parsed at once (the compiled parser releases the
     GIL): the first into the array, the others into scratch arrays copied
     in once the row counts before them are known (a piece that cannot be
-    placed is parsed again in the next round).  Returns (array, rows read,
-    whether every row gave exactly ``len(colmap)`` numbers).
+    placed is parsed again in the next round).  The array is sized by
+    :func:`_capacity` (``n`` for a file that can hold ``n`` rows) and grown
+    if needed.  Returns (array, rows read, whether every row gave exactly
+    ``len(colmap)`` numbers and no line was longer than ``MAX_LINE_BYTES``).
+
+    Raises
+    ------
+    FormatError
+        The compressed data breaks before ``n`` rows (naming the line).
     """
     from ._numparse import parse_lines as parse  # imports numba; compiled (or loaded from its cache) on first use
 
     ncols, nkeep = len(colmap), int((colmap >= 0).sum())
-    out = np.empty((nkeep, n))
+    cap = _capacity(rd, n, ncols)
+    out = np.empty((nkeep, cap))
     slow = scratch.setdefault("slow", np.empty((SLOW, 4), np.int64))
     row, clean = 0, True
 
@@ -211,17 +318,25 @@ def stream_parse(rd: Lines, n: int, colmap: np.ndarray, nthreads: int, pool, scr
                 out[c, r + row_shift] = float(buf[a:b])
 
     while row < n:
+        if row == cap:
+            cap = min(n, 2 * cap)
+            grown = np.empty((nkeep, cap))
+            grown[:, :row] = out[:, :row]
+            out = grown
+            del grown
         if rd.eof:
+            if rd.error is not None:
+                raise rd.broken(rd.lineno + row + 1)
             if rd.pos == rd.end:
                 break
             stop, final = rd.end, True
         else:
             last = rd.buf.rfind(b"\n", rd.pos, rd.end)
             if last < 0:
-                rd.fill()
+                rd.fill(rd.lineno + row + 1)
                 continue
             stop, final = last + 1, False
-        start, left = rd.pos, n - row
+        start, left = rd.pos, cap - row
         k = 1 if final else max(1, min(nthreads, (stop - start) // MIN_PIECE))
         cuts = [start]
         for t in range(1, k):
@@ -232,10 +347,10 @@ def stream_parse(rd: Lines, n: int, colmap: np.ndarray, nthreads: int, pool, scr
         futures = []
         for j in range(1, len(cuts) - 1):
             a, b = cuts[j], cuts[j + 1]
-            cap = (b - a) // (2 * ncols) + 1  # a row of ncols numbers takes 2 * ncols bytes at least
+            cap_j = (b - a) // (2 * ncols) + 1  # a row of ncols numbers takes 2 * ncols bytes at least
             tmp = scratch.get(("tmp", j, nkeep))
-            if tmp is None or tmp.shape[1] < cap:
-                tmp = scratch[("tmp", j, nkeep)] = np.empty((nkeep, cap * 5 // 4 + 1))
+            if tmp is None or tmp.shape[1] < cap_j:
+                tmp = scratch[("tmp", j, nkeep)] = np.empty((nkeep, cap_j * 5 // 4 + 1))
             sl = scratch.setdefault(("slow", j), np.empty((SLOW, 4), np.int64))
             fut = pool.submit(parse, rd.arr, a, b, False, colmap, tmp, 0, min(left, tmp.shape[1]), sl, 0)
             futures.append((a, b, tmp, sl, fut))
@@ -247,7 +362,7 @@ def stream_parse(rd: Lines, n: int, colmap: np.ndarray, nthreads: int, pool, scr
         rd.pos = pos
         for _a, b, tmp, sl, fut in futures:
             p, g, ns, bad = fut.result()
-            if ok and p == b and g <= n - row:
+            if ok and p == b and g <= cap - row:
                 out[:, row : row + g] = tmp[:, :g]
                 fix(rd.buf, sl, ns, row)
                 clean &= bad < 0
@@ -591,11 +706,16 @@ class TableReader:
         FormatError
             A row with the wrong number of values, a non-numeric or
             non-finite value (naming the line and column), corrupt
-            compressed data.
+            compressed data, a line longer than ``MAX_LINE_BYTES``.  A count
+            ``n`` larger than the rows left gives ``(None, rows read)``: no
+            array is sized from ``n`` before the file shows it can hold the
+            rows (see :func:`_capacity`).
         """
         rd = self.lines
         path = rd.path
         first = rd.lineno + 1
+        if not columns:
+            raise FormatError("no column names", path=path, line=rd.lineno, expected="column names after ITEM:")
         offset = rd.offset()
         if n and not self.keep_text and self._compiled(n, len(columns)):
             if self.pool is None and self.threads > 1:
@@ -616,6 +736,7 @@ class TableReader:
                 # a row the compiled parser does not take: read the text again and
                 # parse it with pandas, naming the bad row (then keep the text)
                 text = reread(path, offset, rd.offset() - offset)
+                check_line_lengths(text, path, first)
                 data, _ = _parse_rows(path, [[text]], n, columns, first, self.threads, None)
                 del text
                 self.keep_text = True

@@ -64,16 +64,28 @@ import numpy as np
 from granfabric.contacts import Cell, ContactSet, Frame, Particles
 from granfabric.errors import ContactDataError, FormatError
 
-from ._dump import MAX_ID, atom_particles, cell_of_dim, detect_dim, integer_ids, sphere_contacts
+from ._dump import (
+    MAX_ID,
+    atom_particles,
+    cell_of_dim,
+    check_inside,
+    check_unique_pairs,
+    detect_dim,
+    integer_ids,
+    sphere_contacts,
+)
 from ._table import Lines, TableReader, thread_count
-from ._text import open_binary, unpack_head
+from ._text import open_binary, strict_float, strict_int, unpack_head
 
 __all__ = [
+    "BOUNDARY_FLAGS",
     "GRANULAR_PAIR_LOCAL",
     "MAX_ID",
     "NUMBA_MIN_VALUES",
     "PARSE_THREADS",
     "DumpBlock",
+    "box_flags",
+    "box_matrix",
     "iter_dump",
     "iter_frames",
     "read_frame",
@@ -117,6 +129,10 @@ class DumpBlock:
         From ``ITEM: TIME`` when present.
     units : str or None
         From ``ITEM: UNITS`` when present.
+    step_line : int or None
+        1-based line number of the timestep.
+    box_line : int or None
+        1-based line number of the first of the three box lines.
     """
 
     path: str
@@ -129,24 +145,24 @@ class DumpBlock:
     first_line: int
     time: float | None = None
     units: str | None = None
+    step_line: int | None = None
+    box_line: int | None = None
 
     def cell(self) -> Cell:
-        """The simulation cell (triclinic bounding box undone)."""
-        b = self.bounds
-        words = self.box_header.split()
-        flags = [w for w in words if w not in ("xy", "xz", "yz")]
-        periodic = tuple(f == "pp" for f in flags) if len(flags) == 3 else (True, True, True)
-        if "xy" in words:
-            (xlob, xhib, xy), (ylob, yhib, xz), (zlo, zhi, yz) = b
-            xlo = xlob - min(0.0, xy, xz, xy + xz)
-            xhi = xhib - max(0.0, xy, xz, xy + xz)
-            ylo = ylob - min(0.0, yz)
-            yhi = yhib - max(0.0, yz)
-        else:
-            (xlo, xhi), (ylo, yhi), (zlo, zhi) = b[:, :2]
-            xy = xz = yz = 0.0
-        m = np.array([[xhi - xlo, 0.0, 0.0], [xy, yhi - ylo, 0.0], [xz, yz, zhi - zlo]])
-        return Cell(m, origin=[xlo, ylo, zlo], periodic=periodic)
+        """The simulation cell (triclinic bounding box undone).
+
+        Raises
+        ------
+        FormatError
+            Periodicity flags other than three of those LAMMPS writes, a
+            box edge of zero or negative length (naming its line).
+        """
+        periodic = box_flags(self.box_header, self.path, None if self.box_line is None else self.box_line - 1)
+        origin, m = box_matrix(self.bounds, self.path, self.box_line)
+        try:
+            return Cell(m, origin=origin, periodic=periodic)
+        except ContactDataError as exc:
+            raise FormatError(str(exc), path=self.path, line=self.box_line) from None
 
     def column(self, name: str) -> np.ndarray:
         """Column ``name`` as a float64 array.
@@ -163,6 +179,76 @@ class DumpBlock:
                 line=self.first_line - 1,
             )
         return self.data[name].to_numpy()
+
+
+#: The periodicity flags of a box dimension that LAMMPS writes (``Domain::boundary_string``): ``pp``
+#: (periodic) or two of ``f`` (fixed), ``s`` (shrink-wrapped), ``m`` (shrink-wrapped with a minimum),
+#: for the lower and the upper side.
+BOUNDARY_FLAGS = ("pp", *(a + b for a in "fsm" for b in "fsm"))
+
+
+def box_flags(box_header: str, path=None, line=None) -> tuple:
+    """Periodicity per axis from the words after ``ITEM: BOX BOUNDS``.
+
+    The header is ``[xy xz yz] f1 f2 f3`` with exactly three flags of
+    :data:`BOUNDARY_FLAGS`.
+
+    Raises
+    ------
+    FormatError
+        Anything else (naming the header's line).
+    """
+    words = box_header.split()
+    tilt = words[:3] == ["xy", "xz", "yz"]
+    flags = words[3:] if tilt else words
+    if len(flags) != 3 or any(f not in BOUNDARY_FLAGS for f in flags):
+        raise FormatError(
+            f"box header {box_header!r} is not [xy xz yz] and three boundary flags",
+            path=path,
+            line=line,
+            expected="e.g. 'pp pp pp' or 'xy xz yz pp pp ff': each flag pp, or two of f, s, m",
+        )
+    return tuple(f == "pp" for f in flags)
+
+
+def box_matrix(bounds: np.ndarray, path=None, line=None) -> tuple:
+    """The origin and the cell matrix (rows a, b, c) of the three box lines of a dump header.
+
+    Orthogonal: ``lo hi`` per axis.  Triclinic: ``xlo_bound xhi_bound xy``,
+    ``ylo_bound yhi_bound xz``, ``zlo zhi yz`` (the bounding box, undone
+    with the tilt factors as LAMMPS documents it).
+
+    Raises
+    ------
+    FormatError
+        A non-finite bound, or an edge of zero or negative length (``hi <=
+        lo``, naming its line: ``line`` is the first box line).
+    """
+    b = np.asarray(bounds, dtype=np.float64)
+    if not np.isfinite(b).all():
+        r = int(np.flatnonzero(~np.isfinite(b).all(axis=1))[0])
+        raise FormatError("non-finite box bound", path=path, line=None if line is None else line + r)
+    if b.shape[1] == 3:
+        (xlob, xhib, xy), (ylob, yhib, xz), (zlo, zhi, yz) = b
+        xlo = xlob - min(0.0, xy, xz, xy + xz)
+        xhi = xhib - max(0.0, xy, xz, xy + xz)
+        ylo = ylob - min(0.0, yz)
+        yhi = yhib - max(0.0, yz)
+    else:
+        (xlo, xhi), (ylo, yhi), (zlo, zhi) = b[:, :2]
+        xy = xz = yz = 0.0
+    for r, (axis, lo, hi) in enumerate((("x", xlo, xhi), ("y", ylo, yhi), ("z", zlo, zhi))):
+        if not hi - lo > 0:
+            raise FormatError(
+                f"box edge along {axis} has length {hi - lo:g} (lo {lo!r}, hi {hi!r}"
+                + (", after the tilt factors" if b.shape[1] == 3 else "")
+                + ")",
+                path=path,
+                line=None if line is None else line + r,
+                expected="hi > lo",
+            )
+    m = np.array([[xhi - xlo, 0.0, 0.0], [xy, yhi - ylo, 0.0], [xz, yz, zhi - zlo]])
+    return np.array([xlo, ylo, zlo]), m
 
 
 def sniff(path: str, head: bytes) -> bool:
@@ -215,28 +301,49 @@ def iter_dump(path) -> Generator[DumpBlock, None, None]:
     return _iter_dump(path)
 
 
+def _ascii(line: bytes, path, lineno: int) -> str:
+    """A header line as text: ASCII only (LAMMPS writes nothing else there)."""
+    try:
+        return line.decode("ascii")
+    except UnicodeDecodeError as exc:
+        raise FormatError(
+            f"non-ASCII byte {line[exc.start : exc.start + 1]!r} in a header line", path=path, line=lineno, column=None
+        ) from None
+
+
+def _box_numbers(line: bytes, path, lineno: int) -> list:
+    return [strict_float(w, path, lineno) for w in line.split()]
+
+
 def _iter_dump(path, keep=None) -> Generator[DumpBlock, None, None]:
     """:func:`iter_dump`; with ``keep`` (column names), the blocks' data may hold only those columns.
 
-    Every column of the file is still parsed and checked.
+    Every column of the file is still parsed and checked.  After a frame's
+    rows the next line that is not blank must be an ``ITEM:`` line or the
+    end of the file, so that a count smaller than the rows is refused
+    before the frame is yielded (by :func:`read_frame` as by
+    :func:`iter_frames`).
     """
     path = os.fspath(path)
     fh = open_binary(path)
     rd = Lines(path, fh)
     table = TableReader(rd, threads=thread_count(PARSE_THREADS), compiled_min=NUMBA_MIN_VALUES)
     try:
+        line = rd.next()
+        prev = None
         while True:
-            line = rd.next()
             if line is None:
                 return
             if not line.strip():
+                line = rd.next()
                 continue
+            rd.where = f" after the frame at timestep {prev}" if prev is not None else " in the first frame header"
             units = time = None
             while line.startswith((b"ITEM: UNITS", b"ITEM: TIME")) and not line.startswith(b"ITEM: TIMESTEP"):
                 if line.startswith(b"ITEM: UNITS"):
-                    units = rd.value(str, "units")
+                    units = rd.value(lambda b: _ascii(b, path, rd.lineno).strip(), "units")
                 else:
-                    time = rd.value(float, "time")
+                    time = rd.value(lambda b: strict_float(b, path, rd.lineno), "time")
                 line = rd.next()
                 if line is None:
                     raise FormatError("file ends inside a frame header", path=path, line=rd.lineno + 1)
@@ -247,17 +354,20 @@ def _iter_dump(path, keep=None) -> Generator[DumpBlock, None, None]:
                     line=rd.lineno,
                     expected="ITEM: TIMESTEP",
                 )
-            step = rd.value(int, "timestep")
+            step = rd.value(lambda b: strict_int(b, path, rd.lineno, "timestep"), "timestep")
+            step_line = rd.lineno
+            rd.where = f" in the frame at timestep {step}"
             hdr = rd.expect(b"ITEM: NUMBER OF ", "ITEM: NUMBER OF ATOMS or ENTRIES")
-            n = rd.value(int, "number of rows")
-            if n < 0:
-                raise FormatError(f"negative number of rows {n}", path=path, line=rd.lineno)
+            n = rd.value(lambda b: strict_int(b, path, rd.lineno, "number of rows"), "number of rows")
+            count_line = rd.lineno
             box = rd.expect(b"ITEM: BOX BOUNDS", "ITEM: BOX BOUNDS")
-            box_header = box.decode().split("BOUNDS", 1)[1].strip()
-            ncol = 3 if "xy" in box_header.split() else 2
+            box_header = _ascii(box, path, rd.lineno).split("BOUNDS", 1)[1].strip()
+            box_flags(box_header, path, rd.lineno)
+            ncol = 3 if box_header.split()[:1] == ["xy"] else 2
+            box_line = rd.lineno + 1
             rows = []
             for _ in range(3):
-                vals = rd.value(lambda s: [float(v) for v in s.split()], "box bounds")
+                vals = rd.value(lambda b: _box_numbers(b, path, rd.lineno), "box bounds")
                 if len(vals) != ncol:
                     raise FormatError(
                         f"box line has {len(vals)} numbers",
@@ -266,12 +376,17 @@ def _iter_dump(path, keep=None) -> Generator[DumpBlock, None, None]:
                         expected=f"{ncol} numbers for BOX BOUNDS {box_header}",
                     )
                 rows.append(vals)
-            item = rd.expect(b"ITEM: ", "ITEM: ATOMS ... or ITEM: ENTRIES ...").decode().split()
-            kind = item[1]
+            bounds = np.array(rows)
+            box_matrix(bounds, path, box_line)
+            item_line = rd.expect(b"ITEM: ", "ITEM: ATOMS ... or ITEM: ENTRIES ...")
+            item = _ascii(item_line, path, rd.lineno).split()
             want = "ATOMS" if b"ATOMS" in hdr else "ENTRIES"
+            kind = item[1] if len(item) > 1 else ""
             if kind != want:
                 raise FormatError(f"ITEM: {kind} after NUMBER OF {want}", path=path, line=rd.lineno)
             columns = item[2:]
+            if not columns:
+                raise FormatError(f"ITEM: {kind} without column names", path=path, line=rd.lineno)
             if len(set(columns)) != len(columns):
                 raise FormatError("repeated column names", path=path, line=rd.lineno, expected=" ".join(columns))
             first = rd.lineno + 1
@@ -280,10 +395,34 @@ def _iter_dump(path, keep=None) -> Generator[DumpBlock, None, None]:
                 raise FormatError(
                     f"frame at timestep {step} is truncated: {got} of {n} rows", path=path, line=rd.lineno + 1
                 )
-            block = DumpBlock(path, step, kind, box_header, np.array(rows), columns, data, first, time, units)
+            # what follows the rows: blank lines, then the next frame's ITEM: line or the end
+            # (compressed data that breaks there is raised after this complete frame is yielded)
+            rd.where = f" after the frame at timestep {step}"
+            pending = None
+            try:
+                line = rd.next()
+                while line is not None and not line.strip():
+                    line = rd.next()
+            except FormatError as exc:
+                if rd.error is None:
+                    raise
+                pending, line = exc, None
+            if line is not None and not line.startswith(b"ITEM:"):
+                raise FormatError(
+                    f"more rows than the {n} of the header (line {count_line}) in the frame at timestep {step}",
+                    path=path,
+                    line=rd.lineno,
+                    expected="ITEM: TIMESTEP or the end of the file",
+                )
+            block = DumpBlock(
+                path, step, kind, box_header, bounds, columns, data, first, time, units, step_line, box_line
+            )
             del data
+            prev = step
             yield block
             del block  # the caller's reference is the only one while the next frame is read
+            if pending is not None:
+                raise pending
     finally:
         table.close()
         fh.close()
@@ -413,20 +552,7 @@ def _contacts(
     cp = _mapped(block, mapping, "contact_point")[:, :dim] if "contact_point" in mapping else None
     if release:
         object.__setattr__(block, "data", None)
-    if n:
-        a, b = np.minimum(id1, id2), np.maximum(id1, id2)
-        key = a * (int(b.max()) + 1) + b
-        import pandas as pd
-
-        if not pd.Index(key).is_unique:  # a hash table: O(n), no sort unless there are duplicates
-            key = np.sort(key)
-            dup = key[1:] == key[:-1]
-            k = key[1:][dup][0]
-            i = int(np.flatnonzero(a * (int(b.max()) + 1) + b == k)[1])
-            raise FormatError(
-                f"duplicated contact between atoms {a[i]} and {b[i]}", path=block.path, line=block.first_line + i
-            )
-        del a, b, key
+    check_unique_pairs(block, id1, id2)
     lookup = _index_table(particles)
     idx = []
     for name, ids in ((mapping["id1"], id1), (mapping["id2"], id2)):
@@ -445,7 +571,12 @@ def _contacts(
         np.negative(f, out=f)  # force on 1 by 2 -> force exerted by 1 on 2
     if dim == 2:
         if n and np.abs(f[:, 2]).max() > 0:
-            raise FormatError("read as 2D but contact forces have a z component; pass dim=3", path=block.path)
+            i = int(np.flatnonzero(f[:, 2])[0])
+            raise FormatError(
+                "read as 2D but contact forces have a z component; pass dim=3",
+                path=block.path,
+                line=block.first_line + i,
+            )
         f = np.ascontiguousarray(f[:, :2])
     x = particles.position
     dx = x[i2]
@@ -466,12 +597,15 @@ def _frame(atoms: DumpBlock, contacts, dim, mapping, release: bool = False) -> F
     """
     if atoms.kind != "ATOMS":
         raise FormatError(
-            "this is a dump local (ENTRIES); pass the atom dump first and this one as contacts=", path=atoms.path
+            "this is a dump local (ENTRIES); pass the atom dump first and this one as contacts=",
+            path=atoms.path,
+            line=atoms.first_line - 1,
         )
     cell3 = atoms.cell()
     d = detect_dim(atoms, cell3, dim)
     cell = cell_of_dim(cell3, d)
     particles = atom_particles(atoms, cell3, d)
+    check_inside(atoms, cell3)
     if release:
         object.__setattr__(atoms, "data", None)
     meta: dict[str, Any] = {
@@ -488,13 +622,15 @@ def _frame(atoms: DumpBlock, contacts, dim, mapping, release: bool = False) -> F
         meta["contacts"] = "none (no contact dump given)"
     else:
         if contacts.kind != "ENTRIES":
-            raise FormatError("contacts= must be a dump local file (ITEM: ENTRIES)", path=contacts.path)
+            raise FormatError(
+                "contacts= must be a dump local file (ITEM: ENTRIES)", path=contacts.path, line=contacts.first_line - 1
+            )
         if contacts.step != atoms.step:
             raise FormatError(
                 f"timestep {contacts.step} of the contact dump does not match timestep {atoms.step} "
-                f"of the atom dump {atoms.path}",
+                f"of the atom dump {atoms.path} (line {atoms.step_line})",
                 path=contacts.path,
-                line=None,
+                line=contacts.step_line,
             )
         cs = _contacts(contacts, particles, cell, d, mapping or GRANULAR_PAIR_LOCAL, release=release)
         meta["contacts_path"] = contacts.path
@@ -574,8 +710,13 @@ def iter_frames(
             del atoms, cblock
             yield fr
             del fr
-        if contacts is not None and next(contacts_it, None) is not None:
-            raise FormatError("the contact dump has more frames than the atom dump", path=os.fspath(contacts))
+        extra = next(contacts_it, None) if contacts is not None else None
+        if extra is not None:
+            raise FormatError(
+                f"the contact dump has more frames than the atom dump (timestep {extra.step})",
+                path=os.fspath(contacts),
+                line=extra.step_line,
+            )
 
 
 def read_frame(

@@ -21,6 +21,11 @@ is reused).  What is specific, verified on ``reference_data/liggghts``
   the wall (3) and particle position (3), ``id`` = mesh index, triangle
   index, particle id, ``force`` on the particle by the wall; its
   ``contactPoint`` columns are zeros (the contact point is in ``pos``).
+* Self-consistency is checked where it is cheap: a contact listed twice,
+  ``pos`` columns that are not the atom dump's positions (up to a periodic
+  image) and a ``delta`` that is not ``r1 + r2 - |l|``, beyond
+  :data:`CONSISTENCY_TOLERANCE` of the largest box edge (the round-off of
+  6-digit dumps), are FormatErrors naming the row.
 * Dump headers print the box with 6 significant digits whatever the line
   format: pass ``cell=`` (e.g. a :class:`~granfabric.contacts.Cell` built
   from the thermo output) when that is not precise enough.
@@ -45,10 +50,22 @@ import numpy as np
 from granfabric.contacts import Cell, ContactSet, Frame, WallContacts
 from granfabric.errors import ContactDataError, FormatError
 
-from ._dump import atom_particles, cell_of_dim, detect_dim, integer_ids, sphere_contacts
+from ._dump import (
+    atom_particles,
+    cell_of_dim,
+    check_inside,
+    check_unique_pairs,
+    detect_dim,
+    integer_ids,
+    sphere_contacts,
+)
 from .lammps import DumpBlock, iter_dump
 
-__all__ = ["PAIR_KEYWORDS", "column_layout", "iter_frames", "read_frame"]
+__all__ = ["CONSISTENCY_TOLERANCE", "PAIR_KEYWORDS", "column_layout", "iter_frames", "read_frame"]
+
+#: ``pos`` and ``delta`` may differ from what the atom dump gives by this fraction of the largest
+#: box edge: about 10 times the round-off of positions printed with 6 significant digits.
+CONSISTENCY_TOLERANCE = 2e-5
 
 #: The keywords of the contact recipe in the README, and the only ones whose
 #: placement was verified against LIGGGHTS 3.8.0 output.
@@ -151,9 +168,37 @@ def _pair_contacts(block, layout, particles, cell, dim) -> ContactSet:
                 line=block.first_line + exc.index,
                 column=block.columns[ids.start + k],
             ) from None
+    check_unique_pairs(block, id1, id2)
     x = particles.position
     raw = x[idx[1]] - x[idx[0]]
     branch = cell.minimum_image(raw)
+    tol = CONSISTENCY_TOLERANCE * float(np.max(np.linalg.norm(cell.matrix, axis=1)))
+    if n and "pos" in layout:
+        pos = _cols(block, layout["pos"])
+        for k, sl in ((0, slice(0, 3)), (1, slice(3, 6))):
+            off = np.abs(cell.minimum_image(pos[:, sl][:, :dim] - x[idx[k]])).max(axis=1)
+            if (off > tol).any():
+                i = int(np.flatnonzero(off > tol)[0])
+                raise FormatError(
+                    f"pos of particle {k + 1} is {off[i]:.3g} away from the atom dump's position of atom "
+                    f"{(id1, id2)[k][i]} (tolerance {tol:.3g})",
+                    path=block.path,
+                    line=block.first_line + i,
+                    column=block.columns[layout["pos"].start + 3 * k],
+                )
+    if n and "delta" in layout and particles.radius is not None:
+        delta = _cols(block, layout["delta"])[:, 0]
+        r = particles.radius
+        overlap = r[idx[0]] + r[idx[1]] - np.sqrt(np.einsum("ij,ij->i", branch, branch))
+        gap = np.abs(delta - overlap)
+        if (gap > tol).any():
+            i = int(np.flatnonzero(gap > tol)[0])
+            raise FormatError(
+                f"delta {delta[i]:.6g} is not r1 + r2 - |l| = {overlap[i]:.6g} of the atom dump (tolerance {tol:.3g})",
+                path=block.path,
+                line=block.first_line + i,
+                column=block.columns[layout["delta"].start],
+            )
     shifted = np.any(np.abs(branch - raw) > 1e-9 * np.max(cell.matrix), axis=1)
     disagree = shifted != (flag > 0.5)
     if n and disagree.any():
@@ -169,7 +214,11 @@ def _pair_contacts(block, layout, particles, cell, dim) -> ContactSet:
     cp = _cols(block, layout["contactPoint"])[:, :dim] if "contactPoint" in layout else None
     if dim == 2:
         if n and np.abs(f[:, 2]).max() > 0:
-            raise FormatError("read as 2D but contact forces have a z component; pass dim=3", path=block.path)
+            raise FormatError(
+                "read as 2D but contact forces have a z component; pass dim=3",
+                path=block.path,
+                line=block.first_line + int(np.flatnonzero(f[:, 2])[0]),
+            )
         f = f[:, :2]
     return sphere_contacts(block, id1, id2, branch, f, cp, cell.volume, dim)
 
@@ -254,7 +303,11 @@ def iter_frames(
     ):
         for atoms in a_it:
             if atoms.kind != "ATOMS":
-                raise FormatError("this is a dump local (ENTRIES); pass the atom dump first", path=atoms.path)
+                raise FormatError(
+                    "this is a dump local (ENTRIES); pass the atom dump first",
+                    path=atoms.path,
+                    line=atoms.first_line - 1,
+                )
             cell3 = cell if cell is not None else atoms.cell()
             if cell3.dim != 3:
                 raise FormatError(
@@ -263,6 +316,7 @@ def iter_frames(
             d = detect_dim(atoms, cell3, dim)
             cell_d = cell_of_dim(cell3, d)
             particles = atom_particles(atoms, cell3, d)
+            check_inside(atoms, cell3)
             meta = {"source": "LIGGGHTS dump", "path": atoms.path, "keywords": list(keywords)}
             cs = ContactSet.empty(d, volume=cell_d.volume)
             wcs = None
@@ -274,10 +328,14 @@ def iter_frames(
                     raise FormatError(f"no frame for timestep {atoms.step}", path=os.fspath(src))
                 if blk.step != atoms.step:
                     raise FormatError(
-                        f"timestep {blk.step} does not match timestep {atoms.step} of the atom dump", path=blk.path
+                        f"timestep {blk.step} does not match timestep {atoms.step} of the atom dump",
+                        path=blk.path,
+                        line=blk.step_line,
                     )
                 if blk.kind != "ENTRIES":
-                    raise FormatError(f"{kind}= must be a dump local file (ITEM: ENTRIES)", path=blk.path)
+                    raise FormatError(
+                        f"{kind}= must be a dump local file (ITEM: ENTRIES)", path=blk.path, line=blk.first_line - 1
+                    )
                 kw = keywords if kind == "contacts" else wall_keywords
                 layout = column_layout(kw, len(blk.columns), path=blk.path)
                 if kind == "contacts":
@@ -297,8 +355,13 @@ def iter_frames(
                 contacts_known=contacts is not None,
             )
         for src, it in ((contacts, c_it), (walls, w_it)):
-            if src is not None and next(it, None) is not None:
-                raise FormatError("this dump has more frames than the atom dump", path=os.fspath(src))
+            extra = next(it, None) if src is not None else None
+            if extra is not None:
+                raise FormatError(
+                    f"this dump has more frames than the atom dump (timestep {extra.step})",
+                    path=os.fspath(src),
+                    line=extra.step_line,
+                )
 
 
 def _nothing():
