@@ -240,7 +240,7 @@ def box_matrix(bounds: np.ndarray, path=None, line=None) -> tuple:
     for r, (axis, lo, hi) in enumerate((("x", xlo, xhi), ("y", ylo, yhi), ("z", zlo, zhi))):
         if not hi - lo > 0:
             raise FormatError(
-                f"box edge along {axis} has length {hi - lo:g} (lo {lo!r}, hi {hi!r}"
+                f"box edge along {axis} has length {hi - lo:g} (lo {float(lo)!r}, hi {float(hi)!r}"
                 + (", after the tilt factors" if b.shape[1] == 3 else "")
                 + ")",
                 path=path,

@@ -88,7 +88,7 @@ _ORDER = (
 )
 
 
-def column_layout(keywords: Sequence[str], n_columns: int, *, path: str | None = None) -> dict:
+def column_layout(keywords: Sequence[str], n_columns: int, *, path: str | None = None, line: int | None = None) -> dict:
     """Column slices of each keyword of ``compute pair/gran/local`` (or wall/gran/local).
 
     Parameters
@@ -97,6 +97,8 @@ def column_layout(keywords: Sequence[str], n_columns: int, *, path: str | None =
         The keywords given to the compute, in any order.
     n_columns : int
         Number of columns in the dump; fixes the width of ``history``.
+    path, line : optional
+        The dump and the line of its ``ITEM: ENTRIES`` header, for the errors.
 
     Returns
     -------
@@ -112,7 +114,9 @@ def column_layout(keywords: Sequence[str], n_columns: int, *, path: str | None =
     bad = [k for k in keywords if k not in known]
     if bad:
         raise FormatError(
-            f"unknown pair/gran/local keyword(s) {', '.join(bad)}; known: {', '.join(k for k, _ in _ORDER)}", path=path
+            f"unknown pair/gran/local keyword(s) {', '.join(bad)}; known: {', '.join(k for k, _ in _ORDER)}",
+            path=path,
+            line=line,
         )
     fixed = sum(w for k, w in _ORDER if k in keywords and w is not None)
     hist = n_columns - fixed if "history" in keywords else 0
@@ -120,6 +124,7 @@ def column_layout(keywords: Sequence[str], n_columns: int, *, path: str | None =
         raise FormatError(
             f"the keywords {' '.join(keywords)} make {fixed} columns but the dump has {n_columns}",
             path=path,
+            line=line,
             expected="the keywords given to compute pair/gran/local (keywords=...)",
         )
     out, k = {}, 0
@@ -145,6 +150,7 @@ def _pair_contacts(block, layout, particles, cell, dim) -> ContactSet:
         raise FormatError(
             "pair/gran/local without the 'id' keyword: contacts cannot be matched to particles",
             path=block.path,
+            line=block.first_line - 1,
             expected="keyword id",
         )
     ids = layout["id"]
@@ -156,7 +162,11 @@ def _pair_contacts(block, layout, particles, cell, dim) -> ContactSet:
     elif "force_normal" in layout and "force_tangential" in layout:
         f_on_1 = _cols(block, layout["force_normal"]) + _cols(block, layout["force_tangential"])
     else:
-        raise FormatError("pair/gran/local needs 'force' (or force_normal and force_tangential)", path=block.path)
+        raise FormatError(
+            "pair/gran/local needs 'force' (or force_normal and force_tangential)",
+            path=block.path,
+            line=block.first_line - 1,
+        )
     idx = []
     for k, ids_ in enumerate((id1, id2)):
         try:
@@ -223,11 +233,14 @@ def _pair_contacts(block, layout, particles, cell, dim) -> ContactSet:
     return sphere_contacts(block, id1, id2, branch, f, cp, cell.volume, dim)
 
 
-def _wall_contacts(block, layout, particles, dim) -> WallContacts:
+def _wall_contacts(block, layout, particles, cell, dim) -> WallContacts:
     for need in ("pos", "id", "force"):
         if need not in layout:
             raise FormatError(
-                f"wall/gran/local needs the keyword {need!r}", path=block.path, expected="keywords pos id force"
+                f"wall/gran/local needs the keyword {need!r}",
+                path=block.path,
+                line=block.first_line - 1,
+                expected="keywords pos id force",
             )
     pos = _cols(block, layout["pos"])
     contact_point, centre = pos[:, 0:3], pos[:, 3:6]
@@ -235,13 +248,34 @@ def _wall_contacts(block, layout, particles, dim) -> WallContacts:
     mesh = _int_col(block, ids.start)
     pid = _int_col(block, ids.start + 2)
     try:
-        particles.index_of(pid)
+        idx = particles.index_of(pid)
     except ContactDataError as exc:
         raise FormatError(
             f"wall contact names atom id {pid[exc.index]} that the atom dump lacks",
             path=block.path,
             line=block.first_line + exc.index,
         ) from None
+    key = np.column_stack([mesh, _int_col(block, ids.start + 1), pid])
+    if len(key) and len(np.unique(key, axis=0)) != len(key):
+        order = np.lexsort(key.T[::-1])
+        s = key[order]
+        i = int(order[1:][(s[1:] == s[:-1]).all(axis=1)].min())
+        raise FormatError(
+            f"duplicated wall contact of atom {pid[i]} with mesh {mesh[i]}, triangle {key[i, 1]}",
+            path=block.path,
+            line=block.first_line + i,
+        )
+    tol = CONSISTENCY_TOLERANCE * float(np.max(np.linalg.norm(cell.matrix, axis=1)))
+    off = np.abs(cell.minimum_image(centre[:, : cell.dim] - particles.position[idx])).max(axis=1) if len(idx) else idx
+    if len(idx) and (off > tol).any():
+        i = int(np.flatnonzero(off > tol)[0])
+        raise FormatError(
+            f"pos of the particle is {off[i]:.3g} away from the atom dump's position of atom {pid[i]} "
+            f"(tolerance {tol:.3g})",
+            path=block.path,
+            line=block.first_line + i,
+            column=block.columns[layout["pos"].start + 3],
+        )
     b = contact_point - centre
     lb = np.linalg.norm(b, axis=1)
     if len(lb) and (lb == 0).any():
@@ -337,12 +371,12 @@ def iter_frames(
                         f"{kind}= must be a dump local file (ITEM: ENTRIES)", path=blk.path, line=blk.first_line - 1
                     )
                 kw = keywords if kind == "contacts" else wall_keywords
-                layout = column_layout(kw, len(blk.columns), path=blk.path)
+                layout = column_layout(kw, len(blk.columns), path=blk.path, line=blk.first_line - 1)
                 if kind == "contacts":
                     cs = _pair_contacts(blk, layout, particles, cell_d, d)
                     meta["contacts_path"] = blk.path
                 else:
-                    wcs = _wall_contacts(blk, layout, particles, d)
+                    wcs = _wall_contacts(blk, layout, particles, cell_d, d)
                     meta["walls_path"] = blk.path
             yield Frame(
                 cs,

@@ -296,6 +296,27 @@ def test_liggghts_delta_disagreeing_with_the_atom_dump(tmp_path):
         read_liggghts(c)
 
 
+def walls_copy(tmp_path, edit):
+    ls = lines_of(pathlib.Path(f"{LIGGGHTS}.walls_full.dump.gz"))
+    edit(ls)
+    return write(tmp_path, "walls.dump", ls)
+
+
+def read_walls(w):
+    return read(
+        f"{LIGGGHTS}.atoms_full.dump.gz", "liggghts-dump", contacts=f"{LIGGGHTS}.contacts_full.dump.gz", walls=w
+    )
+
+
+def test_liggghts_wall_rows_checked(tmp_path):
+    w = walls_copy(tmp_path, lambda ls: ls.__setitem__(60, ls[15]))
+    with pytest.raises(FormatError, match=r"walls.dump, line 61: duplicated wall contact of atom \d+ with mesh"):
+        read_walls(w)
+    w = walls_copy(tmp_path, lambda ls: _set(ls, 20, 4, "0.0111"))  # y of the particle centre
+    with pytest.raises(FormatError, match=r"walls.dump, line 21, column 'c_wgl\[4\]': pos of the particle is"):
+        read_walls(w)
+
+
 def test_liggghts_fixtures_are_consistent():
     for tag in ("full", "6digit"):
         fr = read(f"{LIGGGHTS}.atoms_{tag}.dump.gz", "liggghts-dump", contacts=f"{LIGGGHTS}.contacts_{tag}.dump.gz")
