@@ -311,6 +311,11 @@ def _ascii(line: bytes, path, lineno: int) -> str:
         ) from None
 
 
+def _item(line: bytes) -> bytes:
+    """A header line without its line end (LAMMPS writes ``ITEM: TIMESTEP`` etc. alone on their lines)."""
+    return line.rstrip(b"\r\n")
+
+
 def _box_numbers(line: bytes, path, lineno: int) -> list:
     return [strict_float(w, path, lineno) for w in line.split()]
 
@@ -339,15 +344,15 @@ def _iter_dump(path, keep=None) -> Generator[DumpBlock, None, None]:
                 continue
             rd.where = f" after the frame at timestep {prev}" if prev is not None else " in the first frame header"
             units = time = None
-            while line.startswith((b"ITEM: UNITS", b"ITEM: TIME")) and not line.startswith(b"ITEM: TIMESTEP"):
-                if line.startswith(b"ITEM: UNITS"):
+            while _item(line) in (b"ITEM: UNITS", b"ITEM: TIME"):
+                if _item(line) == b"ITEM: UNITS":
                     units = rd.value(lambda b: _ascii(b, path, rd.lineno).strip(), "units")
                 else:
                     time = rd.value(lambda b: strict_float(b, path, rd.lineno), "time")
                 line = rd.next()
                 if line is None:
                     raise FormatError("file ends inside a frame header", path=path, line=rd.lineno + 1)
-            if not line.startswith(b"ITEM: TIMESTEP"):
+            if _item(line) != b"ITEM: TIMESTEP":
                 raise FormatError(
                     f"unexpected line {line[:60].decode(errors='replace').strip()!r}",
                     path=path,
@@ -357,7 +362,14 @@ def _iter_dump(path, keep=None) -> Generator[DumpBlock, None, None]:
             step = rd.value(lambda b: strict_int(b, path, rd.lineno, "timestep"), "timestep")
             step_line = rd.lineno
             rd.where = f" in the frame at timestep {step}"
-            hdr = rd.expect(b"ITEM: NUMBER OF ", "ITEM: NUMBER OF ATOMS or ENTRIES")
+            hdr = _item(rd.expect(b"ITEM: NUMBER OF ", "ITEM: NUMBER OF ATOMS or ENTRIES"))
+            if hdr not in (b"ITEM: NUMBER OF ATOMS", b"ITEM: NUMBER OF ENTRIES"):
+                raise FormatError(
+                    f"unexpected line {hdr[:60].decode(errors='replace')!r}",
+                    path=path,
+                    line=rd.lineno,
+                    expected="ITEM: NUMBER OF ATOMS or ITEM: NUMBER OF ENTRIES",
+                )
             n = rd.value(lambda b: strict_int(b, path, rd.lineno, "number of rows"), "number of rows")
             count_line = rd.lineno
             box = rd.expect(b"ITEM: BOX BOUNDS", "ITEM: BOX BOUNDS")
@@ -380,7 +392,7 @@ def _iter_dump(path, keep=None) -> Generator[DumpBlock, None, None]:
             box_matrix(bounds, path, box_line)
             item_line = rd.expect(b"ITEM: ", "ITEM: ATOMS ... or ITEM: ENTRIES ...")
             item = _ascii(item_line, path, rd.lineno).split()
-            want = "ATOMS" if b"ATOMS" in hdr else "ENTRIES"
+            want = "ATOMS" if hdr.endswith(b"ATOMS") else "ENTRIES"
             kind = item[1] if len(item) > 1 else ""
             if kind != want:
                 raise FormatError(f"ITEM: {kind} after NUMBER OF {want}", path=path, line=rd.lineno)

@@ -127,6 +127,20 @@ def test_liggghts_wall_count_is_checked(tmp_path):
 
 
 # ---------------------------------------------------------------- header text
+@pytest.mark.parametrize(
+    ("index", "text", "line", "expected"),
+    [
+        (2, "ITEM: NUMBER OF ATOM\n", 3, "ITEM: NUMBER OF ATOMS or ITEM: NUMBER OF ENTRIES"),
+        (2, "ITEM: NUMBER OF ATOMS\xec\n", 3, "ITEM: NUMBER OF ATOMS or ITEM: NUMBER OF ENTRIES"),
+        (0, "ITEM: TIMESTEPS\n", 1, "ITEM: TIMESTEP"),
+    ],
+)
+def test_header_items_are_whole_lines(tmp_path, index, text, line, expected):
+    a, _ = biax(tmp_path, atoms={index: text})
+    with pytest.raises(FormatError, match=rf"atoms.dump, line {line}: unexpected line .*\(expected {expected}\)"):
+        read(a, format="lammps-dump")
+
+
 def test_non_ascii_bytes_in_header_lines(tmp_path, parser):
     for index, line in ((4, 5), (8, 9)):
         ls = [x.encode() for x in lines_of(LAMMPS / "biax2d.atoms_full.dump.gz")]
