@@ -26,6 +26,7 @@ __all__ = [
     "atom_particles",
     "cell_of_dim",
     "check_inside",
+    "check_same_box",
     "check_unique_pairs",
     "detect_dim",
     "integer_ids",
@@ -174,6 +175,38 @@ def check_inside(block: DumpBlock, cell: Cell) -> None:
                 path=block.path,
                 line=block.first_line + i,
             )
+
+
+def check_same_box(atoms: DumpBlock, other: DumpBlock) -> None:
+    """Refuse a contact (or wall) dump whose box differs from the atom dump's at the same timestep.
+
+    Both dumps print the one simulation box of that timestep; they may
+    differ by the round-off of 6 significant digits (1e-6 of the largest
+    edge), no more.
+
+    Raises
+    ------
+    FormatError
+        Naming the first box line of ``other`` that differs.
+    """
+    a, b = np.asarray(atoms.bounds), np.asarray(other.bounds)
+    if atoms.box_header.split() != other.box_header.split() or a.shape != b.shape:
+        raise FormatError(
+            f"box header {other.box_header!r} differs from the atom dump's {atoms.box_header!r}",
+            path=other.path,
+            line=None if other.box_line is None else other.box_line - 1,
+        )
+    scale = float(np.max(np.abs(a[:, 1] - a[:, 0])))
+    bad = np.flatnonzero((np.abs(a - b) > 1e-6 * scale).any(axis=1))
+    if len(bad):
+        r = int(bad[0])
+        raise FormatError(
+            f"box line differs from the atom dump's ({atoms.path}"
+            + ("" if atoms.box_line is None else f", line {atoms.box_line + r}")
+            + ") at the same timestep",
+            path=other.path,
+            line=None if other.box_line is None else other.box_line + r,
+        )
 
 
 def check_unique_pairs(block: DumpBlock, id1: np.ndarray, id2: np.ndarray) -> None:

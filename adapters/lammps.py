@@ -69,6 +69,7 @@ from ._dump import (
     atom_particles,
     cell_of_dim,
     check_inside,
+    check_same_box,
     check_unique_pairs,
     detect_dim,
     integer_ids,
@@ -644,6 +645,7 @@ def _frame(atoms: DumpBlock, contacts, dim, mapping, release: bool = False) -> F
                 path=contacts.path,
                 line=contacts.step_line,
             )
+        check_same_box(atoms, contacts)
         cs = _contacts(contacts, particles, cell, d, mapping or GRANULAR_PAIR_LOCAL, release=release)
         meta["contacts_path"] = contacts.path
         meta["mapping"] = dict(mapping or GRANULAR_PAIR_LOCAL)

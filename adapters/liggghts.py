@@ -54,6 +54,7 @@ from ._dump import (
     atom_particles,
     cell_of_dim,
     check_inside,
+    check_same_box,
     check_unique_pairs,
     detect_dim,
     integer_ids,
@@ -370,6 +371,7 @@ def iter_frames(
                     raise FormatError(
                         f"{kind}= must be a dump local file (ITEM: ENTRIES)", path=blk.path, line=blk.first_line - 1
                     )
+                check_same_box(atoms, blk)
                 kw = keywords if kind == "contacts" else wall_keywords
                 layout = column_layout(kw, len(blk.columns), path=blk.path, line=blk.first_line - 1)
                 if kind == "contacts":

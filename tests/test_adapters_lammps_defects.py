@@ -225,6 +225,18 @@ def test_swapped_box_lines_put_atoms_outside_the_box(tmp_path):
         read_biax(a, c)
 
 
+def test_contact_box_must_be_the_atom_box(tmp_path):
+    a, c = biax(tmp_path, contacts={6: "-4.3874999999999993e+00 3\n"})
+    with pytest.raises(FormatError, match=r"contacts.dump, line 7: box line differs from the atom dump's \(.*line 7\)"):
+        read_biax(a, c)
+    a, c = biax(tmp_path, contacts={4: "ITEM: BOX BOUNDS pp pp ff\n"})
+    with pytest.raises(FormatError, match=r"contacts.dump, line 5: box header 'pp pp ff' differs"):
+        read_biax(a, c)
+    w = walls_copy(tmp_path, lambda ls: ls.__setitem__(7, "0 0.07\n"))
+    with pytest.raises(FormatError, match=r"walls.dump, line 8: box line differs"):
+        read_walls(w)
+
+
 def test_non_periodic_axis_box_too_small(tmp_path):
     """LIGGGHTS' z axis is ff: a z box line that leaves the atoms out is refused."""
     ls = lines_of(pathlib.Path(f"{LIGGGHTS}.atoms_full.dump.gz"))
