@@ -100,6 +100,8 @@ class Lines:
 
     def _read_into(self, k: int) -> int:
         """Read after byte ``k`` of the buffer, as much as fits; keep a decompression error for later."""
+        if self.error is not None:
+            return 0  # nothing is read after a break (the first error is the one reported)
         if self.kind is None:
             mv = self.mv[k:]
             try:

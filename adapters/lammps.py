@@ -296,8 +296,11 @@ def iter_dump(path) -> Generator[DumpBlock, None, None]:
     ------
     FormatError
         Naming the line: a malformed header, a truncated frame, a row with
-        the wrong number of values, a non-numeric or non-finite value, or
-        corrupt compressed data.
+        the wrong number of values, a non-numeric or non-finite value, more
+        rows than the header counts, or corrupt compressed data.  A
+        compressed stream cut inside a frame yields every complete frame
+        before it, then raises naming the frame's timestep; corrupt data
+        (a failed CRC check included) raises before the frame it ends.
     """
     return _iter_dump(path)
 
@@ -409,7 +412,8 @@ def _iter_dump(path, keep=None) -> Generator[DumpBlock, None, None]:
                     f"frame at timestep {step} is truncated: {got} of {n} rows", path=path, line=rd.lineno + 1
                 )
             # what follows the rows: blank lines, then the next frame's ITEM: line or the end
-            # (compressed data that breaks there is raised after this complete frame is yielded)
+            # (a compressed stream cut there is raised after this complete frame is yielded;
+            # corrupt data, such as a failed CRC check, before it)
             rd.where = f" after the frame at timestep {step}"
             pending = None
             try:
@@ -417,7 +421,7 @@ def _iter_dump(path, keep=None) -> Generator[DumpBlock, None, None]:
                 while line is not None and not line.strip():
                     line = rd.next()
             except FormatError as exc:
-                if rd.error is None:
+                if not isinstance(rd.error, EOFError):
                     raise
                 pending, line = exc, None
             if line is not None and not line.startswith(b"ITEM:"):

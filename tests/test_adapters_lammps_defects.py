@@ -404,6 +404,16 @@ def test_cut_contact_stream_after_complete_frames(tmp_path):
     assert len(got) == 3
 
 
+def test_corrupt_crc_of_a_one_frame_file_is_refused(tmp_path):
+    """A gzip member whose CRC fails is corrupt somewhere: its one frame is not returned."""
+    z = bytearray((LAMMPS / "biax2d.atoms_full.dump.gz").read_bytes())
+    z[-8] ^= 0xFF  # the CRC-32 of the gzip trailer
+    p = tmp_path / "crc.dump.gz"
+    p.write_bytes(bytes(z))
+    with pytest.raises(FormatError, match=r"crc.dump.gz, line 910: corrupt or truncated compressed data after the fr"):
+        read(p, format="lammps-dump")
+
+
 # ---------------------------------------------------------------- resource limits
 @pytest.mark.skipif(not os.path.exists("/dev/zero"), reason="no /dev/zero")
 def test_dev_zero_fails_fast():
