@@ -45,6 +45,23 @@ pandas' C parser, and a failed parse is named by line and column by a slow
 path.  numba is imported only when a frame takes the compiled parser.
 :data:`NUMBA_MIN_VALUES` and :data:`PARSE_THREADS` set when and how.
 
+What is refused (:class:`~granfabric.errors.FormatError` naming the file
+and line): counts and timesteps that are not ASCII digits (``+5``, ``-0``,
+``1_000``), header lines other than LAMMPS writes them, non-ASCII bytes in a
+header, box headers other than ``[xy xz yz]`` and three flags of
+:data:`BOUNDARY_FLAGS`, box bounds that are not finite decimal numbers or
+give an edge of zero or negative length, rows beyond the header's count (by
+:func:`read_frame` as by :func:`iter_frames`: the line after a frame's rows
+is read before the frame is yielded) or fewer, lines longer than
+``MAX_LINE_BYTES`` (1 MiB, :mod:`granfabric.adapters._text`), repeated atom
+ids and contacts, a contact dump whose box or timestep is not the atom
+dump's, and atoms outside the box (along a non-periodic axis, or any axis
+for wrapped positions) by more than
+:data:`~granfabric.adapters._dump.BOX_TOLERANCE` of its edge plus the
+largest diameter.  No array is sized from a header count before the file
+shows it can hold the rows.  A compressed stream cut inside a frame yields
+the complete frames before it, then raises naming the frame's timestep.
+
 2D: LAMMPS writes z columns in 2D too.  With ``dim=None`` a frame whose z
 coordinates are all equal (and whose contact forces have no z component)
 is read as 2D, and the control volume is the cell's area; pass ``dim=3``
