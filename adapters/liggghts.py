@@ -21,6 +21,11 @@ is reused).  What is specific, verified on ``reference_data/liggghts``
   the wall (3) and particle position (3), ``id`` = mesh index, triangle
   index, particle id, ``force`` on the particle by the wall; its
   ``contactPoint`` columns are zeros (the contact point is in ``pos``).
+* Self-consistency is checked where it is cheap: a contact listed twice,
+  ``pos`` columns that are not the atom dump's positions (up to a periodic
+  image) and a ``delta`` that is not ``r1 + r2 - |l|``, beyond
+  :data:`CONSISTENCY_TOLERANCE` of the largest box edge (the round-off of
+  6-digit dumps), are FormatErrors naming the row.
 * Dump headers print the box with 6 significant digits whatever the line
   format: pass ``cell=`` (e.g. a :class:`~granfabric.contacts.Cell` built
   from the thermo output) when that is not precise enough.
@@ -45,10 +50,23 @@ import numpy as np
 from granfabric.contacts import Cell, ContactSet, Frame, WallContacts
 from granfabric.errors import ContactDataError, FormatError
 
-from ._dump import atom_particles, cell_of_dim, detect_dim, integer_ids, sphere_contacts
+from ._dump import (
+    atom_particles,
+    cell_of_dim,
+    check_inside,
+    check_same_box,
+    check_unique_pairs,
+    detect_dim,
+    integer_ids,
+    sphere_contacts,
+)
 from .lammps import DumpBlock, iter_dump
 
-__all__ = ["PAIR_KEYWORDS", "column_layout", "iter_frames", "read_frame"]
+__all__ = ["CONSISTENCY_TOLERANCE", "PAIR_KEYWORDS", "column_layout", "iter_frames", "read_frame"]
+
+#: ``pos`` and ``delta`` may differ from what the atom dump gives by this fraction of the largest
+#: box edge: about 10 times the round-off of positions printed with 6 significant digits.
+CONSISTENCY_TOLERANCE = 2e-5
 
 #: The keywords of the contact recipe in the README, and the only ones whose
 #: placement was verified against LIGGGHTS 3.8.0 output.
@@ -71,7 +89,7 @@ _ORDER = (
 )
 
 
-def column_layout(keywords: Sequence[str], n_columns: int, *, path: str | None = None) -> dict:
+def column_layout(keywords: Sequence[str], n_columns: int, *, path: str | None = None, line: int | None = None) -> dict:
     """Column slices of each keyword of ``compute pair/gran/local`` (or wall/gran/local).
 
     Parameters
@@ -80,6 +98,8 @@ def column_layout(keywords: Sequence[str], n_columns: int, *, path: str | None =
         The keywords given to the compute, in any order.
     n_columns : int
         Number of columns in the dump; fixes the width of ``history``.
+    path, line : optional
+        The dump and the line of its ``ITEM: ENTRIES`` header, for the errors.
 
     Returns
     -------
@@ -95,7 +115,9 @@ def column_layout(keywords: Sequence[str], n_columns: int, *, path: str | None =
     bad = [k for k in keywords if k not in known]
     if bad:
         raise FormatError(
-            f"unknown pair/gran/local keyword(s) {', '.join(bad)}; known: {', '.join(k for k, _ in _ORDER)}", path=path
+            f"unknown pair/gran/local keyword(s) {', '.join(bad)}; known: {', '.join(k for k, _ in _ORDER)}",
+            path=path,
+            line=line,
         )
     fixed = sum(w for k, w in _ORDER if k in keywords and w is not None)
     hist = n_columns - fixed if "history" in keywords else 0
@@ -103,6 +125,7 @@ def column_layout(keywords: Sequence[str], n_columns: int, *, path: str | None =
         raise FormatError(
             f"the keywords {' '.join(keywords)} make {fixed} columns but the dump has {n_columns}",
             path=path,
+            line=line,
             expected="the keywords given to compute pair/gran/local (keywords=...)",
         )
     out, k = {}, 0
@@ -128,6 +151,7 @@ def _pair_contacts(block, layout, particles, cell, dim) -> ContactSet:
         raise FormatError(
             "pair/gran/local without the 'id' keyword: contacts cannot be matched to particles",
             path=block.path,
+            line=block.first_line - 1,
             expected="keyword id",
         )
     ids = layout["id"]
@@ -139,7 +163,11 @@ def _pair_contacts(block, layout, particles, cell, dim) -> ContactSet:
     elif "force_normal" in layout and "force_tangential" in layout:
         f_on_1 = _cols(block, layout["force_normal"]) + _cols(block, layout["force_tangential"])
     else:
-        raise FormatError("pair/gran/local needs 'force' (or force_normal and force_tangential)", path=block.path)
+        raise FormatError(
+            "pair/gran/local needs 'force' (or force_normal and force_tangential)",
+            path=block.path,
+            line=block.first_line - 1,
+        )
     idx = []
     for k, ids_ in enumerate((id1, id2)):
         try:
@@ -151,9 +179,37 @@ def _pair_contacts(block, layout, particles, cell, dim) -> ContactSet:
                 line=block.first_line + exc.index,
                 column=block.columns[ids.start + k],
             ) from None
+    check_unique_pairs(block, id1, id2)
     x = particles.position
     raw = x[idx[1]] - x[idx[0]]
     branch = cell.minimum_image(raw)
+    tol = CONSISTENCY_TOLERANCE * float(np.max(np.linalg.norm(cell.matrix, axis=1)))
+    if n and "pos" in layout:
+        pos = _cols(block, layout["pos"])
+        for k, sl in ((0, slice(0, 3)), (1, slice(3, 6))):
+            off = np.abs(cell.minimum_image(pos[:, sl][:, :dim] - x[idx[k]])).max(axis=1)
+            if (off > tol).any():
+                i = int(np.flatnonzero(off > tol)[0])
+                raise FormatError(
+                    f"pos of particle {k + 1} is {off[i]:.3g} away from the atom dump's position of atom "
+                    f"{(id1, id2)[k][i]} (tolerance {tol:.3g})",
+                    path=block.path,
+                    line=block.first_line + i,
+                    column=block.columns[layout["pos"].start + 3 * k],
+                )
+    if n and "delta" in layout and particles.radius is not None:
+        delta = _cols(block, layout["delta"])[:, 0]
+        r = particles.radius
+        overlap = r[idx[0]] + r[idx[1]] - np.sqrt(np.einsum("ij,ij->i", branch, branch))
+        gap = np.abs(delta - overlap)
+        if (gap > tol).any():
+            i = int(np.flatnonzero(gap > tol)[0])
+            raise FormatError(
+                f"delta {delta[i]:.6g} is not r1 + r2 - |l| = {overlap[i]:.6g} of the atom dump (tolerance {tol:.3g})",
+                path=block.path,
+                line=block.first_line + i,
+                column=block.columns[layout["delta"].start],
+            )
     shifted = np.any(np.abs(branch - raw) > 1e-9 * np.max(cell.matrix), axis=1)
     disagree = shifted != (flag > 0.5)
     if n and disagree.any():
@@ -169,16 +225,23 @@ def _pair_contacts(block, layout, particles, cell, dim) -> ContactSet:
     cp = _cols(block, layout["contactPoint"])[:, :dim] if "contactPoint" in layout else None
     if dim == 2:
         if n and np.abs(f[:, 2]).max() > 0:
-            raise FormatError("read as 2D but contact forces have a z component; pass dim=3", path=block.path)
+            raise FormatError(
+                "read as 2D but contact forces have a z component; pass dim=3",
+                path=block.path,
+                line=block.first_line + int(np.flatnonzero(f[:, 2])[0]),
+            )
         f = f[:, :2]
     return sphere_contacts(block, id1, id2, branch, f, cp, cell.volume, dim)
 
 
-def _wall_contacts(block, layout, particles, dim) -> WallContacts:
+def _wall_contacts(block, layout, particles, cell, dim) -> WallContacts:
     for need in ("pos", "id", "force"):
         if need not in layout:
             raise FormatError(
-                f"wall/gran/local needs the keyword {need!r}", path=block.path, expected="keywords pos id force"
+                f"wall/gran/local needs the keyword {need!r}",
+                path=block.path,
+                line=block.first_line - 1,
+                expected="keywords pos id force",
             )
     pos = _cols(block, layout["pos"])
     contact_point, centre = pos[:, 0:3], pos[:, 3:6]
@@ -186,13 +249,34 @@ def _wall_contacts(block, layout, particles, dim) -> WallContacts:
     mesh = _int_col(block, ids.start)
     pid = _int_col(block, ids.start + 2)
     try:
-        particles.index_of(pid)
+        idx = particles.index_of(pid)
     except ContactDataError as exc:
         raise FormatError(
             f"wall contact names atom id {pid[exc.index]} that the atom dump lacks",
             path=block.path,
             line=block.first_line + exc.index,
         ) from None
+    key = np.column_stack([mesh, _int_col(block, ids.start + 1), pid])
+    if len(key) and len(np.unique(key, axis=0)) != len(key):
+        order = np.lexsort(key.T[::-1])
+        s = key[order]
+        i = int(order[1:][(s[1:] == s[:-1]).all(axis=1)].min())
+        raise FormatError(
+            f"duplicated wall contact of atom {pid[i]} with mesh {mesh[i]}, triangle {key[i, 1]}",
+            path=block.path,
+            line=block.first_line + i,
+        )
+    tol = CONSISTENCY_TOLERANCE * float(np.max(np.linalg.norm(cell.matrix, axis=1)))
+    off = np.abs(cell.minimum_image(centre[:, : cell.dim] - particles.position[idx])).max(axis=1) if len(idx) else idx
+    if len(idx) and (off > tol).any():
+        i = int(np.flatnonzero(off > tol)[0])
+        raise FormatError(
+            f"pos of the particle is {off[i]:.3g} away from the atom dump's position of atom {pid[i]} "
+            f"(tolerance {tol:.3g})",
+            path=block.path,
+            line=block.first_line + i,
+            column=block.columns[layout["pos"].start + 3],
+        )
     b = contact_point - centre
     lb = np.linalg.norm(b, axis=1)
     if len(lb) and (lb == 0).any():
@@ -254,7 +338,11 @@ def iter_frames(
     ):
         for atoms in a_it:
             if atoms.kind != "ATOMS":
-                raise FormatError("this is a dump local (ENTRIES); pass the atom dump first", path=atoms.path)
+                raise FormatError(
+                    "this is a dump local (ENTRIES); pass the atom dump first",
+                    path=atoms.path,
+                    line=atoms.first_line - 1,
+                )
             cell3 = cell if cell is not None else atoms.cell()
             if cell3.dim != 3:
                 raise FormatError(
@@ -263,6 +351,7 @@ def iter_frames(
             d = detect_dim(atoms, cell3, dim)
             cell_d = cell_of_dim(cell3, d)
             particles = atom_particles(atoms, cell3, d)
+            check_inside(atoms, cell3)
             meta = {"source": "LIGGGHTS dump", "path": atoms.path, "keywords": list(keywords)}
             cs = ContactSet.empty(d, volume=cell_d.volume)
             wcs = None
@@ -274,17 +363,22 @@ def iter_frames(
                     raise FormatError(f"no frame for timestep {atoms.step}", path=os.fspath(src))
                 if blk.step != atoms.step:
                     raise FormatError(
-                        f"timestep {blk.step} does not match timestep {atoms.step} of the atom dump", path=blk.path
+                        f"timestep {blk.step} does not match timestep {atoms.step} of the atom dump",
+                        path=blk.path,
+                        line=blk.step_line,
                     )
                 if blk.kind != "ENTRIES":
-                    raise FormatError(f"{kind}= must be a dump local file (ITEM: ENTRIES)", path=blk.path)
+                    raise FormatError(
+                        f"{kind}= must be a dump local file (ITEM: ENTRIES)", path=blk.path, line=blk.first_line - 1
+                    )
+                check_same_box(atoms, blk)
                 kw = keywords if kind == "contacts" else wall_keywords
-                layout = column_layout(kw, len(blk.columns), path=blk.path)
+                layout = column_layout(kw, len(blk.columns), path=blk.path, line=blk.first_line - 1)
                 if kind == "contacts":
                     cs = _pair_contacts(blk, layout, particles, cell_d, d)
                     meta["contacts_path"] = blk.path
                 else:
-                    wcs = _wall_contacts(blk, layout, particles, d)
+                    wcs = _wall_contacts(blk, layout, particles, cell_d, d)
                     meta["walls_path"] = blk.path
             yield Frame(
                 cs,
@@ -297,8 +391,13 @@ def iter_frames(
                 contacts_known=contacts is not None,
             )
         for src, it in ((contacts, c_it), (walls, w_it)):
-            if src is not None and next(it, None) is not None:
-                raise FormatError("this dump has more frames than the atom dump", path=os.fspath(src))
+            extra = next(it, None) if src is not None else None
+            if extra is not None:
+                raise FormatError(
+                    f"this dump has more frames than the atom dump (timestep {extra.step})",
+                    path=os.fspath(src),
+                    line=extra.step_line,
+                )
 
 
 def _nothing():
