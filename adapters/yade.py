@@ -73,6 +73,7 @@ from __future__ import annotations
 import io
 import math
 import os
+import re
 from collections.abc import Mapping
 
 import numpy as np
@@ -81,7 +82,8 @@ from granfabric.contacts import Cell, ContactSet, Frame, Particles, WallContacts
 from granfabric.errors import ContactDataError, FormatError, OptionError, check_choice
 
 from ._frames import particles_only
-from ._text import finite_float, read_head, read_lines, unpack_head
+from ._strict import read_lines, strict_float
+from ._text import read_head, unpack_head
 from .yade_vtk import read_periodic_cell, read_vtk, read_vtu, sniff_vtk, sniff_vtu
 
 __all__ = [
@@ -111,20 +113,39 @@ COLUMNS = ("id1 id2 x1 y1 z1 x2 y2 z2 cdx cdy cdz nx ny nz fnx fny fnz fsx fsy f
 BODY_COLUMNS = "id shape x y z r vx vy vz wx wy wz fx fy fz".split()
 
 _WALL_BRANCH = ("contact_point", "wall_position")
+_INT_RE = re.compile(r"[+-]?[0-9]+", re.ASCII)
+_COUNT_RE = re.compile(r"[0-9]+", re.ASCII)
 
 
-def _table(lines: list[str], start: int, columns: list[str], path, *, str_cols=(), nan_ok=()) -> dict:
+def _table(
+    lines: list[str], start: int, columns: list[str], path, *, str_cols=(), nan_ok=(), nrows: int | None = None
+) -> dict:
     """Parse whitespace-separated rows ``lines[start:]`` into float (or str) columns.
 
     Every row must have ``len(columns)`` fields; NaN is refused except in
-    ``nan_ok`` columns.  Errors carry the 1-based line and the column name.
+    ``nan_ok`` columns; with ``nrows`` (the header's ``# rows:``) the table
+    must have that many rows.  Errors carry the 1-based line and the column name.
     """
+    import csv
+
     import pandas as pd
 
     rows = lines[start:]
     while rows and not rows[-1].strip():
         rows = rows[:-1]
+    if nrows is not None and len(rows) != nrows:
+        cut = len(rows) < nrows
+        raise FormatError(
+            f"the header says '# rows: {nrows}' but the table has {len(rows)} rows"
+            + (" (file cut short?)" if cut else ""),
+            path=path,
+            line=start + min(len(rows), nrows) + 1,
+            expected=f"{nrows} rows",
+        )
     ncol = len(columns)
+    if len(set(columns)) != ncol:
+        dup = next(c for i, c in enumerate(columns) if c in columns[:i])
+        raise FormatError(f"column {dup!r} appears twice", path=path, line=start, column=dup)
     if not rows:
         return {c: np.zeros(0) for c in columns}
     # counted fields per row: the cheap, exact check for truncated / extra values
@@ -140,16 +161,20 @@ def _table(lines: list[str], start: int, columns: list[str], path, *, str_cols=(
             column=columns[counts[i]] if counts[i] < ncol else None,
             expected=f"{ncol} values: {' '.join(columns)}",
         )
-    df = pd.read_csv(
-        io.StringIO("\n".join(r.strip() for r in rows)),
-        sep=r"\s+",
-        header=None,
-        names=columns,
-        dtype=str,
-        keep_default_na=False,
-        na_filter=False,
-        engine="c",
-    )
+    try:
+        df = pd.read_csv(
+            io.StringIO("\n".join(r.strip() for r in rows)),
+            sep=r"\s+",
+            header=None,
+            names=columns,
+            dtype=str,
+            keep_default_na=False,
+            na_filter=False,
+            quoting=csv.QUOTE_NONE,
+            engine="c",
+        )
+    except pd.errors.ParserError as exc:  # the field counts are checked above: not expected
+        raise FormatError(f"cannot parse the rows ({str(exc).strip()})", path=path, line=start + 1) from None
     out = {}
     for c in columns:
         s = df[c]
@@ -297,36 +322,43 @@ def _header(lines: list[str], path) -> tuple[dict, int]:
         ln = k + 1
         key, _, val = body.partition(":")
         key = key.strip()
-        if key.startswith(("hSize row ", "velGrad row ")):
-            r = int(key.split()[-1])
+        if key.startswith(("hSize row", "velGrad row")):
+            words = key.split()
             vals = val.split()
-            if len(vals) != 3 or r not in (0, 1, 2):
-                raise FormatError(f"bad {key} line", path=path, line=ln, expected="three numbers")
-            (h if key.startswith("hSize") else vg)[r] = [finite_float(x, path, ln) for x in vals]
+            if len(words) != 3 or words[2] not in ("0", "1", "2") or len(vals) != 3 or ":" not in body:
+                raise FormatError(
+                    f"bad {key} line", path=path, line=ln, expected=f"'# {words[0]} row <0, 1 or 2>: x y z'"
+                )
+            r = int(words[2])
+            (h if key.startswith("hSize") else vg)[r] = [strict_float(x, path, ln) for x in vals]
         elif key in ("iter",):
-            try:
-                meta["iter"] = int(val)
-            except ValueError:
-                raise FormatError(f"iter is not an integer: {val.strip()!r}", path=path, line=ln) from None
+            if not _INT_RE.fullmatch(val.strip()):
+                raise FormatError(f"iter is not an integer: {val.strip()!r}", path=path, line=ln)
+            meta["iter"] = int(val)
         elif key in ("time", "dt"):
-            meta[key] = finite_float(val.strip(), path, ln)
+            meta[key] = strict_float(val.strip(), path, ln)
         elif key == "periodic":
             if val.strip() not in ("0", "1"):
                 raise FormatError(f"periodic must be 0 or 1, got {val.strip()!r}", path=path, line=ln)
             meta["periodic"] = val.strip() == "1"
         elif key == "volume":
             tok = val.split()[0] if val.split() else ""
-            meta["volume"] = finite_float(tok, path, ln, allow_nan=True)
+            meta["volume"] = strict_float(tok, path, ln, allow_nan=True)
         elif body.startswith("body "):
             parts = body.split()
             # body <id> <Shape> pos x y z
             if len(parts) != 7 or parts[3] != "pos":
                 raise FormatError("bad body line", path=path, line=ln, expected="'# body <id> <Shape> pos x y z'")
-            try:
-                bid = int(parts[1])
-            except ValueError:
-                raise FormatError(f"body id {parts[1]!r} is not an integer", path=path, line=ln) from None
-            meta["bodies_header"][bid] = (parts[2], np.array([finite_float(x, path, ln) for x in parts[4:7]]))
+            if not _INT_RE.fullmatch(parts[1]):
+                raise FormatError(f"body id {parts[1]!r} is not an integer", path=path, line=ln)
+            bid = int(parts[1])
+            if bid in meta["bodies_header"]:
+                raise FormatError(f"'# body {bid}' appears twice", path=path, line=ln)
+            meta["bodies_header"][bid] = (parts[2], np.array([strict_float(x, path, ln) for x in parts[4:7]]))
+        elif key == "rows":
+            if not _COUNT_RE.fullmatch(val.strip()):
+                raise FormatError(f"rows is not a row count: {val.strip()!r}", path=path, line=ln)
+            meta["rows"] = int(val)
         elif key == "columns":
             columns = val.split()
             meta["columns_line"] = ln
@@ -383,7 +415,7 @@ def read_bodies(path) -> Frame:
             expected="a file written by export_bodies",
         )
     _check_columns(meta, BODY_COLUMNS, path)
-    t = _table(lines, start, BODY_COLUMNS, path, str_cols=("shape",), nan_ok=("r",))
+    t = _table(lines, start, BODY_COLUMNS, path, str_cols=("shape",), nan_ok=("r",), nrows=meta.get("rows"))
     ids = _int_col(t["id"], "id", path, start)
     if len(ids):
         s, inv = np.unique(ids, return_counts=True)
@@ -521,7 +553,7 @@ def read_interactions(
             line=1,
         )
     _check_columns(meta, COLUMNS, path)
-    t = _table(lines, start, COLUMNS, path, nan_ok=("r1", "r2"))
+    t = _table(lines, start, COLUMNS, path, nan_ok=("r1", "r2"), nrows=meta.get("rows"))
     line_of = lambda i: start + int(i) + 1  # noqa: E731
     n = len(t["id1"])
     id1 = _int_col(t["id1"], "id1", path, start)
@@ -795,6 +827,9 @@ def read_text(path, *, first_id: int = 0) -> Frame:
         if len(lines) < 2 or not lines[1].startswith("#"):
             raise FormatError("textExt file without its column line", path=path, line=2, expected="'# x y z r attr...'")
         cols, start = lines[1][1:].split(), 2
+        dup = [c for i, c in enumerate(cols) if c in cols[:i]]
+        if dup:
+            raise FormatError(f"column {dup[0]!r} appears twice", path=path, line=2, column=dup[0])
         if cols[:4] != ["x", "y", "z", "r"]:
             raise FormatError(f"columns {' '.join(cols)}", path=path, line=2, expected="x y z r first")
         if "id" not in cols:

@@ -41,7 +41,11 @@ from granfabric.contacts import Cell, ContactSet, Frame, Particles, WallContacts
 from granfabric.errors import ContactDataError, FormatError, MissingFieldError, OptionError
 
 from ._frames import particles_only
-from ._text import finite_float, read_lines, unpack_head
+from ._strict import check_magnitude, parse_count, parse_floats, read_bounded
+from ._text import unpack_head
+
+#: Longest line of a .vtu file (inline base64 arrays are one line each).
+_VTU_MAX_LINE = 1 << 26
 
 __all__ = ["read_periodic_cell", "read_vtk", "read_vtu", "sniff_vtk", "sniff_vtu"]
 
@@ -52,91 +56,136 @@ def sniff_vtk(path: str, head: bytes) -> bool:
     return unpack_head(head).lstrip().startswith(b"# vtk DataFile")
 
 
+_WS = np.zeros(256, bool)
+_WS[np.frombuffer(b" \t\n\r\x0b\x0c", np.uint8)] = True
+
+
 class _Tokens:
-    """Whitespace tokens of a legacy VTK file, with their line numbers."""
+    """The whitespace tokens of a legacy VTK file's body, each with its 1-based line, found without a loop."""
 
-    def __init__(self, lines, path):
-        self.lines, self.path, self.k = lines, path, 4  # after the 4 header lines
-        self.buf: list[str] = []
-        self.line = 4
+    def __init__(self, body: bytes, first_line: int, path: str) -> None:
+        self.path = path
+        arr = np.frombuffer(body, np.uint8)
+        if not body.isascii():
+            k = int(np.flatnonzero(arr >= 128)[0])
+            raise FormatError(
+                "non-ASCII byte in a legacy VTK file", path=path, line=first_line + body.count(b"\n", 0, k)
+            )
+        ws = _WS[arr]
+        starts = np.flatnonzero(~ws & np.concatenate(([True], ws[:-1])))
+        self.tokens = body.split()
+        self.lines = first_line + np.cumsum(arr == 10)[starts] if arr.size else np.zeros(0, np.int64)
+        self.end_line = first_line + body.count(b"\n")
+        self.i = 0
 
-    def _fill(self):
-        while not self.buf:
-            if self.k >= len(self.lines):
-                return False
-            self.buf = self.lines[self.k].split()[::-1]
-            self.k += 1
-            self.line = self.k
-        return True
-
-    def word(self):
-        return self.buf.pop() if self._fill() else None
-
-    def keyword_line(self):
-        """The rest of the current keyword line."""
-        if not self._fill():
+    def keyword_line(self) -> tuple[list[str], int] | None:
+        """The tokens of the line at the cursor (decoded) and its number, or None at the end."""
+        if self.i >= len(self.tokens):
             return None
-        out = self.buf[::-1]
-        self.buf = []
-        return out
+        ln = int(self.lines[self.i])
+        end = int(np.searchsorted(self.lines, ln, side="right"))
+        out = [t.decode("ascii") for t in self.tokens[self.i : end]]
+        self.i = end
+        return out, ln
 
-    def numbers(self, count, what):
-        out = np.empty(count)
-        for i in range(count):
-            if not self._fill():
-                raise FormatError(
-                    f"file ends inside {what}: {i} of {count} values",
-                    path=self.path,
-                    line=len(self.lines) + 1,
-                    expected=f"{count} values",
-                )
-            tok = self.buf.pop()
-            out[i] = finite_float(tok, self.path, self.line, column=what)
-        return out
+    def numbers(self, count: int, what: str) -> tuple[np.ndarray, np.ndarray]:
+        """The next ``count`` tokens as finite floats, and the line of each."""
+        have = len(self.tokens) - self.i
+        if have < count:
+            raise FormatError(
+                f"file ends inside {what}: {have} of {count} values",
+                path=self.path,
+                line=self.end_line + 1,
+                expected=f"{count} values",
+            )
+        j = self.i
+        toks = self.tokens[j : j + count]
+        vals, bad, reason = parse_floats(toks)
+        if bad is not None:
+            raise FormatError(
+                f"{reason} value {toks[bad].decode('ascii')!r}",
+                path=self.path,
+                line=int(self.lines[j + bad]),
+                column=what,
+            )
+        self.i = j + count
+        return vals, self.lines[j : j + count]
+
+
+def _ints(vals: np.ndarray, lines: np.ndarray, path: str, what: str, *, low: int = -(2**53)) -> np.ndarray:
+    """Values that must be exact integers in ``[low, 2**53]`` as int64."""
+    bad = ~((vals == np.round(vals)) & (vals >= low) & (vals <= 2**53))
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise FormatError(
+            f"{float(vals[i])!r} is not an integer in [{low}, 2**53]", path=path, line=int(lines[i]), column=what
+        )
+    return vals.astype(np.int64)
 
 
 def _parse_vtk(path) -> dict:
-    lines = read_lines(path)
-    if not lines or not lines[0].lstrip().startswith("# vtk DataFile"):
+    data = read_bounded(path)
+    parts = data.split(b"\n", 3)
+    if not parts[0].lstrip().startswith(b"# vtk DataFile"):
         raise FormatError("not a legacy VTK file", path=path, line=1, expected="'# vtk DataFile Version ...'")
-    if len(lines) < 4 or lines[2].strip() != "ASCII":
+    if len(parts) < 4 or parts[2].strip() != b"ASCII":
         raise FormatError("only ASCII legacy VTK is read", path=path, line=3, expected="ASCII")
-    tk = _Tokens(lines, path)
+    tk = _Tokens(parts[3], 4, path)
     out: dict = {"point_data": {}, "cell_data": {}}
     section = None
     while True:
-        head = tk.keyword_line()
-        if head is None:
+        got = tk.keyword_line()
+        if got is None:
             break
-        kw, ln = head[0].upper(), tk.line
+        head, ln = got
+        kw = head[0].upper()
+        arg = head[1] if len(head) > 1 else None
         if kw == "DATASET":
-            out["dataset"] = head[1] if len(head) > 1 else ""
+            out["dataset"] = arg or ""
         elif kw == "POINTS":
-            np_ = int(head[1])
-            out["points"] = tk.numbers(3 * np_, "POINTS").reshape(np_, 3)
-            out["points_line"] = ln + 1
+            np_ = parse_count(arg, path, ln, "POINTS")
+            vals, lines = tk.numbers(3 * np_, "POINTS")
+            out["points"] = vals.reshape(np_, 3)
+            out["points_lines"] = lines[0::3]
+            out["points_line"] = ln
         elif kw in ("LINES", "CELLS", "POLYGONS", "VERTICES"):
-            nc, size = int(head[1]), int(head[2])
-            out[kw.lower()] = tk.numbers(size, kw).astype(np.int64)
-            out[kw.lower() + "_line"] = ln + 1
+            nc = parse_count(arg, path, ln, kw)
+            size = parse_count(head[2] if len(head) > 2 else None, path, ln, f"{kw} size")
+            vals, lines = tk.numbers(size, kw)
+            out[kw.lower()] = _ints(vals, lines, path, kw, low=0)
+            out[kw.lower() + "_line"] = ln
             out[kw.lower() + "_n"] = nc
         elif kw == "CELL_TYPES":
-            out["cell_types"] = tk.numbers(int(head[1]), kw)
+            vals, lines = tk.numbers(parse_count(arg, path, ln, kw), kw)
+            out["cell_types"] = _ints(vals, lines, path, kw, low=0)
         elif kw in ("POINT_DATA", "CELL_DATA"):
             section = "point_data" if kw == "POINT_DATA" else "cell_data"
-            out[section + "_n"] = int(head[1])
+            out[section + "_n"] = parse_count(arg, path, ln, kw)
+            out[section + "_line"] = ln
+            _check_data_count(out, section, path)
         elif kw in ("SCALARS", "VECTORS"):
             if section is None:
                 raise FormatError(f"{kw} before POINT_DATA/CELL_DATA", path=path, line=ln)
-            name = head[1]
-            ncomp = 3 if kw == "VECTORS" else (int(head[3]) if len(head) > 3 else 1)
+            if arg is None or len(head) < 3:
+                raise FormatError(f"{kw} without a name and a type", path=path, line=ln, expected=f"{kw} name type")
+            name = arg
+            if name in out[section]:
+                raise FormatError(f"{kw} {name!r} appears twice in {section.upper()}", path=path, line=ln)
+            ncomp = 3
             if kw == "SCALARS":
-                lt = tk.keyword_line()
-                if not lt or lt[0] != "LOOKUP_TABLE":
-                    raise FormatError(f"SCALARS {name} without LOOKUP_TABLE", path=path, line=tk.line)
+                ncomp = parse_count(head[3], path, ln, f"SCALARS {name} components") if len(head) > 3 else 1
+                if not 1 <= ncomp <= 4:
+                    raise FormatError(
+                        f"SCALARS {name} with {ncomp} components", path=path, line=ln, expected="1 to 4 components"
+                    )
+                got = tk.keyword_line()
+                if got is None or got[0][0] != "LOOKUP_TABLE":
+                    raise FormatError(
+                        f"SCALARS {name} without LOOKUP_TABLE", path=path, line=ln + 1 if got is None else got[1]
+                    )
             m = out[section + "_n"]
-            vals = tk.numbers(m * ncomp, name)
-            out[section][name] = (vals.reshape(m, ncomp) if ncomp > 1 else vals, tk.line)
+            vals, lines = tk.numbers(m * ncomp, name)
+            out[section][name] = _Array(vals.reshape(m, ncomp) if ncomp > 1 else vals, lines[0::ncomp], kw, ncomp, ln)
         else:
             raise FormatError(
                 f"unexpected keyword {head[0]!r}",
@@ -146,7 +195,42 @@ def _parse_vtk(path) -> dict:
             )
     if "points" not in out:
         raise FormatError("no POINTS section", path=path, expected="POINTS n double")
+    for section in ("point_data", "cell_data"):
+        _check_data_count(out, section, path)
     return out
+
+
+def _check_data_count(out: dict, section: str, path: str) -> None:
+    """POINT_DATA must count the points, CELL_DATA the cells (when both are known)."""
+    if section == "point_data":
+        n = len(out["points"]) if "points" in out else None
+    else:
+        n = out.get("lines_n", out.get("cells_n"))
+    if section + "_n" in out and n is not None and out[section + "_n"] != n:
+        raise FormatError(
+            f"{section.upper()} {out[section + '_n']} for {n} {'points' if section == 'point_data' else 'cells'}",
+            path=path,
+            line=out[section + "_line"],
+            expected=f"{section.upper()} {n}",
+        )
+
+
+class _Array:
+    """One SCALARS or VECTORS array of a legacy VTK file: values, line of each tuple, kind, components, header line."""
+
+    def __init__(self, values, lines, kind, ncomp, line) -> None:
+        self.values, self.lines, self.kind, self.ncomp, self.line = values, lines, kind, ncomp, line
+
+
+def _field(v: dict, section: str, name: str, path: str, ncomp: int) -> _Array:
+    """The array ``name`` of ``section``, which must have ``ncomp`` components."""
+    arr = v[section][name]
+    if arr.ncomp != ncomp:
+        want = "SCALARS with one component" if ncomp == 1 else f"{ncomp} components (VECTORS)"
+        raise FormatError(
+            f"{arr.kind} {name!r} has {arr.ncomp} components", path=path, line=arr.line, column=name, expected=want
+        )
+    return arr
 
 
 def read_periodic_cell(path) -> Cell:
@@ -155,11 +239,17 @@ def read_periodic_cell(path) -> Cell:
     v = _parse_vtk(path)
     p = v["points"]
     if v.get("dataset") != "UNSTRUCTURED_GRID" or p.shape != (8, 3):
-        raise FormatError("not a periodic-cell file: expected one hexahedron of 8 points", path=path)
+        raise FormatError(
+            "not a periodic-cell file: expected one hexahedron of 8 points", path=path, line=v.get("points_line")
+        )
+    check_magnitude(p, path, lambda i: int(v["points_lines"][i]), "POINTS")
     # VTKExporter's vertex order: 4 = origin, 7 = a, 5 = b, 0 = c
     o = p[4]
     m = np.array([p[7] - o, p[5] - o, p[0] - o])
-    return Cell(m, origin=o)
+    try:
+        return Cell(m, origin=o)
+    except ContactDataError as exc:
+        raise FormatError(f"not a periodic cell: {exc}", path=path, line=v["points_line"]) from None
 
 
 def _as_cell(cell, dim=3):
@@ -246,15 +336,17 @@ def read_vtk(
                     column=need,
                     expected="exportSpheres(what=dict(id='b.id', ...)) for ids",
                 )
-        ids = pdat["id"][0]
-        if (ids != np.round(ids)).any():
-            i = int(np.flatnonzero(ids != np.round(ids))[0])
-            raise FormatError(f"id {float(ids[i])!r} is not an integer", path=path, line=pdat["id"][1], column="id")
-        vel = pdat["vel"][0] if "vel" in pdat else None
+        ida = _field(v, "point_data", "id", path, 1)
+        ids = _ints(ida.values, ida.lines, path, "id")
+        rad = _field(v, "point_data", "radius", path, 1)
+        vel = _field(v, "point_data", "vel", path, 3).values if "vel" in pdat else None
+        check_magnitude(v["points"], path, lambda i: int(v["points_lines"][i]), "POINTS")
         try:
-            particles = Particles(ids.astype(np.int64), v["points"], radius=pdat["radius"][0], velocity=vel)
+            particles = Particles(ids, v["points"], radius=rad.values, velocity=vel)
         except ContactDataError as exc:
-            raise FormatError(str(exc), path=path, column=exc.field) from None
+            rows = {"radius": rad.lines, "ids": ida.lines}.get(exc.field or "", v["points_lines"])
+            line = None if exc.index is None else int(rows[exc.index])
+            raise FormatError(str(exc), path=path, line=line, column=exc.field) from None
         c = _as_cell(cell)
         return particles_only(
             particles=particles,
@@ -284,8 +376,9 @@ def read_vtk(
             column="normalForce",
             expected="exportInteractions(what=dict(normalForce='i.phys.normalForce', ...))",
         )
-    fn = cdat["normalForce"][0]
-    fs = cdat["shearForce"][0] if "shearForce" in cdat else None
+    fn = _field(v, "cell_data", "normalForce", path, 3).values
+    fs = _field(v, "cell_data", "shearForce", path, 3).values if "shearForce" in cdat else None
+    check_magnitude(pts, path, lambda i: int(v["points_lines"][i]), "POINTS")
     p1, p2 = pts[a], pts[b]
     branch = p2 - p1
     if spheres is None:
@@ -338,7 +431,7 @@ def read_vtk(
                 f"line end {x[i].tolist()} matches no sphere of spheres= and no wall; "
                 f"{hint}or wall_positions= for walls",
                 path=path,
-                line=v["points_line"] + 2 * i + which,
+                line=int(v["points_lines"][2 * i + which]),
                 expected=f"a sphere centre within {tol:g}",
             )
         return ids, wall
@@ -367,7 +460,7 @@ def read_vtk(
         raise FormatError(
             str(exc),
             path=path,
-            line=None if exc.index is None else v["points_line"] + 2 * int(np.flatnonzero(ss)[exc.index]),
+            line=None if exc.index is None else int(v["points_lines"][2 * int(np.flatnonzero(ss)[exc.index])]),
         ) from None
     wc = None
     if isw.any():
@@ -415,20 +508,31 @@ def read_vtu(path, *, cell=None) -> Frame:
         import meshio
     except ImportError:
         raise ImportError("reading VTKRecorder .vtu files needs meshio: pip install 'granfabric[vtk]'") from None
+    import contextlib
+    import io
     import tempfile
 
-    raw = "\n".join(read_lines(path))
+    import meshio.vtu
+
+    raw = read_bounded(path, _VTU_MAX_LINE)
+    said = io.StringIO()
     with tempfile.TemporaryDirectory() as tmp:
         plain = os.path.join(tmp, "recorder.vtu")
-        with open(plain, "w", encoding="utf-8") as fh:
+        with open(plain, "wb") as fh:
             fh.write(raw)
+        # meshio.read would print and sys.exit on a broken file: call the vtu reader itself,
+        # with what it prints captured (it prints "... Skipping." for an array it drops).
         try:
-            mesh = meshio.read(plain, file_format="vtu")
-        except Exception as exc:  # meshio raises assorted types on malformed XML
-            raise FormatError(
-                f"meshio cannot read it ({type(exc).__name__}: {exc})", path=path, expected="a VTKRecorder .vtu file"
-            ) from None
+            with contextlib.redirect_stdout(said), contextlib.redirect_stderr(said):
+                mesh = meshio.vtu.read(plain)
+        except (Exception, SystemExit) as exc:  # meshio raises assorted types on malformed XML
+            msg = f"{type(exc).__name__}: {exc}".replace(plain, path)
+            raise FormatError(f"meshio cannot read it ({msg})", path=path, expected="a VTKRecorder .vtu file") from None
+    if said.getvalue().strip():
+        msg = " ".join(said.getvalue().replace(plain, path).split())
+        raise FormatError(f"meshio reports: {msg}", path=path, expected="a VTKRecorder .vtu file meshio reads whole")
     pd_ = mesh.point_data
+    npts = len(mesh.points)
     for need in ("radii", "id"):
         if need not in pd_:
             raise FormatError(
@@ -437,9 +541,15 @@ def read_vtu(path, *, cell=None) -> Frame:
                 column=need,
                 expected="VTKRecorder(recorders=['spheres', 'id', ...])",
             )
+    for name, arr in pd_.items():
+        if len(arr) != npts:
+            raise FormatError(f"point data {name!r} has {len(arr)} values for {npts} points", path=path, column=name)
     ids = np.asarray(pd_["id"], float).ravel()
-    if (ids != np.round(ids)).any():
-        raise FormatError("non-integer id", path=path, column="id")
+    bad = ~((ids == np.round(ids)) & (np.abs(ids) <= 2**53))
+    if bad.any() or ids.size != npts:
+        i = int(np.flatnonzero(bad)[0]) if bad.any() else 0
+        what = f"id {float(ids[i])!r} is not an integer below 2**53" if bad.any() else "id has several components"
+        raise FormatError(what, path=path, column="id")
     get = lambda k: np.asarray(pd_[k], np.float64) if k in pd_ else None  # noqa: E731
     try:
         particles = Particles(
