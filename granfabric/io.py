@@ -44,9 +44,13 @@ __all__ = [
 MAGIC = "# granfabric-contacts"
 
 
-def _read_header(fh) -> tuple[dict, int]:
-    """The ``# key: value`` lines at the top of a neutral table (a binary stream), and how many there are."""
+def _read_header(fh) -> tuple[dict, int, dict]:
+    """The ``# key: value`` lines at the top of a neutral table (a binary stream).
+
+    Returns the metadata, the number of header lines and the line of each key.
+    """
     meta: dict = {}
+    where: dict = {}
     n = 0
     for raw in fh:
         line = raw.decode("utf-8", errors="strict")
@@ -60,7 +64,16 @@ def _read_header(fh) -> tuple[dict, int]:
         if ":" in body:
             key, _, value = body.partition(":")
             meta[key.strip()] = value.strip()
-    return meta, n
+            where[key.strip()] = n
+    return meta, n, where
+
+
+def _open_bounded(path: str):
+    """The file's (decompressed) bytes as a buffered stream whose lines are checked against the bound."""
+    from granfabric.adapters._strict import BoundedStream
+    from granfabric.adapters._text import open_binary
+
+    return _io.BufferedReader(BoundedStream(open_binary(path), path))
 
 
 def read_contacts_csv(path, *, dim: int | None = None, volume: float | None = None, step: int | None = None) -> Frame:
@@ -88,25 +101,38 @@ def read_contacts_csv(path, *, dim: int | None = None, volume: float | None = No
     ------
     FormatError
         Missing columns, non-numeric or empty cells, invalid contacts (with
-        the file's line number), contradictory metadata.
+        the file's line number), contradictory metadata, a ``# volume:`` that
+        is not a normal positive float (``0``, ``1e-320``, ``inf``), a row
+        count other than the header's ``# rows:``, a line longer than
+        1 MiB (``/dev/zero``).
+
+    Notes
+    -----
+    :func:`write_contacts_csv` writes ``# rows: N``; a file that has it and
+    is cut short (even at a row boundary) or has rows added is refused.  A
+    file without it (older tables, tables written by other programs) is
+    read as it is: a cut at a row boundary cannot be told from a smaller
+    table.
     """
-    from granfabric.adapters._text import DECOMPRESSION_ERRORS, open_binary
+    from granfabric.adapters._text import DECOMPRESSION_ERRORS
 
     path = os.fspath(path)
-    with open_binary(path) as fh:
+    with _open_bounded(path) as fh:
         try:
-            meta, nhead = _read_header(fh)
+            meta, nhead, where = _read_header(fh)
         except UnicodeDecodeError as exc:
             raise FormatError(f"not a text file ({exc.reason})", path=path) from None
         except DECOMPRESSION_ERRORS as exc:
             raise FormatError(f"corrupt or truncated compressed data ({exc})", path=path) from None
-        fh.seek(0)
-        frame = _read_table(fh, path, meta, nhead, dim, volume, step)
+    with _open_bounded(path) as fh:
+        frame = _read_table(fh, path, meta, nhead, where, dim, volume, step)
     return frame
 
 
-def _read_table(fh, path: str, meta: dict, nhead: int, dim, volume, step) -> Frame:
+def _read_table(fh, path: str, meta: dict, nhead: int, where: dict, dim, volume, step) -> Frame:
     """The rows of a neutral table after its ``nhead`` header lines (see :func:`read_contacts_csv`)."""
+    import sys
+
     import pandas as pd
 
     from granfabric.adapters._text import DECOMPRESSION_ERRORS
@@ -115,22 +141,33 @@ def _read_table(fh, path: str, meta: dict, nhead: int, dim, volume, step) -> Fra
 
     file_dim = meta.get("dim")
     if file_dim is not None:
-        try:
-            file_dim = int(file_dim)
-        except ValueError:
-            raise FormatError(f"dim must be 2 or 3, got {file_dim!r}", path=path, line=None) from None
+        if file_dim not in ("2", "3"):
+            raise FormatError(f"dim must be 2 or 3, got {file_dim!r}", path=path, line=where["dim"])
+        file_dim = int(file_dim)
         if dim is not None and dim != file_dim:
-            raise FormatError(f"dim={dim} given but the file says dim: {file_dim}", path=path)
+            raise FormatError(f"dim={dim} given but the file says dim: {file_dim}", path=path, line=where["dim"])
         dim = file_dim
     file_vol = meta.get("volume")
     if file_vol is not None:
-        try:
-            file_vol = float(file_vol)
-        except ValueError:
-            raise FormatError(f"volume must be a number, got {file_vol!r}", path=path) from None
+        from granfabric.adapters._strict import strict_float
+
+        ln = where["volume"]
+        file_vol = strict_float(file_vol, path, ln, column="volume")
+        if not file_vol >= sys.float_info.min:
+            raise FormatError(
+                f"volume {file_vol!r} is not a normal positive number",
+                path=path,
+                line=ln,
+                expected=f"a volume of at least {sys.float_info.min!r}",
+            )
         if volume is not None and not np.isclose(volume, file_vol, rtol=1e-12, atol=0):
-            raise FormatError(f"volume={volume:g} given but the file says volume: {file_vol:g}", path=path)
+            raise FormatError(f"volume={volume:g} given but the file says volume: {file_vol:g}", path=path, line=ln)
         volume = file_vol
+    nrows = meta.get("rows")
+    if nrows is not None:
+        if not (nrows.isascii() and nrows.isdigit()):
+            raise FormatError(f"rows must be a row count, got {nrows!r}", path=path, line=where["rows"])
+        nrows = int(nrows)
     try:
         df = pd.read_csv(fh, skiprows=nhead, skipinitialspace=True, encoding="utf-8", **EXACT_FLOATS)
     except pd.errors.EmptyDataError:
@@ -142,6 +179,15 @@ def _read_table(fh, path: str, meta: dict, nhead: int, dim, volume, step) -> Fra
     except DECOMPRESSION_ERRORS as exc:
         raise FormatError(f"corrupt or truncated compressed data ({exc})", path=path) from None
     first_data_line = nhead + 2
+    if nrows is not None and len(df) != nrows:
+        cut = len(df) < nrows
+        raise FormatError(
+            f"the header says '# rows: {nrows}' but the table has {len(df)} rows"
+            + (" (file cut short?)" if cut else ""),
+            path=path,
+            line=first_data_line + min(len(df), nrows),
+            expected=f"{nrows} rows",
+        )
     for col in df.columns:
         if df[col].dtype.kind not in "iuf":
             conv = pd.to_numeric(df[col], errors="coerce")
@@ -161,20 +207,26 @@ def _read_table(fh, path: str, meta: dict, nhead: int, dim, volume, step) -> Fra
         line = None if exc.index is None else first_data_line + exc.index
         raise FormatError(str(exc), path=path, line=line, column=exc.field) from None
     if step is not None and str(step) != meta.get("step", str(step)):
-        raise FormatError(f"step={step} given but the file holds step {meta['step']}", path=path)
+        raise FormatError(f"step={step} given but the file holds step {meta['step']}", path=path, line=where["step"])
     meta.setdefault("source", "granfabric-contacts csv")
     meta["path"] = path
     return Frame(cs, metadata=meta)
 
 
 def write_contacts_csv(contacts: ContactSet, path, *, metadata: dict | None = None) -> None:
-    """Write a contact set as a neutral CSV table (exact round trip)."""
+    """Write a contact set as a neutral CSV table (exact round trip).
+
+    The header holds ``# rows: N``, the number of contact rows, which
+    :func:`read_contacts_csv` checks: a copy cut short (even at a row
+    boundary) is refused.  ``metadata`` keys ``dim``, ``volume``, ``rows``,
+    ``format_version`` and ``path`` are the writer's and are skipped.
+    """
     df = contacts.to_dataframe()
-    lines = [f"{MAGIC} 1", f"# dim: {contacts.dim}"]
+    lines = [f"{MAGIC} 1", f"# dim: {contacts.dim}", f"# rows: {len(df)}"]
     if contacts.volume is not None:
         lines.append(f"# volume: {contacts.volume!r}")
     for k, v in (metadata or {}).items():
-        if k in ("dim", "volume", "format_version", "path"):
+        if k in ("dim", "volume", "rows", "format_version", "path"):
             continue
         lines.append(f"# {k}: {v}")
     buf = _io.StringIO()

@@ -90,11 +90,15 @@ def love_weber_stress(
         A ``volume`` that is not finite and positive.
     ContactDataError
         Wall contacts of another dimension than the contacts.
+    InsufficientDataError
+        A component that overflows float64 (forces near 1e308, a volume near
+        1e-320): never an infinite or NaN stress.
     """
     f = contacts.require_force("the Love-Weber stress")
     v = _volume(contacts, volume, "the Love-Weber stress")
     lf = contacts.moments.lf if "moments" in contacts.__dict__ else None  # already summed by another call
-    sigma = (outer_sum(contacts.branch, f) if lf is None else lf) / v
+    with np.errstate(over="ignore", invalid="ignore"):  # overflow is refused below
+        sigma = (outer_sum(contacts.branch, f) if lf is None else lf) / v
     if wall_contacts is not None and len(wall_contacts):
         if wall_contacts.branch is None:
             raise MissingFieldError(
@@ -106,7 +110,13 @@ def love_weber_stress(
             raise ContactDataError(
                 f"wall contacts are {wall_contacts.normal.shape[1]}D, contacts {contacts.dim}D", field="wall_contacts"
             )
-        sigma = sigma + outer_sum(wall_contacts.branch, wall_contacts.force) / v
+        with np.errstate(over="ignore", invalid="ignore"):
+            sigma = sigma + outer_sum(wall_contacts.branch, wall_contacts.force) / v
+    if not np.isfinite(sigma).all():
+        raise InsufficientDataError(
+            "the Love-Weber stress overflows (a sum of l (x) f or its division by the volume "
+            f"{v!r} is not finite in float64): rescale the units"
+        )
     return sigma
 
 
