@@ -117,14 +117,11 @@ _INT_RE = re.compile(r"[+-]?[0-9]+", re.ASCII)
 _COUNT_RE = re.compile(r"[0-9]+", re.ASCII)
 
 
-def _table(
-    lines: list[str], start: int, columns: list[str], path, *, str_cols=(), nan_ok=(), nrows: int | None = None
-) -> dict:
+def _table(lines: list[str], start: int, columns: list[str], path, *, str_cols=(), nan_ok=()) -> dict:
     """Parse whitespace-separated rows ``lines[start:]`` into float (or str) columns.
 
     Every row must have ``len(columns)`` fields; NaN is refused except in
-    ``nan_ok`` columns; with ``nrows`` (the header's ``# rows:``) the table
-    must have that many rows.  Errors carry the 1-based line and the column name.
+    ``nan_ok`` columns.  Errors carry the 1-based line and the column name.
     """
     import csv
 
@@ -133,15 +130,6 @@ def _table(
     rows = lines[start:]
     while rows and not rows[-1].strip():
         rows = rows[:-1]
-    if nrows is not None and len(rows) != nrows:
-        cut = len(rows) < nrows
-        raise FormatError(
-            f"the header says '# rows: {nrows}' but the table has {len(rows)} rows"
-            + (" (file cut short?)" if cut else ""),
-            path=path,
-            line=start + min(len(rows), nrows) + 1,
-            expected=f"{nrows} rows",
-        )
     ncol = len(columns)
     if len(set(columns)) != ncol:
         dup = next(c for i, c in enumerate(columns) if c in columns[:i])
@@ -200,6 +188,23 @@ def _table(
             )
         out[c] = v
     return out
+
+
+def _check_rows(meta: dict, n: int, start: int, path) -> None:
+    """The header's ``# rows: N`` (when present) against the ``n`` rows read.
+
+    Checked after the rows themselves, so that a row cut in the middle or a
+    duplicated row is reported as such.
+    """
+    nrows = meta.get("rows")
+    if nrows is not None and n != nrows:
+        cut = n < nrows
+        raise FormatError(
+            f"the header says '# rows: {nrows}' but the table has {n} rows" + (" (file cut short?)" if cut else ""),
+            path=path,
+            line=start + min(n, nrows) + 1,
+            expected=f"{nrows} rows",
+        )
 
 
 def _int_col(arr: np.ndarray, name: str, path, start: int) -> np.ndarray:
@@ -312,7 +317,11 @@ def _header(lines: list[str], path) -> tuple[dict, int]:
     first = lines[0][len(MAGIC) :].split()
     if not first or first[0] != "1":
         raise FormatError(f"unsupported table version {' '.join(first)!r}", path=path, line=1, expected="version 1")
-    meta: dict = {"kind": first[1].strip("()") if len(first) > 1 else "interactions", "bodies_header": {}}
+    meta: dict = {
+        "kind": first[1].strip("()") if len(first) > 1 else "interactions",
+        "bodies_header": {},
+        "key_lines": {},
+    }
     h = np.full((3, 3), np.nan)
     vg = np.full((3, 3), np.nan)
     k = 1
@@ -322,6 +331,7 @@ def _header(lines: list[str], path) -> tuple[dict, int]:
         ln = k + 1
         key, _, val = body.partition(":")
         key = key.strip()
+        meta["key_lines"].setdefault(key, ln)
         if key.startswith(("hSize row", "velGrad row")):
             words = key.split()
             vals = val.split()
@@ -366,21 +376,31 @@ def _header(lines: list[str], path) -> tuple[dict, int]:
     for need in ("iter", "periodic"):
         if need not in meta:
             raise FormatError(
-                f"header has no '# {need}:' line", path=path, expected="the header of adapters/yade_export.py"
+                f"header has no '# {need}:' line", path=path, line=k, expected="the header of adapters/yade_export.py"
             )
     if columns is None:
         raise FormatError("header has no '# columns:' line", path=path, line=k, expected="'# columns: ...' last")
     meta["columns"] = columns
     if meta["periodic"]:
         if np.isnan(h).any():
-            raise FormatError("periodic scene without the three '# hSize row' lines", path=path)
+            raise FormatError("periodic scene without the three '# hSize row' lines", path=path, line=k)
         meta["hSize"] = h
         meta["velGrad"] = vg
         vol = meta.get("volume", math.nan)
         det = abs(float(np.linalg.det(h)))
         if not math.isfinite(vol) or not math.isclose(vol, det, rel_tol=1e-9):
             raise FormatError(
-                f"'# volume: {vol!r}' disagrees with |det hSize| = {det!r}", path=path, expected="O.cell.volume"
+                f"'# volume: {vol!r}' disagrees with |det hSize| = {det!r}",
+                path=path,
+                line=meta["key_lines"].get("volume", k),
+                expected="O.cell.volume",
+            )
+        if not (math.isfinite(det) and det > 0):
+            raise FormatError(
+                f"hSize is singular (|det hSize| = {det!r})",
+                path=path,
+                line=meta["key_lines"].get("hSize row 0", k),
+                expected="three independent cell vectors",
             )
     return meta, k
 
@@ -415,7 +435,7 @@ def read_bodies(path) -> Frame:
             expected="a file written by export_bodies",
         )
     _check_columns(meta, BODY_COLUMNS, path)
-    t = _table(lines, start, BODY_COLUMNS, path, str_cols=("shape",), nan_ok=("r",), nrows=meta.get("rows"))
+    t = _table(lines, start, BODY_COLUMNS, path, str_cols=("shape",), nan_ok=("r",))
     ids = _int_col(t["id"], "id", path, start)
     if len(ids):
         s, inv = np.unique(ids, return_counts=True)
@@ -438,6 +458,7 @@ def read_bodies(path) -> Frame:
     if sphere.any() and (t["r"][sphere] <= 0).any():
         i = int(np.flatnonzero(sphere & (t["r"] <= 0))[0])
         raise FormatError(f"non-positive radius {t['r'][i]!r}", path=path, line=start + i + 1, column="r")
+    _check_rows(meta, len(ids), start, path)
     xyz = np.column_stack([t["x"], t["y"], t["z"]])
     vel = np.column_stack([t["vx"], t["vy"], t["vz"]])
     ang = np.column_stack([t["wx"], t["wy"], t["wz"]])
@@ -446,7 +467,14 @@ def read_bodies(path) -> Frame:
         ids[sphere], xyz[sphere], radius=t["r"][sphere], velocity=vel[sphere], angular_velocity=ang[sphere]
     )
     walls = {int(i): (str(shapes[k]), xyz[k], frc[k]) for k, i in enumerate(ids) if not sphere[k]}
-    md = {"source": "YADE export_bodies", "path": path, "walls": walls, "all_ids": ids, "all_positions": xyz}
+    md = {
+        "source": "YADE export_bodies",
+        "path": path,
+        "walls": walls,
+        "all_ids": ids,
+        "all_positions": xyz,
+        "iter_line": meta["key_lines"]["iter"],
+    }
     cell = Cell(meta["hSize"].T) if meta["periodic"] else None
     return particles_only(
         meta.get("volume") if meta["periodic"] else None,
@@ -553,7 +581,7 @@ def read_interactions(
             line=1,
         )
     _check_columns(meta, COLUMNS, path)
-    t = _table(lines, start, COLUMNS, path, nan_ok=("r1", "r2"), nrows=meta.get("rows"))
+    t = _table(lines, start, COLUMNS, path, nan_ok=("r1", "r2"))
     line_of = lambda i: start + int(i) + 1  # noqa: E731
     n = len(t["id1"])
     id1 = _int_col(t["id1"], "id1", path, start)
@@ -634,6 +662,7 @@ def read_interactions(
             raise FormatError(
                 f"bodies file is of iteration {bfr.step}, the interactions of {meta['iter']}",
                 path=bpath,
+                line=bfr.metadata["iter_line"],
                 expected="files written at the same step",
             )
         all_ids, all_pos = bfr.metadata["all_ids"], bfr.metadata["all_positions"]
@@ -671,6 +700,7 @@ def read_interactions(
         vol, _normals = _box_from_walls(wall_pos, path)
     elif volume is not None and not periodic:
         vol = float(volume)
+    _check_rows(meta, n, start, path)
     sphere12 = np.isfinite(r1) & np.isfinite(r2)
     md = {
         "source": "YADE interactions (adapters/yade_export.py)",

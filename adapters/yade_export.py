@@ -28,7 +28,8 @@ Conventions of the interaction table (those of YADE, written down as verified on
   header lines ``# body <id> <shape> ...``.
 
 Only interactions with ``isReal`` are written.  The header lines start with ``#``; the last one is
-``# columns: ...``.
+``# columns: ...``.  ``# rows: N``, the second line, is the number of rows that follow: the reader
+refuses a file with fewer (cut short, even at a row boundary) or more.
 """
 
 import gzip
@@ -68,8 +69,9 @@ def _radius(body):
     return math.nan
 
 
-def _header(O, fh, kind):
+def _header(O, fh, kind, rows):
     fh.write(f"# format: {FORMAT} ({kind})\n")
+    fh.write(f"# rows: {rows}\n")
     fh.write(f"# iter: {O.iter}\n")
     fh.write(f"# time: {_f(O.time)}\n")
     fh.write(f"# dt: {_f(O.dt)}\n")
@@ -91,15 +93,17 @@ def export_interactions(path, O=None):
     """Write every real interaction of the running YADE scene to ``path``; return the row count."""
     O = _omega(O)
     rows = 0
+    bodies_not_spheres = set()
+    real = 0
+    for i in O.interactions:
+        if not i.isReal:
+            continue
+        real += 1
+        for bid in (i.id1, i.id2):
+            if O.bodies[bid].shape.__class__.__name__ != "Sphere":
+                bodies_not_spheres.add(bid)
     with _open(path) as fh:
-        _header(O, fh, "interactions")
-        bodies_not_spheres = set()
-        for i in O.interactions:
-            if not i.isReal:
-                continue
-            for bid in (i.id1, i.id2):
-                if O.bodies[bid].shape.__class__.__name__ != "Sphere":
-                    bodies_not_spheres.add(bid)
+        _header(O, fh, "interactions", real)
         for bid in sorted(bodies_not_spheres):
             b = O.bodies[bid]
             fh.write(f"# body {bid} {b.shape.__class__.__name__} pos {_vec(b.state.pos)}\n")
@@ -146,7 +150,7 @@ def export_bodies(path, O=None):
 
     rows = 0
     with _open(path) as fh:
-        _header(O, fh, "bodies")
+        _header(O, fh, "bodies", sum(1 for b in O.bodies if b is not None))
         fh.write("# columns: " + " ".join(BODY_COLUMNS) + "\n")
         for b in O.bodies:
             if b is None:

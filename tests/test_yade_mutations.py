@@ -234,29 +234,73 @@ def test_textext_duplicated_column(tmp_path):
         yade.read_text(_write(tmp_path, lines, "bad.txt"))
 
 
-def _with_rows(lines):
-    """What adapters/yade_export.py now writes: '# rows: N' second."""
-    n = sum(1 for ln in lines if ln.strip() and not ln.startswith("#"))
-    return [lines[0], f"# rows: {n}", *lines[1:]]
-
-
 @pytest.mark.parametrize("name", [INTER, BODIES])
 def test_row_count_of_yade_export_tables(tmp_path, name):
-    lines = _with_rows(_lines(name))
+    lines = _lines(name)
+    assert lines[1].startswith("# rows: ")  # written by adapters/yade_export.py
     other = {"bodies": str(DATA / BODIES)} if name == INTER else {}
-    new = read(_write(tmp_path, lines, "rows.txt"), **other)
-    old = read(str(DATA / name), **other)
+    new = read(str(DATA / name), **other)
+    old = read(_write(tmp_path, [lines[0], *lines[2:]], "old.txt"), **other)  # a file of the earlier exporter
     if name == INTER:
         np.testing.assert_array_equal(new.contacts.force, old.contacts.force)
     np.testing.assert_array_equal(new.particles.position, old.particles.position)
     n = len(lines)
     with pytest.raises(FormatError, match=rf"cut\.txt, line {n - 1}: the header says '# rows: \d+' but the table"):
         read(_write(tmp_path, lines[:-2], "cut.txt"), **other)
-    with pytest.raises(FormatError, match=rf"more\.txt, line {n + 1}: the header says"):
-        read(_write(tmp_path, [*lines, lines[-1]], "more.txt"), **other)
+    rows = int(lines[1].split()[-1])
+    fewer = [lines[0], f"# rows: {rows - 1}", *lines[2:]]
+    with pytest.raises(
+        FormatError, match=rf"more\.txt, line {n}: the header says '# rows: {rows - 1}' but the table has"
+    ):
+        read(_write(tmp_path, fewer, "more.txt"), **other)
     lines[1] = "# rows: 1e3"
     with pytest.raises(FormatError, match=r"line 2: rows is not a row count: '1e3'"):
         read(_write(tmp_path, lines, "bad.txt"), **other)
+
+
+def test_yade_export_writes_the_row_count(tmp_path):
+    """The exporter itself, run on a stand-in for YADE's Omega with two spheres."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("yade_export", ROOT.parent / "adapters" / "yade_export.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+
+    class Obj:
+        def __init__(self, **kw):
+            self.__dict__.update(kw)
+
+    class Sphere:
+        radius = 0.5
+
+    bodies = [
+        Obj(id=k, shape=Sphere(), state=Obj(pos=(k, 0.0, 0.0), vel=(0.0,) * 3, angVel=(0.0,) * 3)) for k in (0, 1)
+    ]
+    inter = Obj(
+        id1=0,
+        id2=1,
+        isReal=True,
+        cellDist=(0, 0, 0),
+        geom=Obj(normal=(1.0, 0, 0), contactPoint=(0.5, 0, 0), penetrationDepth=0.0),
+        phys=Obj(normalForce=(2.0, 0, 0), shearForce=(0, 0.5, 0)),
+    )
+    O = Obj(
+        iter=3,
+        time=0.1,
+        dt=0.01,
+        periodic=False,
+        bodies=bodies,
+        interactions=[inter, Obj(isReal=False)],
+        forces=Obj(f=lambda i: (0.0, 0.0, 0.0)),
+    )
+    assert mod.export_interactions(tmp_path / "i.txt", O) == 1
+    assert mod.export_bodies(tmp_path / "b.txt", O) == 2
+    assert (tmp_path / "i.txt").read_text().splitlines()[1] == "# rows: 1"
+    fr = read(str(tmp_path / "i.txt"), bodies=str(tmp_path / "b.txt"), volume=8.0)
+    np.testing.assert_array_equal(fr.contacts.force, [[2.0, 0.5, 0.0]])
+    lines = (tmp_path / "i.txt").read_text().splitlines()
+    with pytest.raises(FormatError, match=r"cut\.txt, line \d+: the header says '# rows: 1' but the table has 0"):
+        read(_write(tmp_path, lines[:-1], "cut.txt"))
 
 
 @pytest.mark.parametrize("fmt", ["yade-text", "yade-interactions", "yade-vtk"])
