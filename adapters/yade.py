@@ -845,6 +845,11 @@ def read_text(path, *, first_id: int = 0) -> Frame:
     significant digits.  Without ids in the file (``export.text``) the ids
     are ``first_id + row``; ``textExt`` must carry a column named ``id``
     (``attrs=['b.id', ...]``); ``vx vy vz`` columns become velocities.
+
+    The format has no row count: a file cut at a row boundary reads as a
+    smaller packing (a row cut in the middle is refused).  Prefer
+    ``export_bodies`` of ``adapters/yade_export.py``, whose ``# rows:``
+    line is checked.
     """
     path = os.fspath(path)
     lines = read_lines(path)

@@ -142,6 +142,7 @@ def _parse_vtk(path) -> dict:
         arg = head[1] if len(head) > 1 else None
         if kw == "DATASET":
             out["dataset"] = arg or ""
+            out["dataset_line"] = ln
         elif kw == "POINTS":
             np_ = parse_count(arg, path, ln, "POINTS")
             vals, lines = tk.numbers(3 * np_, "POINTS")
@@ -153,6 +154,7 @@ def _parse_vtk(path) -> dict:
             size = parse_count(head[2] if len(head) > 2 else None, path, ln, f"{kw} size")
             vals, lines = tk.numbers(size, kw)
             out[kw.lower()] = _ints(vals, lines, path, kw, low=0)
+            out[kw.lower() + "_lines"] = lines
             out[kw.lower() + "_line"] = ln
             out[kw.lower() + "_n"] = nc
         elif kw == "CELL_TYPES":
@@ -326,7 +328,12 @@ def read_vtk(
             c.volume, cell=c, metadata={"source": "YADE VTKExporter.exportPeriodicCell", "path": path, "precision": 6}
         )
     if ds != "POLYDATA":
-        raise FormatError(f"DATASET {ds}", path=path, expected="POLYDATA (exportSpheres, exportInteractions)")
+        raise FormatError(
+            f"DATASET {ds}",
+            path=path,
+            line=v.get("dataset_line"),
+            expected="POLYDATA (exportSpheres, exportInteractions)",
+        )
     if "lines" not in v:  # spheres
         for need in ("radius", "id"):
             if need not in pdat:
@@ -362,13 +369,20 @@ def read_vtk(
     conn = v["lines"]
     nl = v["lines_n"]
     if conn.size != 3 * nl or (conn[0::3] != 2).any():
-        raise FormatError(
-            "LINES are not all two-point lines", path=path, line=v["lines_line"], expected="'2 a b' per line"
-        )
+        bad = np.flatnonzero(conn[0::3] != 2)
+        line = int(v["lines_lines"][3 * bad[0]]) if bad.size else v["lines_line"]
+        raise FormatError("LINES are not all two-point lines", path=path, line=line, expected="'2 a b' per line")
     a, b = conn[1::3], conn[2::3]
     pts = v["points"]
-    if a.size and (max(a.max(), b.max()) >= len(pts) or min(a.min(), b.min()) < 0):
-        raise FormatError("LINES name a point that does not exist", path=path, line=v["lines_line"])
+    out_of_range = (a >= len(pts)) | (b >= len(pts))
+    if out_of_range.any():
+        i = int(np.flatnonzero(out_of_range)[0])
+        raise FormatError(
+            f"LINES name a point that does not exist ({len(pts)} points)",
+            path=path,
+            line=int(v["lines_lines"][3 * i]),
+            column="LINES",
+        )
     if "normalForce" not in cdat:
         raise FormatError(
             "interaction file without CELL_DATA normalForce",

@@ -120,6 +120,22 @@ def test_vtk_lines_indices(tmp_path, token):
         _read_intrs(_write(tmp_path, lines, "bad.vtk"))
 
 
+def test_vtk_lines_errors_name_the_line(tmp_path):
+    lines = _lines(INTRS)
+    k = _index(lines, "LINES") + 7
+    lines[k] = "2 0 999999"
+    with pytest.raises(FormatError, match=rf"bad\.vtk, line {k + 1}, column 'LINES': LINES name a point that does not"):
+        _read_intrs(_write(tmp_path, lines, "bad.vtk"))
+    lines[k] = "3 0 1"
+    with pytest.raises(FormatError, match=rf"bad\.vtk, line {k + 1}: LINES are not all two-point lines"):
+        _read_intrs(_write(tmp_path, lines, "bad.vtk"))
+    lines = _lines(INTRS)
+    k = _index(lines, "DATASET")
+    lines[k] = "DATASET STRUCTURED_POINTS"
+    with pytest.raises(FormatError, match=rf"bad\.vtk, line {k + 1}: DATASET STRUCTURED_POINTS"):
+        _read_intrs(_write(tmp_path, lines, "bad.vtk"))
+
+
 def test_vtk_huge_coordinate_never_reaches_the_tree(tmp_path):
     lines = _lines(INTRS)
     k = _index(lines, "POINTS") + 4
