@@ -190,6 +190,13 @@ def _table(lines: list[str], start: int, columns: list[str], path, *, str_cols=(
     return out
 
 
+def _second_of_duplicate(ids: np.ndarray) -> int | None:
+    """Row of the first id that repeats an earlier one (the repeat), or None."""
+    order = np.argsort(ids, kind="stable")
+    same = np.flatnonzero(ids[order][1:] == ids[order][:-1])
+    return None if same.size == 0 else int(order[same + 1].min())
+
+
 def _check_rows(meta: dict, n: int, start: int, path) -> None:
     """The header's ``# rows: N`` (when present) against the ``n`` rows read.
 
@@ -881,6 +888,9 @@ def read_text(path, *, first_id: int = 0) -> Frame:
     else:
         ids = first_id + np.arange(len(t["x"]), dtype=np.int64)
     vel = np.column_stack([t["vx"], t["vy"], t["vz"]]) if {"vx", "vy", "vz"} <= set(cols) else None
+    dup = _second_of_duplicate(ids)
+    if dup is not None:
+        raise FormatError(f"id {ids[dup]} appears more than once", path=path, line=start + dup + 1, column="id")
     try:
         particles = Particles(ids, np.column_stack([t["x"], t["y"], t["z"]]), radius=t["r"], velocity=vel)
     except ContactDataError as exc:

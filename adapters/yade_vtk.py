@@ -345,6 +345,11 @@ def read_vtk(
                 )
         ida = _field(v, "point_data", "id", path, 1)
         ids = _ints(ida.values, ida.lines, path, "id")
+        order = np.argsort(ids, kind="stable")
+        same = np.flatnonzero(ids[order][1:] == ids[order][:-1])
+        if same.size:
+            i = int(order[same + 1].min())
+            raise FormatError(f"id {ids[i]} appears more than once", path=path, line=int(ida.lines[i]), column="id")
         rad = _field(v, "point_data", "radius", path, 1)
         vel = _field(v, "point_data", "vel", path, 3).values if "vel" in pdat else None
         check_magnitude(v["points"], path, lambda i: int(v["points_lines"][i]), "POINTS")
@@ -510,6 +515,17 @@ def sniff_vtu(path: str, head: bytes) -> bool:
     return h.lstrip().startswith(b"<?xml") and b"<VTKFile" in h and b"UnstructuredGrid" in h
 
 
+def _xml_error(raw: bytes) -> tuple[int | None, str]:
+    """The line and message of the XML error in ``raw`` (meshio's ReadError drops them), or (None, "")."""
+    import xml.etree.ElementTree as ET
+
+    try:
+        ET.fromstring(raw)
+    except ET.ParseError as exc:
+        return exc.position[0], str(exc).split(": line")[0]
+    return None, ""
+
+
 def read_vtu(path, *, cell=None) -> Frame:
     """Read ``VTKRecorder`` sphere output (``.vtu``, gzipped or not) through meshio.
 
@@ -541,7 +557,9 @@ def read_vtu(path, *, cell=None) -> Frame:
                 mesh = meshio.vtu.read(plain)
         except (Exception, SystemExit) as exc:  # meshio raises assorted types on malformed XML
             msg = f"{type(exc).__name__}: {exc}".replace(plain, path)
-            raise FormatError(f"meshio cannot read it ({msg})", path=path, expected="a VTKRecorder .vtu file") from None
+            line, xml = _xml_error(raw)
+            what = f"malformed XML: {xml}" if xml else f"meshio cannot read it ({msg})"
+            raise FormatError(what, path=path, line=line, expected="a VTKRecorder .vtu file") from None
     if said.getvalue().strip():
         msg = " ".join(said.getvalue().replace(plain, path).split())
         raise FormatError(f"meshio reports: {msg}", path=path, expected="a VTKRecorder .vtu file meshio reads whole")

@@ -163,7 +163,8 @@ def test_vtu_cut_in_half_is_a_format_error_not_an_exit(tmp_path, capsys):
     raw = gzip.decompress((DATA / VTU).read_bytes())
     p = tmp_path / "half.vtu"
     p.write_bytes(raw[: len(raw) // 2])
-    with pytest.raises(FormatError, match=r"half\.vtu: meshio cannot read it") as ei:
+    n = raw[: len(raw) // 2].count(b"\n") + 1
+    with pytest.raises(FormatError, match=rf"half\.vtu, line {n}: malformed XML: no element found") as ei:
         yade.read_vtu(str(p))
     assert "recorder.vtu" not in str(ei.value)
     out = capsys.readouterr()
@@ -174,7 +175,7 @@ def test_vtu_undefined_entity(tmp_path, capsys):
     pytest.importorskip("meshio")
     lines = _lines(VTU)
     lines[6] = lines[6] + " &bogus;"
-    with pytest.raises(FormatError, match=r"ent\.vtu: meshio cannot read it \(ReadError"):
+    with pytest.raises(FormatError, match=r"ent\.vtu, line 7: malformed XML: undefined entity"):
         yade.read_vtu(_write(tmp_path, lines, "ent.vtu"))
     assert capsys.readouterr().err == ""
 
@@ -190,6 +191,31 @@ def test_vtu_extra_value_is_refused_not_dropped(tmp_path, capsys):
     assert out.out == "" and out.err == ""
     ok = yade.read_vtu(str(DATA / VTU))
     assert ok.particles.velocity is not None and capsys.readouterr().err == ""
+
+
+def test_vtu_array_of_another_length(tmp_path, capsys):
+    pytest.importorskip("meshio")
+    lines = _lines(VTU)
+    k = next(i for i, ln in enumerate(lines) if 'Name="id"' in ln) + 1
+    lines[k] = " ".join(lines[k].split()[:-1])
+    with pytest.raises(FormatError, match=r"short\.vtu: meshio cannot read it \(ValueError: len\(points\) = 600, but"):
+        yade.read_vtu(_write(tmp_path, lines, "short.vtu"))
+    assert capsys.readouterr().err == ""
+
+
+def test_duplicate_sphere_ids_name_the_line(tmp_path):
+    lines = _lines("peri3d_shear.export_textExt.txt.gz")
+    col = lines[1][1:].split().index("id")
+    words = lines[40].split()
+    words[col] = lines[12].split()[col]
+    lines[40] = " ".join(words)
+    with pytest.raises(FormatError, match=r"dup\.txt, line 41, column 'id': id \d+ appears more than once"):
+        yade.read_text(_write(tmp_path, lines, "dup.txt"))
+    sp = _lines(SPHERES)
+    k = _index(sp, "SCALARS id") + 2
+    sp[k + 30] = sp[k + 3]
+    with pytest.raises(FormatError, match=rf"dup\.vtk, line {k + 31}, column 'id': id \d+ appears more than once"):
+        yade.read_vtk(_write(tmp_path, sp, "dup.vtk"))
 
 
 def test_vtu_id_1e20(tmp_path):
