@@ -53,6 +53,9 @@ from __future__ import annotations
 
 import json
 import os
+import tokenize
+import zipfile
+import zlib
 from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
@@ -60,7 +63,7 @@ from typing import Any
 import numpy as np
 
 from granfabric.contacts import Cell, ContactSet, Frame, Particles, WallContacts, Walls
-from granfabric.errors import FormatError
+from granfabric.errors import ContactDataError, FormatError, GranfabricError
 
 __all__ = ["FORMAT", "VERSION", "read_frame", "read_frames", "sniff", "write_frame", "write_frames"]
 
@@ -170,76 +173,117 @@ def write_frames(frames: Iterable[Frame], directory: str | os.PathLike) -> Itera
         yield fr
 
 
+#: What reading a damaged archive's entries may raise (numpy parses each entry's header with tokenize/ast).
+_ARCHIVE_ERRORS = (
+    KeyError,
+    ValueError,
+    TypeError,
+    IndexError,
+    OSError,
+    EOFError,
+    SyntaxError,
+    tokenize.TokenError,
+    zipfile.BadZipFile,
+    zlib.error,
+)
+
+
 def _read_one(path: Path) -> Frame:
     """The frame of one ``.npz`` archive."""
     try:
-        z = np.load(path, allow_pickle=False)
-    except (OSError, ValueError) as exc:
-        raise FormatError(f"not a NumPy .npz archive ({exc})", path=str(path), expected=f"{FORMAT} frame") from None
+        fh = open(path, "rb")  # opened here: np.load leaks its own handle when the zip is damaged
+    except OSError as exc:
+        raise FormatError(f"cannot read: {exc.strerror or exc}", path=str(path)) from None
+    with fh:
+        try:
+            z = np.load(fh, allow_pickle=False)
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+            raise FormatError(f"not a NumPy .npz archive ({exc})", path=str(path), expected=f"{FORMAT} frame") from None
+        return _read_entries(z, path)
+
+
+def _read_entries(z, path: Path) -> Frame:
+    """The frame of an open ``.npz`` archive ``z``."""
     with z:
-        if "format" not in z.files or str(z["format"]) != FORMAT:
-            raise FormatError("missing or wrong 'format' entry", path=str(path), expected=f"format = {FORMAT!r}")
-        ver = int(z["version"])
-        if ver != VERSION:
-            raise FormatError(f"unsupported version {ver}", path=str(path), expected=f"version {VERSION}")
-        d = int(z["dim"])
-        g = lambda k: z[k] if k in z.files else None  # noqa: E731
-        vol = float(z["volume"])
-        contacts = ContactSet(
-            id1=z["c_id1"],
-            id2=z["c_id2"],
-            branch=z["c_branch"].reshape(-1, d),
-            normal=z["c_normal"].reshape(-1, d),
-            force=z["c_force"].reshape(-1, d),
-            contact_point=None
-            if g("c_point") is None or len(z["c_point"]) != len(z["c_id1"])
-            else z["c_point"].reshape(-1, d),
-            volume=None if np.isnan(vol) else vol,
-            dim=d,
-        )
-        particles = None
-        if g("p_ids") is not None:
-            particles = Particles(
-                ids=z["p_ids"],
-                position=z["p_position"].reshape(-1, d),
-                radius=g("p_radius"),
-                velocity=g("p_velocity"),
-                angular_velocity=g("p_angvel"),
-                mass=g("p_mass"),
+        try:
+            if "format" not in z.files or str(z["format"]) != FORMAT:
+                raise FormatError("missing or wrong 'format' entry", path=str(path), expected=f"format = {FORMAT!r}")
+            ver = int(z["version"])
+            if ver != VERSION:
+                raise FormatError(f"unsupported version {ver}", path=str(path), expected=f"version {VERSION}")
+            d = int(z["dim"])
+            g = lambda k: z[k] if k in z.files else None  # noqa: E731
+            vol = float(z["volume"])
+            contacts = ContactSet(
+                id1=z["c_id1"],
+                id2=z["c_id2"],
+                branch=z["c_branch"].reshape(-1, d),
+                normal=z["c_normal"].reshape(-1, d),
+                force=z["c_force"].reshape(-1, d),
+                contact_point=None
+                if g("c_point") is None or len(z["c_point"]) != len(z["c_id1"])
+                else z["c_point"].reshape(-1, d),
+                volume=None if np.isnan(vol) else vol,
+                dim=d,
             )
-        walls = None
-        if g("w_names") is not None:
-            walls = Walls(
-                names=tuple(str(s) for s in z["w_names"]),
-                point=z["w_point"].reshape(-1, d),
-                normal=z["w_normal"].reshape(-1, d),
-                force=g("w_force"),
+            particles = None
+            if g("p_ids") is not None:
+                particles = Particles(
+                    ids=z["p_ids"],
+                    position=z["p_position"].reshape(-1, d),
+                    radius=g("p_radius"),
+                    velocity=g("p_velocity"),
+                    angular_velocity=g("p_angvel"),
+                    mass=g("p_mass"),
+                )
+            walls = None
+            if g("w_names") is not None:
+                walls = Walls(
+                    names=tuple(str(s) for s in z["w_names"]),
+                    point=z["w_point"].reshape(-1, d),
+                    normal=z["w_normal"].reshape(-1, d),
+                    force=g("w_force"),
+                )
+            wcs = None
+            if g("wc_particle") is not None:
+                wcs = WallContacts(
+                    particle=z["wc_particle"],
+                    wall=z["wc_wall"],
+                    normal=z["wc_normal"].reshape(-1, d),
+                    force=z["wc_force"].reshape(-1, d),
+                    branch=g("wc_branch"),
+                )
+            cell = None
+            if g("cell_matrix") is not None:
+                cell = Cell(matrix=z["cell_matrix"], origin=z["cell_origin"], periodic=(False,) * d)
+            step = int(z["step"])
+            t = float(z["time"])
+            meta = json.loads(str(z["metadata"]))
+            if not isinstance(meta, dict):
+                raise FormatError("'metadata' is not a JSON object", path=str(path), column="metadata")
+            return Frame(
+                contacts=contacts,
+                particles=particles,
+                cell=cell,
+                walls=walls,
+                wall_contacts=wcs,
+                step=None if step < 0 else step,
+                time=None if np.isnan(t) else t,
+                metadata=meta,
             )
-        wcs = None
-        if g("wc_particle") is not None:
-            wcs = WallContacts(
-                particle=z["wc_particle"],
-                wall=z["wc_wall"],
-                normal=z["wc_normal"].reshape(-1, d),
-                force=z["wc_force"].reshape(-1, d),
-                branch=g("wc_branch"),
-            )
-        cell = None
-        if g("cell_matrix") is not None:
-            cell = Cell(matrix=z["cell_matrix"], origin=z["cell_origin"], periodic=(False,) * d)
-        step = int(z["step"])
-        t = float(z["time"])
-        meta = json.loads(str(z["metadata"]))
-    return Frame(
-        contacts=contacts,
-        particles=particles,
-        cell=cell,
-        walls=walls,
-        wall_contacts=wcs,
-        step=None if step < 0 else step,
-        time=None if np.isnan(t) else t,
-        metadata=meta,
-    )
+        except FormatError:
+            raise
+        except ContactDataError as exc:
+            raise FormatError(str(exc), path=str(path), column=exc.field, expected=f"{FORMAT} frame") from None
+        except GranfabricError as exc:
+            raise FormatError(str(exc), path=str(path), expected=f"{FORMAT} frame") from None
+        except _ARCHIVE_ERRORS as exc:
+            # a missing entry, an array of the wrong shape or type, a corrupt member
+            raise FormatError(
+                f"corrupt or incomplete frame archive ({type(exc).__name__}: {exc})",
+                path=str(path),
+                expected=f"{FORMAT} frame",
+            ) from None
 
 
 def read_frames(path: str | os.PathLike) -> Iterator[Frame]:
