@@ -255,9 +255,7 @@ class BoundedStream(io.RawIOBase):
         super().close()
 
     def readinto(self, b) -> int:
-        data = self._raw.read(len(b))
-        n = len(data)
-        b[:n] = data
+        n = self._raw.readinto(b)
         if n:
-            self.check.feed(data)
+            self.check.feed(memoryview(b)[:n])
         return n

@@ -73,7 +73,7 @@ def _open_bounded(path: str):
     from granfabric.adapters._strict import BoundedStream
     from granfabric.adapters._text import open_binary
 
-    return _io.BufferedReader(BoundedStream(open_binary(path), path))
+    return _io.BufferedReader(BoundedStream(open_binary(path), path), buffer_size=1 << 22)
 
 
 def read_contacts_csv(path, *, dim: int | None = None, volume: float | None = None, step: int | None = None) -> Frame:
