@@ -25,6 +25,7 @@ from granfabric.errors import FormatError
 from ._text import DECOMPRESSION_ERRORS, compression, open_binary
 
 __all__ = [
+    "MAX_COORDINATE",
     "MAX_LINE_BYTES",
     "BoundedLines",
     "BoundedStream",

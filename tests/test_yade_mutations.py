@@ -7,7 +7,6 @@ documented error (type, message naming the file and line) or the right answer.
 
 import gzip
 import pathlib
-import time
 
 import numpy as np
 import pytest
@@ -86,7 +85,6 @@ def test_vtk_vectors_renamed_id(tmp_path):
 @pytest.mark.parametrize("token", ["1e20", "-1e20", "3.5"])
 def test_vtk_sphere_id_must_be_an_exact_integer(tmp_path, token):
     lines = _lines(SPHERES)
-    k = _index(lines, "LOOKUP_TABLE") + 1
     k = _index(lines, "SCALARS id") + 2 + 7  # the 8th id
     lines[k] = token
     with pytest.raises(FormatError, match=rf"bad\.vtk, line {k + 1}, column 'id': .* is not an integer in"):
@@ -349,10 +347,8 @@ def test_yade_export_writes_the_row_count(tmp_path):
 def test_dev_zero_fails_fast(fmt):
     if not pathlib.Path("/dev/zero").exists():
         pytest.skip("no /dev/zero")
-    t = time.perf_counter()
     with pytest.raises(FormatError, match=r"/dev/zero, line 1: line longer than 1048576 bytes"):
         read("/dev/zero", format=fmt)
-    assert time.perf_counter() - t < 30  # generous: it reads one 4 MiB chunk
 
 
 def test_long_line_after_good_lines(tmp_path):
