@@ -41,7 +41,7 @@ from granfabric.contacts import Cell, ContactSet, Frame, Particles, WallContacts
 from granfabric.errors import ContactDataError, FormatError, MissingFieldError, OptionError
 
 from ._frames import particles_only
-from ._strict import check_magnitude, parse_count, parse_floats, read_bounded
+from ._strict import MAX_COORDINATE, check_magnitude, parse_count, parse_floats, read_bounded
 from ._text import unpack_head
 
 #: Longest line of a .vtu file (inline base64 arrays are one line each).
@@ -305,11 +305,19 @@ def read_vtk(
     Raises
     ------
     FormatError
-        A malformed file, line ends that match no sphere or wall (naming the line).
+        Naming the file and line: a malformed file; a count (``POINTS n``,
+        ``POINT_DATA n``, ``SCALARS name type k``) that is not a
+        non-negative ASCII integer or disagrees with the data; a value
+        outside the ASCII decimal grammar (``1_000``, non-ASCII digits) or
+        not finite; an id or a LINES index that is not an exact integer in
+        range; an array with the wrong number of components; a coordinate
+        beyond 1e100; a line longer than 1 MiB; line ends that match no
+        sphere or wall.
     MissingFieldError
         An interaction file without ``spheres=``; wall contacts without ``shearForce``.
     OptionError
-        ``wall_branch`` other than None or ``"wall_position"``.
+        ``wall_branch`` other than None or ``"wall_position"``; ``spheres=``
+        particles with positions beyond 1e100.
     """
     path = os.fspath(path)
     if wall_branch not in (None, "wall_position"):
@@ -410,6 +418,12 @@ def read_vtk(
     sp = spheres.particles if isinstance(spheres, Frame) else spheres
     if not isinstance(sp, Particles):
         sp = read_vtk(spheres).particles
+    elif not (np.abs(sp.position) <= MAX_COORDINATE).all():
+        raise OptionError(
+            f"spheres= has positions beyond {MAX_COORDINATE:g} (distances would overflow)",
+            option="spheres",
+            value=spheres,
+        )
     c = _as_cell(cell)
     scale = float(np.max(np.abs(sp.position))) if len(sp) else 1.0
     tol = tolerance * scale
@@ -532,6 +546,21 @@ def read_vtu(path, *, cell=None) -> Frame:
     Particles only: ``Points`` (Float32, wrapped in the periodic cell),
     ``radii``, ``id``, ``linVelVec``, ``angVelVec``.  Needs the optional extra
     ``granfabric[vtk]`` (meshio).
+
+    meshio's ``vtu`` reader is called directly (``meshio.read`` would call
+    ``sys.exit`` on a broken file) with what it prints captured: nothing is
+    printed.
+
+    Raises
+    ------
+    FormatError
+        Naming the file: malformed XML (with its line), anything meshio
+        refuses or reports (an array it would drop with "Skipping"), a point
+        array of another length than the points, a missing ``radii`` or
+        ``id``, an id that is not an exact integer below 2**53, a line longer
+        than 64 MiB.
+    ImportError
+        meshio is not installed.
     """
     path = os.fspath(path)
     try:

@@ -147,6 +147,18 @@ def test_vtk_huge_coordinate_never_reaches_the_tree(tmp_path):
         yade.read_vtk(_write(tmp_path, sp, "sp.vtk"))
 
 
+def test_vtk_spheres_argument_with_huge_positions():
+    from granfabric.contacts import Particles
+    from granfabric.errors import OptionError
+
+    sp = yade.read_vtk(str(DATA / SPHERES)).particles
+    pos = sp.position.copy()
+    pos[3, 0] = 1e300
+    bad = Particles(sp.ids, pos, radius=sp.radius)
+    with pytest.raises(OptionError, match=r"spheres= has positions beyond 1e\+100"):
+        yade.read_vtk(str(DATA / INTRS), spheres=bad, cell=CELL)
+
+
 def test_vtk_unchanged_fixture_still_matches():
     fr = _read_intrs(str(DATA / INTRS))
     assert len(fr.contacts) > 0 and np.isfinite(love_weber_stress(fr.contacts)).all()
