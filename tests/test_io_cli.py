@@ -244,3 +244,20 @@ def test_cli_series_subcommand_equals_analyze_series(cli):
     b = cli("analyze", *args, "--series")
     assert a.returncode == 0 and a.stdout == b.stdout
     assert len(json.loads(a.stdout)["series"]) >= 2
+
+
+def test_cli_refuses_a_cut_table_and_an_endless_file(tmp_path, cli):
+    """Issue 17: a table cut at a row boundary (with '# rows:') and /dev/zero give exit code 2 and one line."""
+    from granfabric.io import read, write_contacts_csv
+
+    full = tmp_path / "full.csv"
+    write_contacts_csv(read(SYN / "contacts_2d.csv").contacts, full)
+    lines = full.read_text().splitlines()
+    cut = tmp_path / "cut.csv"
+    cut.write_text("\n".join(lines[:-5]) + "\n")
+    out = cli("analyze", cut)
+    assert out.returncode == 2 and out.stderr.count("\n") == 1
+    assert "cut.csv, line" in out.stderr and "the header says '# rows: 2000' but the table has 1995 rows" in out.stderr
+    if pathlib.Path("/dev/zero").exists():
+        out = cli("analyze", "/dev/zero", "--format", "csv")
+        assert out.returncode == 2 and "/dev/zero, line 1: line longer than" in out.stderr
