@@ -75,7 +75,10 @@ def test_stress_overflow_from_a_tiny_volume():
 
 
 def test_csv_row_count(tmp_path):
-    fr = read(str(CSV2D))  # no '# rows:' line: read as before
+    fixture = CSV2D.read_text().splitlines()
+    assert fixture[2] == "# rows: 2000"  # written by make_synthetic.py through write_contacts_csv
+    fr = read(_write(tmp_path, fixture[:2] + fixture[3:], "old.csv"))  # a table without it: read as before
+    np.testing.assert_array_equal(fr.contacts.force, read(str(CSV2D)).contacts.force)
     out = tmp_path / "rt.csv"
     write_contacts_csv(fr.contacts, out, metadata=fr.metadata)
     lines = out.read_text().splitlines()
