@@ -4,12 +4,16 @@ Neutral CSV (``granfabric-contacts`` format, version 1)::
 
     # granfabric-contacts 1
     # dim: 2
+    # rows: 1
     # volume: 4.0
     id1,id2,lx,ly,nx,ny,fx,fy
     1,2,1.0,0.0,1.0,0.0,3.0,1.0
 
 Leading lines starting with ``#`` hold ``key: value`` metadata (``dim``,
-``volume``, ``units``, ``source`` and any other key, kept in the metadata).
+``rows``, ``volume``, ``units``, ``source`` and any other key, kept in the
+metadata).  ``rows`` (written by :func:`write_contacts_csv`, optional when
+reading) is the number of contact rows: a table cut short at a row boundary
+is refused.  Lines are at most 1 MiB long.
 Columns follow DESIGN.md: ``id1 id2 lx ly [lz] nx ny [nz] fx fy [fz]``,
 optionally ``cx cy [cz]`` (contact point), or ``fn`` instead of the force
 components when only normal forces are known.  Values are written with
