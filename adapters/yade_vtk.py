@@ -585,7 +585,8 @@ def read_vtu(path, *, cell=None) -> Frame:
             with contextlib.redirect_stdout(said), contextlib.redirect_stderr(said):
                 mesh = meshio.vtu.read(plain)
         except (Exception, SystemExit) as exc:  # meshio raises assorted types on malformed XML
-            msg = f"{type(exc).__name__}: {exc}".replace(plain, path)
+            detail = str(exc).replace(plain, path) or "no detail: not the layout of a .vtu file meshio reads"
+            msg = f"{type(exc).__name__}: {detail}"
             line, xml = _xml_error(raw)
             what = f"malformed XML: {xml}" if xml else f"meshio cannot read it ({msg})"
             raise FormatError(what, path=path, line=line, expected="a VTKRecorder .vtu file") from None

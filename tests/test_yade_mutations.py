@@ -203,6 +203,17 @@ def test_vtu_extra_value_is_refused_not_dropped(tmp_path, capsys):
     assert ok.particles.velocity is not None and capsys.readouterr().err == ""
 
 
+def test_vtu_unknown_element_in_point_data(tmp_path):
+    pytest.importorskip("meshio")
+    lines = _lines(VTU)
+    k = next(i for i, ln in enumerate(lines) if 'Name="radii"' in ln)
+    lines[k] = lines[k].replace("<DataArray", "<Array")
+    close = next(i for i in range(k, len(lines)) if "</DataArray>" in lines[i])
+    lines[close] = lines[close].replace("</DataArray>", "</Array>")
+    with pytest.raises(FormatError, match=r"grid\.vtu: meshio cannot read it \(ReadError: no detail"):
+        yade.read_vtu(_write(tmp_path, lines, "grid.vtu"))
+
+
 def test_vtu_array_of_another_length(tmp_path, capsys):
     pytest.importorskip("meshio")
     lines = _lines(VTU)
