@@ -31,6 +31,7 @@ __all__ = [
     "BoundedStream",
     "check_magnitude",
     "parse_count",
+    "parse_float_column",
     "parse_floats",
     "read_bounded",
     "read_lines",
@@ -50,6 +51,8 @@ _NUM_RE = re.compile(_NUM, re.ASCII)
 _NUM_BRE = re.compile(_NUM.encode())
 _NUM_BYTES = np.zeros(256, bool)
 _NUM_BYTES[np.frombuffer(b"0123456789+-.eE", np.uint8)] = True
+_NUM_BYTES0 = _NUM_BYTES.copy()
+_NUM_BYTES0[0] = True  # the padding of numpy's fixed-width bytes
 _NAN_RE = re.compile(r"[+-]?nan", re.ASCII | re.IGNORECASE)
 _COUNT_RE = re.compile(r"[0-9]+", re.ASCII)
 
@@ -193,6 +196,40 @@ def parse_floats(tokens: Sequence[bytes]) -> tuple[np.ndarray, int | None, str]:
     nonfin = ~np.isfinite(vals)
     if nonfin.any():
         return vals, int(np.flatnonzero(nonfin)[0]), "non-finite"
+    return vals, None, ""
+
+
+def parse_float_column(tokens: np.ndarray, *, allow_nan: bool = False) -> tuple[np.ndarray, int | None, str]:
+    """A column of ASCII tokens (a numpy ``S`` array) as float64, checked without a loop per token.
+
+    As :func:`parse_floats`; ``nan``, ``+nan``, ``-nan`` (any case) are NaN
+    with ``allow_nan`` and non-finite otherwise.
+    """
+    if tokens.size == 0:
+        return np.zeros(0), None, ""
+    isnan = np.zeros(tokens.shape, bool)
+    work = tokens
+    plain = _NUM_BYTES0[np.frombuffer(tokens.tobytes(), np.uint8)].all()
+    if not plain:  # letters somewhere: NaN literals, or an error
+        low = np.char.lower(tokens)
+        isnan = (low == b"nan") | (low == b"+nan") | (low == b"-nan")
+        work = np.where(isnan, np.bytes_(b"0"), tokens)
+        plain = _NUM_BYTES0[np.frombuffer(work.tobytes(), np.uint8)].all()
+    vals = None
+    if plain:
+        try:
+            vals = work.astype(np.float64)
+        except ValueError:
+            pass
+    if vals is None:
+        for i, tok in enumerate(work.tolist()):  # error path only
+            if not _NUM_BRE.fullmatch(tok):
+                return np.zeros(0), i, "non-finite" if _is_special(tok.decode("ascii")) else "non-numeric"
+        return np.zeros(0), 0, "non-numeric"  # pragma: no cover (every token matched the grammar)
+    nonfin = ~np.isfinite(vals) if allow_nan else ~np.isfinite(vals) | isnan
+    if nonfin.any():
+        return vals, int(np.flatnonzero(nonfin)[0]), "non-finite"
+    vals[isnan] = np.nan
     return vals, None, ""
 
 

@@ -70,7 +70,6 @@ Conventions (verified on ``reference_data/yade``, YADE 2023.02a; see its README)
 
 from __future__ import annotations
 
-import io
 import math
 import os
 import re
@@ -82,7 +81,7 @@ from granfabric.contacts import Cell, ContactSet, Frame, Particles, WallContacts
 from granfabric.errors import ContactDataError, FormatError, OptionError, check_choice
 
 from ._frames import particles_only
-from ._strict import read_lines, strict_float
+from ._strict import parse_float_column, read_lines, strict_float
 from ._text import read_head, unpack_head
 from .yade_vtk import read_periodic_cell, read_vtk, read_vtu, sniff_vtk, sniff_vtu
 
@@ -114,6 +113,10 @@ BODY_COLUMNS = "id shape x y z r vx vy vz wx wy wz fx fy fz".split()
 
 _WALL_BRANCH = ("contact_point", "wall_position")
 _INT_RE = re.compile(r"[+-]?[0-9]+", re.ASCII)
+#: Longest value of a table (17-digit floats take 24 characters).
+_MAX_FIELD = 256
+_WS = np.zeros(256, bool)
+_WS[np.frombuffer(b" \t\n\r\x0b\x0c", np.uint8)] = True
 _COUNT_RE = re.compile(r"[0-9]+", re.ASCII)
 
 
@@ -123,10 +126,6 @@ def _table(lines: list[str], start: int, columns: list[str], path, *, str_cols=(
     Every row must have ``len(columns)`` fields; NaN is refused except in
     ``nan_ok`` columns.  Errors carry the 1-based line and the column name.
     """
-    import csv
-
-    import pandas as pd
-
     rows = lines[start:]
     while rows and not rows[-1].strip():
         rows = rows[:-1]
@@ -136,8 +135,17 @@ def _table(lines: list[str], start: int, columns: list[str], path, *, str_cols=(
         raise FormatError(f"column {dup!r} appears twice", path=path, line=start, column=dup)
     if not rows:
         return {c: np.zeros(0) for c in columns}
-    # counted fields per row: the cheap, exact check for truncated / extra values
-    counts = np.fromiter((len(r.split()) for r in rows), dtype=np.int64, count=len(rows))
+    text = "\n".join(rows)
+    if not text.isascii():
+        i = next(k for k, r in enumerate(rows) if not r.isascii())  # error path only
+        raise FormatError("non-ASCII character in a row", path=path, line=start + i + 1)
+    data = text.encode("ascii")
+    # fields per row, counted without a loop: token starts and the row each falls in
+    arr = np.frombuffer(data, np.uint8)
+    ws = _WS[arr]
+    starts = np.flatnonzero(~ws & np.concatenate(([True], ws[:-1])))
+    newlines = np.flatnonzero(arr == 10)
+    counts = np.bincount(np.searchsorted(newlines, starts), minlength=len(rows))
     bad = np.flatnonzero(counts != ncol)
     if bad.size:
         i = int(bad[0])
@@ -149,42 +157,34 @@ def _table(lines: list[str], start: int, columns: list[str], path, *, str_cols=(
             column=columns[counts[i]] if counts[i] < ncol else None,
             expected=f"{ncol} values: {' '.join(columns)}",
         )
-    try:
-        df = pd.read_csv(
-            io.StringIO("\n".join(r.strip() for r in rows)),
-            sep=r"\s+",
-            header=None,
-            names=columns,
-            dtype=str,
-            keep_default_na=False,
-            na_filter=False,
-            quoting=csv.QUOTE_NONE,
-            engine="c",
+    ends = np.flatnonzero(~ws & np.concatenate((ws[1:], [True])))
+    long = np.flatnonzero(ends - starts >= _MAX_FIELD)
+    if long.size:  # numpy's fixed-width array of the tokens would be as wide as the longest
+        t = int(long[0])
+        raise FormatError(
+            f"a value of {int(ends[t] - starts[t]) + 1} characters",
+            path=path,
+            line=start + int(np.searchsorted(newlines, starts[t])) + 1,
+            column=columns[t % ncol],
+            expected=f"values of at most {_MAX_FIELD} characters",
         )
-    except pd.errors.ParserError as exc:  # the field counts are checked above: not expected
-        raise FormatError(f"cannot parse the rows ({str(exc).strip()})", path=path, line=start + 1) from None
+    tokens = np.array(data.split()).reshape(len(rows), ncol)
     out = {}
-    for c in columns:
-        s = df[c]
+    for j, c in enumerate(columns):
+        col = tokens[:, j]
         if c in str_cols:
-            out[c] = s.to_numpy()
+            out[c] = col.astype(str)
             continue
-        v = pd.to_numeric(s, errors="coerce").to_numpy(dtype=np.float64)
-        lower = s.str.lower()
-        isnan_lit = lower.isin(["nan", "-nan", "+nan"]).to_numpy()
-        badnum = np.isnan(v) & ~isnan_lit
-        if badnum.any():
-            i = int(np.flatnonzero(badnum)[0])
-            raise FormatError(f"non-numeric value {s.iloc[i]!r}", path=path, line=start + i + 1, column=c)
-        nonfin = ~np.isfinite(v) & ~(isnan_lit if c in nan_ok else False)
-        if nonfin.any():
-            i = int(np.flatnonzero(nonfin)[0])
+        v, i, reason = parse_float_column(col, allow_nan=c in nan_ok)
+        if i is not None:
             raise FormatError(
-                f"non-finite value {s.iloc[i]!r}",
+                f"{reason} value {col[i].decode('ascii')!r}",
                 path=path,
                 line=start + i + 1,
                 column=c,
-                expected="a finite number" + (" or nan (a body that is not a sphere)" if c in nan_ok else ""),
+                expected=None
+                if reason == "non-numeric"
+                else "a finite number" + (" or nan (a body that is not a sphere)" if c in nan_ok else ""),
             )
         out[c] = v
     return out

@@ -74,7 +74,7 @@ class _Tokens:
         ws = _WS[arr]
         starts = np.flatnonzero(~ws & np.concatenate(([True], ws[:-1])))
         self.tokens = body.split()
-        self.lines = first_line + np.cumsum(arr == 10)[starts] if arr.size else np.zeros(0, np.int64)
+        self.lines = first_line + np.searchsorted(np.flatnonzero(arr == 10), starts)
         self.end_line = first_line + body.count(b"\n")
         self.i = 0
 

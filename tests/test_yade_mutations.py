@@ -288,6 +288,16 @@ def test_quote_in_a_data_row(tmp_path):
         yade.read_interactions(_write(tmp_path, lines, "bad.txt"))
 
 
+def test_very_long_value_in_a_row(tmp_path):
+    lines = _lines(INTER)
+    k = _index(lines, "# columns") + 9
+    words = lines[k].split()
+    words[3] = "1" * 5000
+    lines[k] = " ".join(words)
+    with pytest.raises(FormatError, match=rf"bad\.txt, line {k + 1}, column 'y1': a value of 5000 characters"):
+        yade.read_interactions(_write(tmp_path, lines, "bad.txt"))
+
+
 def test_textext_duplicated_column(tmp_path):
     lines = _lines("peri3d_shear.export_textExt.txt.gz")
     cols = lines[1][1:].split()
