@@ -70,9 +70,9 @@ Conventions (verified on ``reference_data/yade``, YADE 2023.02a; see its README)
 
 from __future__ import annotations
 
-import io
 import math
 import os
+import re
 from collections.abc import Mapping
 
 import numpy as np
@@ -81,7 +81,8 @@ from granfabric.contacts import Cell, ContactSet, Frame, Particles, WallContacts
 from granfabric.errors import ContactDataError, FormatError, OptionError, check_choice
 
 from ._frames import particles_only
-from ._text import finite_float, read_head, read_lines, unpack_head
+from ._strict import parse_float_column, read_lines, strict_float
+from ._text import read_head, unpack_head
 from .yade_vtk import read_periodic_cell, read_vtk, read_vtu, sniff_vtk, sniff_vtu
 
 __all__ = [
@@ -111,6 +112,12 @@ COLUMNS = ("id1 id2 x1 y1 z1 x2 y2 z2 cdx cdy cdz nx ny nz fnx fny fnz fsx fsy f
 BODY_COLUMNS = "id shape x y z r vx vy vz wx wy wz fx fy fz".split()
 
 _WALL_BRANCH = ("contact_point", "wall_position")
+_INT_RE = re.compile(r"[+-]?[0-9]+", re.ASCII)
+#: Longest value of a table (17-digit floats take 24 characters).
+_MAX_FIELD = 256
+_WS = np.zeros(256, bool)
+_WS[np.frombuffer(b" \t\n\r\x0b\x0c", np.uint8)] = True
+_COUNT_RE = re.compile(r"[0-9]+", re.ASCII)
 
 
 def _table(lines: list[str], start: int, columns: list[str], path, *, str_cols=(), nan_ok=()) -> dict:
@@ -119,16 +126,26 @@ def _table(lines: list[str], start: int, columns: list[str], path, *, str_cols=(
     Every row must have ``len(columns)`` fields; NaN is refused except in
     ``nan_ok`` columns.  Errors carry the 1-based line and the column name.
     """
-    import pandas as pd
-
     rows = lines[start:]
     while rows and not rows[-1].strip():
         rows = rows[:-1]
     ncol = len(columns)
+    if len(set(columns)) != ncol:
+        dup = next(c for i, c in enumerate(columns) if c in columns[:i])
+        raise FormatError(f"column {dup!r} appears twice", path=path, line=start, column=dup)
     if not rows:
         return {c: np.zeros(0) for c in columns}
-    # counted fields per row: the cheap, exact check for truncated / extra values
-    counts = np.fromiter((len(r.split()) for r in rows), dtype=np.int64, count=len(rows))
+    text = "\n".join(rows)
+    if not text.isascii():
+        i = next(k for k, r in enumerate(rows) if not r.isascii())  # error path only
+        raise FormatError("non-ASCII character in a row", path=path, line=start + i + 1)
+    data = text.encode("ascii")
+    # fields per row, counted without a loop: token starts and the row each falls in
+    arr = np.frombuffer(data, np.uint8)
+    ws = _WS[arr]
+    starts = np.flatnonzero(~ws & np.concatenate(([True], ws[:-1])))
+    newlines = np.flatnonzero(arr == 10)
+    counts = np.bincount(np.searchsorted(newlines, starts), minlength=len(rows))
     bad = np.flatnonzero(counts != ncol)
     if bad.size:
         i = int(bad[0])
@@ -140,41 +157,61 @@ def _table(lines: list[str], start: int, columns: list[str], path, *, str_cols=(
             column=columns[counts[i]] if counts[i] < ncol else None,
             expected=f"{ncol} values: {' '.join(columns)}",
         )
-    df = pd.read_csv(
-        io.StringIO("\n".join(r.strip() for r in rows)),
-        sep=r"\s+",
-        header=None,
-        names=columns,
-        dtype=str,
-        keep_default_na=False,
-        na_filter=False,
-        engine="c",
-    )
+    ends = np.flatnonzero(~ws & np.concatenate((ws[1:], [True])))
+    long = np.flatnonzero(ends - starts >= _MAX_FIELD)
+    if long.size:  # numpy's fixed-width array of the tokens would be as wide as the longest
+        t = int(long[0])
+        raise FormatError(
+            f"a value of {int(ends[t] - starts[t]) + 1} characters",
+            path=path,
+            line=start + int(np.searchsorted(newlines, starts[t])) + 1,
+            column=columns[t % ncol],
+            expected=f"values of at most {_MAX_FIELD} characters",
+        )
+    tokens = np.array(data.split()).reshape(len(rows), ncol)
     out = {}
-    for c in columns:
-        s = df[c]
+    for j, c in enumerate(columns):
+        col = tokens[:, j]
         if c in str_cols:
-            out[c] = s.to_numpy()
+            out[c] = col.astype(str)
             continue
-        v = pd.to_numeric(s, errors="coerce").to_numpy(dtype=np.float64)
-        lower = s.str.lower()
-        isnan_lit = lower.isin(["nan", "-nan", "+nan"]).to_numpy()
-        badnum = np.isnan(v) & ~isnan_lit
-        if badnum.any():
-            i = int(np.flatnonzero(badnum)[0])
-            raise FormatError(f"non-numeric value {s.iloc[i]!r}", path=path, line=start + i + 1, column=c)
-        nonfin = ~np.isfinite(v) & ~(isnan_lit if c in nan_ok else False)
-        if nonfin.any():
-            i = int(np.flatnonzero(nonfin)[0])
+        v, i, reason = parse_float_column(col, allow_nan=c in nan_ok)
+        if i is not None:
             raise FormatError(
-                f"non-finite value {s.iloc[i]!r}",
+                f"{reason} value {col[i].decode('ascii')!r}",
                 path=path,
                 line=start + i + 1,
                 column=c,
-                expected="a finite number" + (" or nan (a body that is not a sphere)" if c in nan_ok else ""),
+                expected=None
+                if reason == "non-numeric"
+                else "a finite number" + (" or nan (a body that is not a sphere)" if c in nan_ok else ""),
             )
         out[c] = v
     return out
+
+
+def _second_of_duplicate(ids: np.ndarray) -> int | None:
+    """Row of the first id that repeats an earlier one (the repeat), or None."""
+    order = np.argsort(ids, kind="stable")
+    same = np.flatnonzero(ids[order][1:] == ids[order][:-1])
+    return None if same.size == 0 else int(order[same + 1].min())
+
+
+def _check_rows(meta: dict, n: int, start: int, path) -> None:
+    """The header's ``# rows: N`` (when present) against the ``n`` rows read.
+
+    Checked after the rows themselves, so that a row cut in the middle or a
+    duplicated row is reported as such.
+    """
+    nrows = meta.get("rows")
+    if nrows is not None and n != nrows:
+        cut = n < nrows
+        raise FormatError(
+            f"the header says '# rows: {nrows}' but the table has {n} rows" + (" (file cut short?)" if cut else ""),
+            path=path,
+            line=start + min(n, nrows) + 1,
+            expected=f"{nrows} rows",
+        )
 
 
 def _int_col(arr: np.ndarray, name: str, path, start: int) -> np.ndarray:
@@ -287,7 +324,11 @@ def _header(lines: list[str], path) -> tuple[dict, int]:
     first = lines[0][len(MAGIC) :].split()
     if not first or first[0] != "1":
         raise FormatError(f"unsupported table version {' '.join(first)!r}", path=path, line=1, expected="version 1")
-    meta: dict = {"kind": first[1].strip("()") if len(first) > 1 else "interactions", "bodies_header": {}}
+    meta: dict = {
+        "kind": first[1].strip("()") if len(first) > 1 else "interactions",
+        "bodies_header": {},
+        "key_lines": {},
+    }
     h = np.full((3, 3), np.nan)
     vg = np.full((3, 3), np.nan)
     k = 1
@@ -297,36 +338,44 @@ def _header(lines: list[str], path) -> tuple[dict, int]:
         ln = k + 1
         key, _, val = body.partition(":")
         key = key.strip()
-        if key.startswith(("hSize row ", "velGrad row ")):
-            r = int(key.split()[-1])
+        meta["key_lines"].setdefault(key, ln)
+        if key.startswith(("hSize row", "velGrad row")):
+            words = key.split()
             vals = val.split()
-            if len(vals) != 3 or r not in (0, 1, 2):
-                raise FormatError(f"bad {key} line", path=path, line=ln, expected="three numbers")
-            (h if key.startswith("hSize") else vg)[r] = [finite_float(x, path, ln) for x in vals]
+            if len(words) != 3 or words[2] not in ("0", "1", "2") or len(vals) != 3 or ":" not in body:
+                raise FormatError(
+                    f"bad {key} line", path=path, line=ln, expected=f"'# {words[0]} row <0, 1 or 2>: x y z'"
+                )
+            r = int(words[2])
+            (h if key.startswith("hSize") else vg)[r] = [strict_float(x, path, ln) for x in vals]
         elif key in ("iter",):
-            try:
-                meta["iter"] = int(val)
-            except ValueError:
-                raise FormatError(f"iter is not an integer: {val.strip()!r}", path=path, line=ln) from None
+            if not _INT_RE.fullmatch(val.strip()):
+                raise FormatError(f"iter is not an integer: {val.strip()!r}", path=path, line=ln)
+            meta["iter"] = int(val)
         elif key in ("time", "dt"):
-            meta[key] = finite_float(val.strip(), path, ln)
+            meta[key] = strict_float(val.strip(), path, ln)
         elif key == "periodic":
             if val.strip() not in ("0", "1"):
                 raise FormatError(f"periodic must be 0 or 1, got {val.strip()!r}", path=path, line=ln)
             meta["periodic"] = val.strip() == "1"
         elif key == "volume":
             tok = val.split()[0] if val.split() else ""
-            meta["volume"] = finite_float(tok, path, ln, allow_nan=True)
+            meta["volume"] = strict_float(tok, path, ln, allow_nan=True)
         elif body.startswith("body "):
             parts = body.split()
             # body <id> <Shape> pos x y z
             if len(parts) != 7 or parts[3] != "pos":
                 raise FormatError("bad body line", path=path, line=ln, expected="'# body <id> <Shape> pos x y z'")
-            try:
-                bid = int(parts[1])
-            except ValueError:
-                raise FormatError(f"body id {parts[1]!r} is not an integer", path=path, line=ln) from None
-            meta["bodies_header"][bid] = (parts[2], np.array([finite_float(x, path, ln) for x in parts[4:7]]))
+            if not _INT_RE.fullmatch(parts[1]):
+                raise FormatError(f"body id {parts[1]!r} is not an integer", path=path, line=ln)
+            bid = int(parts[1])
+            if bid in meta["bodies_header"]:
+                raise FormatError(f"'# body {bid}' appears twice", path=path, line=ln)
+            meta["bodies_header"][bid] = (parts[2], np.array([strict_float(x, path, ln) for x in parts[4:7]]))
+        elif key == "rows":
+            if not _COUNT_RE.fullmatch(val.strip()):
+                raise FormatError(f"rows is not a row count: {val.strip()!r}", path=path, line=ln)
+            meta["rows"] = int(val)
         elif key == "columns":
             columns = val.split()
             meta["columns_line"] = ln
@@ -334,21 +383,31 @@ def _header(lines: list[str], path) -> tuple[dict, int]:
     for need in ("iter", "periodic"):
         if need not in meta:
             raise FormatError(
-                f"header has no '# {need}:' line", path=path, expected="the header of adapters/yade_export.py"
+                f"header has no '# {need}:' line", path=path, line=k, expected="the header of adapters/yade_export.py"
             )
     if columns is None:
         raise FormatError("header has no '# columns:' line", path=path, line=k, expected="'# columns: ...' last")
     meta["columns"] = columns
     if meta["periodic"]:
         if np.isnan(h).any():
-            raise FormatError("periodic scene without the three '# hSize row' lines", path=path)
+            raise FormatError("periodic scene without the three '# hSize row' lines", path=path, line=k)
         meta["hSize"] = h
         meta["velGrad"] = vg
         vol = meta.get("volume", math.nan)
         det = abs(float(np.linalg.det(h)))
         if not math.isfinite(vol) or not math.isclose(vol, det, rel_tol=1e-9):
             raise FormatError(
-                f"'# volume: {vol!r}' disagrees with |det hSize| = {det!r}", path=path, expected="O.cell.volume"
+                f"'# volume: {vol!r}' disagrees with |det hSize| = {det!r}",
+                path=path,
+                line=meta["key_lines"].get("volume", k),
+                expected="O.cell.volume",
+            )
+        if not (math.isfinite(det) and det > 0):
+            raise FormatError(
+                f"hSize is singular (|det hSize| = {det!r})",
+                path=path,
+                line=meta["key_lines"].get("hSize row 0", k),
+                expected="three independent cell vectors",
             )
     return meta, k
 
@@ -406,6 +465,7 @@ def read_bodies(path) -> Frame:
     if sphere.any() and (t["r"][sphere] <= 0).any():
         i = int(np.flatnonzero(sphere & (t["r"] <= 0))[0])
         raise FormatError(f"non-positive radius {t['r'][i]!r}", path=path, line=start + i + 1, column="r")
+    _check_rows(meta, len(ids), start, path)
     xyz = np.column_stack([t["x"], t["y"], t["z"]])
     vel = np.column_stack([t["vx"], t["vy"], t["vz"]])
     ang = np.column_stack([t["wx"], t["wy"], t["wz"]])
@@ -414,7 +474,14 @@ def read_bodies(path) -> Frame:
         ids[sphere], xyz[sphere], radius=t["r"][sphere], velocity=vel[sphere], angular_velocity=ang[sphere]
     )
     walls = {int(i): (str(shapes[k]), xyz[k], frc[k]) for k, i in enumerate(ids) if not sphere[k]}
-    md = {"source": "YADE export_bodies", "path": path, "walls": walls, "all_ids": ids, "all_positions": xyz}
+    md = {
+        "source": "YADE export_bodies",
+        "path": path,
+        "walls": walls,
+        "all_ids": ids,
+        "all_positions": xyz,
+        "iter_line": meta["key_lines"]["iter"],
+    }
     cell = Cell(meta["hSize"].T) if meta["periodic"] else None
     return particles_only(
         meta.get("volume") if meta["periodic"] else None,
@@ -602,6 +669,7 @@ def read_interactions(
             raise FormatError(
                 f"bodies file is of iteration {bfr.step}, the interactions of {meta['iter']}",
                 path=bpath,
+                line=bfr.metadata["iter_line"],
                 expected="files written at the same step",
             )
         all_ids, all_pos = bfr.metadata["all_ids"], bfr.metadata["all_positions"]
@@ -639,6 +707,7 @@ def read_interactions(
         vol, _normals = _box_from_walls(wall_pos, path)
     elif volume is not None and not periodic:
         vol = float(volume)
+    _check_rows(meta, n, start, path)
     sphere12 = np.isfinite(r1) & np.isfinite(r2)
     md = {
         "source": "YADE interactions (adapters/yade_export.py)",
@@ -783,6 +852,11 @@ def read_text(path, *, first_id: int = 0) -> Frame:
     significant digits.  Without ids in the file (``export.text``) the ids
     are ``first_id + row``; ``textExt`` must carry a column named ``id``
     (``attrs=['b.id', ...]``); ``vx vy vz`` columns become velocities.
+
+    The format has no row count: a file cut at a row boundary reads as a
+    smaller packing (a row cut in the middle is refused).  Prefer
+    ``export_bodies`` of ``adapters/yade_export.py``, whose ``# rows:``
+    line is checked.
     """
     path = os.fspath(path)
     lines = read_lines(path)
@@ -795,6 +869,9 @@ def read_text(path, *, first_id: int = 0) -> Frame:
         if len(lines) < 2 or not lines[1].startswith("#"):
             raise FormatError("textExt file without its column line", path=path, line=2, expected="'# x y z r attr...'")
         cols, start = lines[1][1:].split(), 2
+        dup = [c for i, c in enumerate(cols) if c in cols[:i]]
+        if dup:
+            raise FormatError(f"column {dup[0]!r} appears twice", path=path, line=2, column=dup[0])
         if cols[:4] != ["x", "y", "z", "r"]:
             raise FormatError(f"columns {' '.join(cols)}", path=path, line=2, expected="x y z r first")
         if "id" not in cols:
@@ -811,6 +888,9 @@ def read_text(path, *, first_id: int = 0) -> Frame:
     else:
         ids = first_id + np.arange(len(t["x"]), dtype=np.int64)
     vel = np.column_stack([t["vx"], t["vy"], t["vz"]]) if {"vx", "vy", "vz"} <= set(cols) else None
+    dup = _second_of_duplicate(ids)
+    if dup is not None:
+        raise FormatError(f"id {ids[dup]} appears more than once", path=path, line=start + dup + 1, column="id")
     try:
         particles = Particles(ids, np.column_stack([t["x"], t["y"], t["z"]]), radius=t["r"], velocity=vel)
     except ContactDataError as exc:
