@@ -19,7 +19,7 @@ from ..errors import NSCDError
 if TYPE_CHECKING:
     from .solver import ContactDynamics
 
-__all__ = ["FreeState", "delassus_problem", "diagonal_blocks"]
+__all__ = ["FreeState", "contact_velocities", "delassus_problem", "diagonal_blocks", "natural_residual"]
 
 
 class FreeState(NamedTuple):
@@ -152,3 +152,103 @@ def delassus_problem(sim: ContactDynamics) -> tuple[sp.csr_matrix, np.ndarray, n
     q[0::d] += goff
     r = np.einsum("kij,kj->ki", basis, sim.P).ravel()
     return W, q, mu.copy(), r
+
+
+def contact_velocities(
+    c1: np.ndarray,
+    c2: np.ndarray,
+    nrm: np.ndarray,
+    r1: np.ndarray,
+    r2: np.ndarray,
+    v: np.ndarray,
+    w: np.ndarray,
+    vw: np.ndarray,
+    wall_normal: np.ndarray,
+) -> np.ndarray:
+    """Relative velocities ``U`` (body 2 minus body 1 at the contact point) in global coordinates.
+
+    ``U = v_2 - r_2 (w_2 x n) - v_1 - r_1 (w_1 x n)`` for two spheres; in
+    2D the rotations contribute ``-(r_1 w_1 + r_2 w_2) t`` with
+    ``t = (-n_y, n_x)``; a wall contributes its normal velocity
+    ``vw m`` instead of body 2's terms.  The same velocity as the
+    Gauss-Seidel kernels' (without the Signorini offset).
+
+    Parameters
+    ----------
+    c1, c2 : ndarray of int, shape (N,)
+        Bodies of each contact (``c2 = -w - 1`` for wall ``w``).
+    nrm : ndarray, shape (N, d)
+        Contact normals, from body 1 to body 2.
+    r1, r2 : ndarray, shape (N,)
+        Lever arms (0 for a wall).
+    v, w : ndarray, shape (P, d) and (P, 1) or (P, 3)
+        Particle velocities and angular velocities.
+    vw : ndarray, shape (max(W, 1),)
+        Normal velocities of the walls.
+    wall_normal : ndarray, shape (max(W, 1), d)
+
+    Returns
+    -------
+    ndarray, shape (N, d)
+    """
+    d = nrm.shape[1]
+    isw = c2 < 0
+    j = np.where(isw, 0, c2)
+    if d == 2:
+        t = np.column_stack((-nrm[:, 1], nrm[:, 0]))
+        u1 = v[c1] + (r1 * w[c1, 0])[:, None] * t
+        u2 = v[j] - (r2 * w[j, 0])[:, None] * t
+    else:
+        u1 = v[c1] + r1[:, None] * np.cross(w[c1], nrm)
+        u2 = v[j] - r2[:, None] * np.cross(w[j], nrm)
+    wl = np.where(isw, -c2 - 1, 0)
+    u2 = np.where(isw[:, None], vw[wl, None] * wall_normal[wl], u2)
+    u = u2 - u1
+    return u
+
+
+def natural_residual(nrm: np.ndarray, u: np.ndarray, P: np.ndarray, mu: np.ndarray, q_norm: float) -> float:
+    """Natural-map residual of a Signorini-Coulomb solution, relative to ``|q|``.
+
+    ``sqrt(sum_k |P_k - proj_K(P_k - U_k - mu_k |U_T,k| n_k)|^2) / |q|``
+    with ``K = {|P_T| <= mu P_N}`` the Coulomb cone about each normal
+    ``n_k`` and ``U`` the relative velocity including the Signorini offset
+    on the normal (the De Saxce-Feng map that Siconos' ``fc3d_compute_error``
+    uses, there divided by ``max(|q|, |r|, |u|)``).  It is zero exactly at a
+    solution: ``U_N >= 0``, ``P_N >= 0``, ``U_N P_N = 0``, and
+    ``|P_T| <= mu P_N`` with sticking (``U_T = 0``) inside the cone and
+    sliding opposite ``P_T`` on its boundary.  Frame-invariant, so it is
+    computed in global coordinates.
+
+    Parameters
+    ----------
+    nrm : ndarray, shape (N, d)
+    u : ndarray, shape (N, d)
+        Relative velocities at the solution, plus ``g~/h`` along the normal.
+    P : ndarray, shape (N, d)
+        Impulses (by body 1 on body 2).
+    mu : ndarray, shape (N,)
+    q_norm : float
+        ``|q|``, the 2-norm of the free relative velocities (plus offsets) of
+        all candidate contacts; ``|P - proj(...)|`` itself when 0.
+
+    Returns
+    -------
+    float
+    """
+    if P.shape[0] == 0:
+        return 0.0
+    un = np.einsum("ki,ki->k", u, nrm)
+    ut = np.linalg.norm(u - un[:, None] * nrm, axis=1)
+    y = P - u - (mu * ut)[:, None] * nrm
+    yn = np.einsum("ki,ki->k", y, nrm)
+    yt = y - yn[:, None] * nrm
+    nt = np.linalg.norm(yt, axis=1)
+    proj = y.copy()
+    polar = mu * nt <= -yn
+    mid = (nt > mu * yn) & ~polar
+    a = (yn[mid] + mu[mid] * nt[mid]) / (1.0 + mu[mid] ** 2)
+    proj[mid] = a[:, None] * nrm[mid] + (mu[mid] * a / np.maximum(nt[mid], 1e-300))[:, None] * yt[mid]
+    proj[polar] = 0.0
+    res = float(np.linalg.norm(P - proj))
+    return res / q_norm if q_norm > 0 else res

@@ -112,7 +112,10 @@ def frame_from_state(sim, *, box=None, metadata: Mapping | None = None) -> Frame
         meta.update(
             solver_iterations=info.iterations,
             solver_converged=info.converged,
+            solver_capped=info.capped,
+            solver_residual=info.residual,
             solver_quad_dv=info.quad_dv,
+            solver_quad_dvr=info.quad_dvr,
             solver_mean_dvor=info.mean_dvor,
             max_overlap=info.max_overlap,
         )

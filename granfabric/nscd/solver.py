@@ -99,7 +99,7 @@ from ..errors import NSCDConvergenceWarning, NSCDError
 from . import _kernels as K
 from . import bodies
 from ._checks import as_float, as_float_array, check_rng
-from .delassus import FreeState, delassus_problem, diagonal_blocks
+from .delassus import FreeState, contact_velocities, delassus_problem, diagonal_blocks, natural_residual
 from .detection import candidate_contacts
 from .laws import SIGNORINI_LAWS, contact_friction, signorini_offset
 from .walls import Wall, wall_arrays
@@ -110,6 +110,7 @@ __all__ = [
     "NSCDError",
     "StepInfo",
     "Wall",
+    "capped_share",
     "delassus_problem",
     "report_nonconvergence",
 ]
@@ -138,6 +139,14 @@ class StepInfo:
         ``tol``: converged means below 1).
     max_overlap : float
         Largest interpenetration ``max(0, -g)`` at the end of the step.
+    residual : float
+        Natural-map residual of the step's solution relative to the free
+        velocities, ``|P - proj_K(P - U - mu |U_T| n)| / |q|`` over the
+        candidate contacts
+        (:func:`~granfabric.nscd.delassus.natural_residual`; the measure of
+        ``benchmarks/bench_nscd.py`` and Siconos): unlike the LMGC90
+        measures, which compare two sweeps, it is zero only at a solution of
+        Signorini-Coulomb.  NaN for records made without it.
     """
 
     step: int
@@ -151,6 +160,12 @@ class StepInfo:
     maxm_dv: float
     maxm_dvr: float
     max_overlap: float
+    residual: float = float("nan")
+
+    @property
+    def capped(self) -> bool:
+        """True when the solve stopped at the iteration cap (``not converged``)."""
+        return not self.converged
 
 
 class _Candidates(NamedTuple):
@@ -438,7 +453,7 @@ class ContactDynamics:
         xm = self.x + h * (1.0 - th) * self.v
         ptm = pt + h * (1.0 - th) * vw_old[:, None] * nm
         cand = self._candidates(xm, ptm, nm)
-        P, stats = self._solve(cand, v, w, vw, imw, nm)
+        P, stats, residual = self._solve(cand, v, w, vw, imw, nm)
         # q_{i+1} = q_m + h theta v_{i+1}
         self.x = xm + h * th * v
         self.v = v
@@ -465,6 +480,7 @@ class ContactDynamics:
             maxm_dv=float(stats[K.STAT_MAXM_DV]),
             maxm_dvr=float(stats[K.STAT_MAXM_DVR]),
             max_overlap=self.max_overlap(),
+            residual=residual,
         )
         self.last = info
         self.history.append(info)
@@ -508,10 +524,11 @@ class ContactDynamics:
 
     def _solve(
         self, cand: _Candidates, v: np.ndarray, w: np.ndarray, vw: np.ndarray, imw: np.ndarray, nm: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
+    ) -> tuple[np.ndarray, np.ndarray, float]:
         """Solve the step's contact problem from the free velocities (updated in place).
 
-        Returns the impulses and the Gauss–Seidel statistics.
+        Returns the impulses, the Gauss–Seidel statistics and the natural-map
+        residual of the solution.
         """
         d = self.dim
         c1, c2, _, nrm, gap, r1, r2 = cand
@@ -552,7 +569,28 @@ class ContactDynamics:
             self.check_every,
             0 if self.norm == "Quad" else 1,
         )
-        return P, stats
+        return P, stats, self._residual(cand, P, v, w, vw, goff, mu, nm)
+
+    def _residual(
+        self,
+        cand: _Candidates,
+        P: np.ndarray,
+        v: np.ndarray,
+        w: np.ndarray,
+        vw: np.ndarray,
+        goff: np.ndarray,
+        mu: np.ndarray,
+        nm: np.ndarray,
+    ) -> float:
+        """Natural-map residual of the impulses ``P`` with the end-of-solve velocities ``v, w, vw``."""
+        if cand.c1.shape[0] == 0 or self._free is None:
+            return 0.0
+        geo = (cand.c1, cand.c2, cand.normal, cand.r1, cand.r2)
+        off = goff[:, None] * cand.normal
+        f = self._free
+        q = contact_velocities(*geo, f.v, f.w, f.vw, nm) + off
+        u = contact_velocities(*geo, v, w, vw, nm) + off
+        return natural_residual(cand.normal, u, P, mu, float(np.linalg.norm(q)))
 
     def run(self, n_steps: int, *, on_nonconvergence: str = "warn") -> list[StepInfo]:
         """Advance ``n_steps`` steps and report the steps that did not converge.
@@ -618,14 +656,27 @@ def check_on_nonconvergence(mode: str) -> None:
         raise NSCDError(f"on_nonconvergence must be 'warn', 'raise' or 'ignore', got {mode!r}")
 
 
-def report_nonconvergence(steps: Sequence[StepInfo], mode: str = "warn") -> int:
+def capped_share(steps: Sequence[StepInfo]) -> float:
+    """Share of the steps whose Gauss–Seidel solve stopped at the iteration cap (0 for no steps)."""
+    return sum(s.capped for s in steps) / len(steps) if steps else 0.0
+
+
+def report_nonconvergence(steps: Sequence[StepInfo], mode: str = "warn", loud_share: float = 0.05) -> int:
     """Count unconverged steps; warn, raise or stay silent according to ``mode``.
+
+    The message names the number and the share of the steps that stopped
+    at the iteration cap and the largest natural-map residual among them;
+    when the share exceeds ``loud_share`` it says so, since forces of
+    unconverged solves make rigid grains behave as if they were elastic.
 
     Parameters
     ----------
     steps : sequence of StepInfo
     mode : {"warn", "raise", "ignore"}, default "warn"
         Checked first, whether or not a step failed.
+    loud_share : float, default 0.05
+        Share of capped steps above which the message says that the run's
+        contact forces are not converged.
 
     Returns
     -------
@@ -638,12 +689,21 @@ def report_nonconvergence(steps: Sequence[StepInfo], mode: str = "warn") -> int:
         For an unknown ``mode``, or with ``mode="raise"`` if a step did not converge.
     """
     check_on_nonconvergence(mode)
-    bad = [s.step for s in steps if not s.converged]
+    bad = [s for s in steps if s.capped]
     if bad and mode != "ignore":
+        share = len(bad) / len(steps)
+        res = [s.residual for s in bad if s.residual == s.residual]
+        worst = f"; largest natural-map residual {max(res):.2e}" if res else ""
         msg = (
-            f"{len(bad)} of {len(steps)} time steps stopped at the Gauss-Seidel iteration cap "
-            f"without converging (first: step {bad[0]}); raise max_iter or loosen tol"
+            f"{len(bad)} of {len(steps)} time steps ({100 * share:.1f}%) stopped at the Gauss-Seidel iteration cap "
+            f"without converging (first: step {bad[0].step}{worst})"
         )
+        if share > loud_share:
+            msg += (
+                f"; more than {100 * loud_share:g}% of the steps: the run's contact forces are not converged "
+                "(grains behave as if elastic)"
+            )
+        msg += "; raise max_iter or loosen tol"
         if mode == "raise":
             raise NSCDError(msg)
         warnings.warn(msg, NSCDConvergenceWarning, stacklevel=3)

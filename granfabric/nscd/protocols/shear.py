@@ -17,7 +17,7 @@ from ...contacts import Frame
 from ...errors import InputTypeError, NSCDError
 from .._checks import as_count, settings_from
 from ..frames import frame_from_state
-from ..solver import StepInfo, check_on_nonconvergence, report_nonconvergence
+from ..solver import StepInfo, capped_share, check_on_nonconvergence, report_nonconvergence
 from ..walls import set_wall_stress, solid_fraction, wall_stress
 from ._state import mean_coordination
 from .compaction import CompactionResult
@@ -106,6 +106,7 @@ def _shear(prep: CompactionResult, cfg: ShearSettings) -> Iterator[Frame]:
         else:
             q = (s[ax] - np.mean(s[lateral])) / 3.0
         its = [i.iterations for i in window]
+        res = [i.residual for i in window if i.residual == i.residual]
         meta = {
             "test": "biaxial" if d == 2 else "triaxial",
             "axial_strain": eps1,
@@ -125,6 +126,8 @@ def _shear(prep: CompactionResult, cfg: ShearSettings) -> Iterator[Frame]:
             "solver_mean_iterations": float(np.mean(its)) if its else 0.0,
             "solver_max_iterations": int(max(its)) if its else 0,
             "solver_unconverged_steps": int(sum(not i.converged for i in window)),
+            "solver_capped_share": capped_share(window),
+            "solver_max_residual": float(max(res)) if res else float("nan"),
             "solver_steps_in_window": len(window),
             "density": density,
             "d_mean": d_mean,
