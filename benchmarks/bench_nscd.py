@@ -503,6 +503,127 @@ def table(out, W, q, mu, geo, dt):
     return "\n".join(lines)
 
 
+# ------------------------------------------------------------ convergence study
+STUDY_ORDERS = ("random", "reshuffle", "symmetric", "fixed", "fixed-symmetric")
+
+
+def build_shear(particles, steps, rng):
+    """A dense triaxial sample of ``particles`` spheres sheared ``steps`` steps (validate_nscd's settings).
+
+    Returns (sim, the copied kernel arguments of the last step): a
+    warm-started shear step at I = 2e-3, dt = 0.04, 2,000-sweep cap.
+    """
+    from granfabric.nscd.protocols import compact, triaxial
+
+    prep = compact(
+        particles,
+        3,
+        route="dense",
+        mu_s=0.5,
+        rng=rng,
+        dt=0.05,
+        max_steps=3000,
+        max_iter=500,
+        on_nonconvergence="ignore",
+    )
+    prep.sim.dt, prep.sim.max_iter = 0.04, 2000
+    captured = {}
+    orig = K.gauss_seidel
+
+    def capture(*a):
+        captured["args"] = tuple(x.copy() if isinstance(x, np.ndarray) else x for x in a)
+        return orig(*a)
+
+    K.gauss_seidel = capture
+    try:
+        for _ in triaxial(
+            prep, inertial=2e-3, max_strain=0.3, every=10**9, max_steps=steps, on_nonconvergence="ignore"
+        ):
+            pass
+    finally:
+        K.gauss_seidel = orig
+    return prep.sim, captured["args"]
+
+
+def sweep_trace(args, W, q, mu, basis, order_mode, total, every, seed=1):
+    """Residual against sweeps of our kernel from ``args``, one sweep per call.
+
+    ``order_mode``: ``random`` (the step's order, today's solver),
+    ``reshuffle`` (a new random order every sweep), ``symmetric`` (the
+    step's order forward, then backward), ``fixed`` (contact index order,
+    i.e. by pair key) or ``fixed-symmetric``.  Returns rows (sweeps,
+    kernel seconds, natural residual) every ``every`` sweeps.
+    """
+    a = [x.copy() if isinstance(x, np.ndarray) else x for x in args]
+    d = a[0]
+    a[20], a[21], a[22], a[23] = 1e-300, 1, 1, 10**9  # one sweep per call, no convergence check
+    nc = a[2].size
+    base = np.arange(nc, dtype=np.int64) if order_mode.startswith("fixed") else a[1].copy()
+    rev = np.ascontiguousarray(base[::-1])
+    rng = np.random.default_rng(seed)
+    rows, t = [], 0.0
+    for s in range(1, total + 1):
+        if order_mode == "reshuffle":
+            a[1] = rng.permutation(nc).astype(np.int64)
+        elif order_mode.endswith("symmetric"):
+            a[1] = base if s % 2 else rev
+        else:
+            a[1] = base
+        t0 = time.perf_counter()
+        K.gauss_seidel(*a)
+        t += time.perf_counter() - t0
+        if s % every == 0:
+            r = np.einsum("kij,kj->ki", basis, a[11]).ravel()
+            rows.append((s, t, natural_residual(W, q, mu, r, d)))
+    return rows
+
+
+def first_below(rows, target):
+    """(sweeps, seconds) of the first row at or below ``target``, or None."""
+    for s, t, res in rows:
+        if res <= target:
+            return s, t
+    return None
+
+
+def study(args):
+    """Residual against sweeps on captured 3D problems, per sweep order and friction coefficient."""
+    problems = []
+    rng = np.random.default_rng(0)
+    sim = build(3, args.particles3, args.warmup, rng)
+    _, _, _, kargs = timed_steps(sim, args.steps)
+    W, q, mu, _ = delassus_problem(sim)
+    problems.append((f"settled {args.particles3} spheres, cold", cold_args(sim, kargs), W, q, mu, sim.normal))
+    if args.shear_particles:
+        sim, kargs = build_shear(args.shear_particles, args.shear_steps, np.random.default_rng(0))
+        W, q, mu, _ = delassus_problem(sim)
+        problems.append((f"triaxial shear step, {args.shear_particles} spheres, warm", kargs, W, q, mu, sim.normal))
+    for label, kargs, W, q, mu, nrm in problems:
+        basis = local_basis(nrm)
+        print(f"\n=== {label}: {nrm.shape[0]} candidate contacts; sweeps (kernel s) to each residual")
+        variants = [(o, None) for o in STUDY_ORDERS] + [("random", m) for m in args.study_mu]
+        ref = None
+        for order_mode, mu_v in variants:
+            a = list(kargs)
+            mu_used = mu
+            if mu_v is not None:
+                a[10] = np.full_like(a[10], mu_v)
+                mu_used = a[10]
+            rows = sweep_trace(a, W, q, mu_used, basis, order_mode, args.study_sweeps, 100)
+            cells = []
+            hits = [first_below(rows, tg) for tg in args.targets]
+            if mu_v is None and order_mode == "random":
+                ref = hits
+            for tg, h, h0 in zip(args.targets, hits, ref, strict=True):
+                if h is None:
+                    cells.append(f"{tg:.0e}: not reached")
+                else:
+                    ratio = f" ({h[0] / h0[0]:.2f}x today's sweeps)" if (h0 and mu_v is None) else ""
+                    cells.append(f"{tg:.0e}: {h[0]} ({h[1]:.2f} s){ratio}")
+            name = order_mode if mu_v is None else f"random, mu={mu_v}"
+            print(f"  {name:18s} | " + " | ".join(cells) + f" | last: {rows[-1][2]:.2e} at {rows[-1][0]}", flush=True)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--dims", type=int, nargs="+", default=[2, 3], choices=[2, 3])
@@ -513,7 +634,15 @@ def main(argv=None):
     ap.add_argument("--targets", type=float, nargs="+", default=[1e-3, 1e-4, 1e-5])
     ap.add_argument("--max-sweeps", type=int, default=100000, help="sweep / iteration cap of one solve")
     ap.add_argument("--repeat", type=int, default=2, help="time each solve as the best of this many")
+    ap.add_argument("--study", action="store_true", help="the 3D convergence study instead of the comparison")
+    ap.add_argument("--study-sweeps", type=int, default=20000)
+    ap.add_argument("--study-mu", type=float, nargs="*", default=[0.0, 0.1, 0.2, 0.3, 0.4])
+    ap.add_argument("--shear-particles", type=int, default=500, help="study: a triaxial shear step (0: none)")
+    ap.add_argument("--shear-steps", type=int, default=200)
     args = ap.parse_args(argv)
+    if args.study:
+        study(args)
+        return
     tables = []
     for dim in args.dims:
         out, W, q, mu, geo, dt = run_problem(dim, args.particles2 if dim == 2 else args.particles3, args)

@@ -89,3 +89,32 @@ def test_cold_restart_solves_the_exported_problem(d):
     assert not cold[11].any()
     rows = [{"residual": 1e-2}, {"residual": 5e-4}, {"residual": 2e-4}]
     assert B.first_at_or_below(rows, 1e-3) is rows[1] and B.first_at_or_below(rows, 1e-5) is None
+
+
+def test_sweep_trace_is_the_kernel_one_sweep_at_a_time():
+    rng = np.random.default_rng(2)
+    x, r, lo, hi = random_packing(27, 3, rng, spacing=1.0, size_ratio=1.5)
+    sim = ContactDynamics(
+        x, r, dt=0.02, walls=box_walls(lo, hi, mu_wall=0.5), gravity=[0, 0, -50.0], mu=0.5, alert=0.25, rng=rng
+    )
+    for _ in range(15):
+        sim.step()
+    _, _, _, kargs = B.timed_steps(sim, 1)
+    W, q, mu, _ = delassus_problem(sim)
+    basis = B.local_basis(sim.normal)
+    cold = B.cold_args(sim, kargs)
+    rows = B.sweep_trace(cold, W, q, mu, basis, "random", 300, 100)
+    assert [s for s, _, _ in rows] == [100, 200, 300]
+    # the step's order, 300 sweeps in one call: the same impulses bit for bit
+    a = list(cold)
+    for i in (11, 12, 13, 14):
+        a[i] = a[i].copy()
+    a[20], a[21], a[22], a[23] = 1e-300, 1, 300, 10**9
+    K.gauss_seidel(*a)
+    res = B.natural_residual(W, q, mu, np.einsum("kij,kj->ki", basis, a[11]).ravel(), 3)
+    assert rows[-1][2] == res
+    assert not cold[11].any()  # the captured arguments stay cold
+    for mode in B.STUDY_ORDERS[1:]:
+        assert B.sweep_trace(cold, W, q, mu, basis, mode, 200, 100)[-1][2] < 0.1
+    assert B.first_below(rows, rows[1][2]) == rows[1][:2] or rows[0][2] <= rows[1][2]
+    assert B.first_below(rows, -1.0) is None
