@@ -5,6 +5,18 @@ frictional contact problems.
 
 Run:  python benchmarks/bench_nscd.py [--dims 2 3] [--particles2 6000]
                                       [--particles3 1000] [--steps 5] [--repeat 2]
+      python benchmarks/bench_nscd.py --study [--study-sweeps 20000]
+                                      [--study-mu 0 0.1 0.2 0.3 0.4] [--shear-particles 500]
+
+``--study`` (about 10 min): the natural residual against sweeps of our
+kernel, one sweep per call, on the captured settled 3D problem (cold) and on
+a warm-started triaxial shear step of ``--shear-particles`` spheres (dense
+route, 200 steps at I = 2e-3; 0 skips it), for each sweep order of
+:data:`STUDY_ORDERS` and with the friction coefficient replaced by each
+``--study-mu``; sweeps and kernel seconds to each ``--targets`` residual,
+as ratios to the step's own random order (today's solver).  Recorded in
+``reference_data/nscd/study_3d_convergence.txt``; read in the README's
+"Solver speed".
 
 Problems.  Polydisperse disks (2D) or spheres (3D) on a jittered lattice
 (pitch 2 r_max, size ratio 1.5, alert distance 0.25 <d>) settle under
