@@ -100,3 +100,17 @@ def test_two_fifths_law(run):
     assert abs(pred.mean() - qp.mean()) < TOL * qp.mean()
     # the law describes s1 - (s2 + s3)/2 (measured: 2% short of it)
     assert abs(pred.mean() - qax.mean()) < TOL_AXI * qax.mean()
+
+
+def test_frames_report_the_solver_convergence(run):
+    prep, frames = run
+    steps = prep.sim.history[-sum(f.metadata["solver_steps_in_window"] for f in frames) :]
+    assert sum(f.metadata["solver_unconverged_steps"] for f in frames) == sum(s.capped for s in steps)
+    for f in frames:
+        m = f.metadata
+        assert m["solver_capped_share"] == m["solver_unconverged_steps"] / m["solver_steps_in_window"]
+        assert 0 < m["solver_max_residual"] < 1e-2
+        # the frame's own step: its residual and whether it hit the cap
+        assert m["solver_residual"] <= m["solver_max_residual"]
+        assert m["solver_capped"] is (not m["solver_converged"])
+    assert max(s.residual for s in steps) == max(f.metadata["solver_max_residual"] for f in frames)
