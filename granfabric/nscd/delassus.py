@@ -4,7 +4,9 @@ For disks and spheres the contact normal passes through both centres, so
 the diagonal block ``W_kk`` of each contact is diagonal in its local frame
 (:func:`diagonal_blocks`); the Gauss–Seidel kernels use only these blocks
 and the body velocities.  :func:`delassus_problem` assembles the whole
-operator of a step for comparison with other solvers.
+operator of a step for comparison with other solvers;
+:func:`contact_velocities` and :func:`natural_residual` measure how far a
+step's impulses are from solving Signorini-Coulomb without assembling it.
 """
 
 from __future__ import annotations
