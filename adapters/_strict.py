@@ -6,14 +6,13 @@ this package's YADE formats and of the neutral table take only the ASCII
 decimal grammar below, and read lines no longer than :data:`MAX_LINE_BYTES`
 (a file without line ends, ``/dev/zero``, fails after one chunk).
 
-The line bound lives here until the shared text layer (``_text.py``) has one
-of its own.
+The line bound, the line reader and the strict float of one token are those of
+the shared text layer (:mod:`._text`), re-exported here.
 """
 
 from __future__ import annotations
 
 import io
-import math
 import os
 import re
 from collections.abc import Sequence
@@ -22,7 +21,15 @@ import numpy as np
 
 from granfabric.errors import FormatError
 
-from ._text import DECOMPRESSION_ERRORS, compression, open_binary
+from ._text import (
+    DECOMPRESSION_ERRORS,
+    MAX_LINE_BYTES,
+    check_line_lengths,
+    compression,
+    open_binary,
+    read_lines,
+    strict_float,
+)
 
 __all__ = [
     "MAX_COORDINATE",
@@ -37,9 +44,6 @@ __all__ = [
     "read_lines",
     "strict_float",
 ]
-
-#: Longest line (bytes, line end excluded) the readers of this module accept.
-MAX_LINE_BYTES = 1 << 20
 
 #: Largest absolute coordinate accepted where a reader computes distances
 #: (its square and sums of squares stay finite).
@@ -67,30 +71,8 @@ class BoundedLines:
 
     def feed(self, chunk) -> None:
         """Account for the next chunk; raise FormatError at the first line longer than the bound."""
-        arr = np.frombuffer(chunk, np.uint8)
-        ends = np.flatnonzero(arr == 10)
-        if ends.size == 0:
-            self.run += arr.size
-            if self.run > self.max_line:
-                self._raise(self.lines + 1)
-            return
-        lengths = np.diff(ends, prepend=-1) - 1
-        lengths[0] += self.run
-        long = np.flatnonzero(lengths > self.max_line)
-        if long.size:
-            self._raise(self.lines + int(long[0]) + 1)
-        self.lines += int(ends.size)
-        self.run = int(arr.size - ends[-1] - 1)
-        if self.run > self.max_line:
-            self._raise(self.lines + 1)
-
-    def _raise(self, line: int) -> None:
-        raise FormatError(
-            f"line longer than {self.max_line} bytes (not a text table of this format?)",
-            path=self.path,
-            line=line,
-            expected=f"lines of at most {self.max_line} bytes",
-        )
+        self.run = check_line_lengths(chunk, self.path, self.lines + 1, run=self.run, max_line=self.max_line)
+        self.lines += int(np.count_nonzero(np.frombuffer(chunk, np.uint8) == 10))
 
 
 def read_bounded(path, max_line: int = MAX_LINE_BYTES) -> bytes:
@@ -117,45 +99,6 @@ def read_bounded(path, max_line: int = MAX_LINE_BYTES) -> bytes:
         except DECOMPRESSION_ERRORS as exc:
             raise FormatError(f"corrupt or truncated {kind} data ({exc})", path=path, line=check.lines + 1) from None
     return b"".join(chunks)
-
-
-def read_lines(path, max_line: int = MAX_LINE_BYTES) -> list[str]:
-    """All lines of a (compressed or plain) UTF-8 text file, without line ends, each at most ``max_line`` bytes.
-
-    Raises
-    ------
-    FormatError
-        As :func:`read_bounded`, and bytes that are not UTF-8 (``not a text file``, with the line).
-    """
-    path = os.fspath(path)
-    data = read_bounded(path, max_line)
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        line = data[: exc.start].count(b"\n") + 1
-        raise FormatError(f"not a text file ({exc.reason})", path=path, line=line) from None
-    return text.splitlines()
-
-
-def strict_float(tok: str, path, line, column=None, *, allow_nan: bool = False) -> float:
-    """One token as a finite float of the ASCII decimal grammar (``nan`` too with ``allow_nan``).
-
-    Raises
-    ------
-    FormatError
-        ``non-numeric value`` (anything outside ``[+-]digits[.digits][e[+-]digits]``,
-        such as ``1_000`` or non-ASCII digits) or ``non-finite value`` (``1e400``),
-        naming the file, line and column.
-    """
-    if allow_nan and _NAN_RE.fullmatch(tok):
-        return math.nan
-    if not _NUM_RE.fullmatch(tok):
-        kind = "non-finite" if _is_special(tok) else "non-numeric"
-        raise FormatError(f"{kind} value {tok!r}", path=path, line=line, column=column)
-    v = float(tok)
-    if not math.isfinite(v):
-        raise FormatError(f"non-finite value {tok!r}", path=path, line=line, column=column)
-    return v
 
 
 def _is_special(tok: str) -> bool:

@@ -213,16 +213,17 @@ def bytes_left_estimate(stream, consumed: int) -> int | None:
     return int(2 * max(size - pos, 0) * max(consumed / pos, 1.0)) + (1 << 20)
 
 
-def _too_long(path, line: int) -> FormatError:
+def _too_long(path, line: int, max_line: int = MAX_LINE_BYTES) -> FormatError:
+    bound = " (MAX_LINE_BYTES)" if max_line == MAX_LINE_BYTES else ""
     return FormatError(
-        f"line longer than {MAX_LINE_BYTES} bytes (MAX_LINE_BYTES): not a text file of this format",
+        f"line longer than {max_line} bytes{bound}: not a text file of this format",
         path=path,
         line=line,
     )
 
 
-def check_line_lengths(data, path, first_line: int, *, run: int = 0) -> int:
-    """Raise FormatError if a line of ``data`` (bytes) is longer than :data:`MAX_LINE_BYTES`.
+def check_line_lengths(data, path, first_line: int, *, run: int = 0, max_line: int = MAX_LINE_BYTES) -> int:
+    """Raise FormatError if a line of ``data`` (bytes) is longer than ``max_line`` (:data:`MAX_LINE_BYTES`).
 
     ``run`` is the length of the unfinished line before ``data`` (a
     previous chunk's tail); ``first_line`` the number of the line that
@@ -236,17 +237,17 @@ def check_line_lengths(data, path, first_line: int, *, run: int = 0) -> int:
     nl = np.flatnonzero(arr == 10)
     if not len(nl):
         run += len(arr)
-        if run > MAX_LINE_BYTES:
-            raise _too_long(path, first_line)
+        if run > max_line:
+            raise _too_long(path, first_line, max_line)
         return run
     lengths = np.diff(nl, prepend=-1)
     lengths[0] += run
-    long = np.flatnonzero(lengths > MAX_LINE_BYTES)
+    long = np.flatnonzero(lengths > max_line)
     if len(long):
-        raise _too_long(path, first_line + int(long[0]))
+        raise _too_long(path, first_line + int(long[0]), max_line)
     tail = len(arr) - int(nl[-1]) - 1
-    if tail > MAX_LINE_BYTES:
-        raise _too_long(path, first_line + len(nl))
+    if tail > max_line:
+        raise _too_long(path, first_line + len(nl), max_line)
     return tail
 
 
