@@ -20,7 +20,8 @@ kinds, the seed counting up, so any case is reproduced by its triple::
 Options: ``--cases N`` per format, ``--formats`` (default all),
 ``--workers`` (default 2), ``--timeout`` seconds per case (default 20),
 ``--memory-mb`` address-space limit of a worker (default 3072),
-``--examples K`` examples of each bad class (default 5), ``--seed0``.
+``--compiled`` (every dump block through the compiled row parser, which the
+small fixtures do not reach otherwise), ``--examples K`` examples of each bad class per format and kind (default 2), ``--seed0``.
 """
 
 from __future__ import annotations
@@ -44,8 +45,9 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--timeout", type=float, default=20.0)
     ap.add_argument("--memory-mb", type=int, default=3072)
-    ap.add_argument("--examples", type=int, default=5)
+    ap.add_argument("--examples", type=int, default=2)
     ap.add_argument("--seed0", type=int, default=0)
+    ap.add_argument("--compiled", action="store_true", help="every dump block through the compiled row parser")
     ap.add_argument("--case", nargs=3, metavar=("FIXTURE", "KIND", "SEED"), help="run one case in-process and show it")
     args = ap.parse_args(argv)
 
@@ -59,7 +61,9 @@ def main(argv=None) -> int:
 
     jobs = [j for g in args.formats for j in runner.jobs(g, args.cases, args.seed0)]
     t0 = time.perf_counter()
-    results = runner.run(jobs, workers=args.workers, timeout=args.timeout, memory_mb=args.memory_mb)
+    results = runner.run(
+        jobs, workers=args.workers, timeout=args.timeout, memory_mb=args.memory_mb, compiled=args.compiled
+    )
     dt = time.perf_counter() - t0
     load = os.getloadavg()
     print(
@@ -83,16 +87,13 @@ def main(argv=None) -> int:
         ex = [r for r in results if r.outcome == o]
         if not ex:
             continue
-        print(f"\nfirst examples of {o!r} ({len(ex)}):")
+        print(f"\nfirst examples of {o!r} ({len(ex)}), at most {args.examples} per format and kind:")
         seen: Counter = Counter()
         for r in ex:
-            key = (r.fixture, r.kind)
-            if seen[key] >= 1 and len(seen) < len({(e.fixture, e.kind) for e in ex}):
-                continue
-            seen[key] += 1
-            print(f"  --case {r.fixture} {r.kind} {r.seed}: {r.role}: {r.note} -> {r.detail[:220]}")
-            if sum(seen.values()) >= args.examples * 3:
-                break
+            key = (group_of[r.fixture], r.kind)
+            if seen[key] < args.examples:
+                seen[key] += 1
+                print(f"  --case {r.fixture} {r.kind} {r.seed}: {r.role}: {r.note} -> {r.detail[:220]}")
     return 0
 
 

@@ -111,12 +111,14 @@ def flip_byte(data, rng):
 
 
 def number_to_text(data, rng):
-    spans = [m.span() for m in NUMBER.finditer(data)]
-    if not spans:
+    # half in the first 2 kB (headers, box, metadata), half anywhere: the first number after a random byte
+    top = min(len(data), 2048) if rng.random() < 0.5 else len(data)
+    m = NUMBER.search(data, int(rng.integers(top)))
+    if m is None:
+        m = NUMBER.search(data)
+    if m is None:
         return data, "no number", False
-    # half in the first 2 kB (headers, box, metadata), half anywhere
-    head = [s for s in spans if s[0] < 2048]
-    s, e = head[int(rng.integers(len(head)))] if head and rng.random() < 0.5 else spans[int(rng.integers(len(spans)))]
+    s, e = m.span()
     new = REPLACEMENTS[int(rng.integers(len(REPLACEMENTS)))]
     return data[:s] + new + data[e:], f"number {data[s:e].decode()!r} at byte {s} -> {new.decode()!r}", False
 

@@ -1,7 +1,7 @@
 """An independent strict parse of the fixtures' formats: the oracle of the fuzzer.
 
 Written from the formats' descriptions (LAMMPS ``dump custom``/``dump local``,
-LIGGGHTS ``pair/gran/local``, the neutral CSV), not from ``adapters/``: it
+LIGGGHTS ``pair/gran/local``, the neutral CSV, YADE ``export.text``), not from ``adapters/``: it
 imports nothing from the readers.  For a set of files it returns a
 :class:`Verdict`: the frames it accepts (each summarised by a
 :class:`FrameAnswer`: step, dimension, particle ids, contact pairs, volume,
@@ -9,21 +9,27 @@ Love-Weber stress, wall contacts) and, when it refuses the rest of the input,
 why.  It is strict: numbers are ASCII decimal floats (no ``_``, no ``inf``
 or ``nan``, finite), counts are plain non-negative integers, every row has
 every column, the box is non-degenerate, the periodic flags are LAMMPS' own,
-and what the file says twice must agree (the ``dist`` column of a contact with
-its atoms' minimum-image distance; LIGGGHTS' ``pos`` columns with the atom
-dump).  A few departures that a reader may reasonably accept (tabs, CRLF
-line endings) do not make a file invalid but mark the verdict ``doubtful``.
+contacts join atoms that touch (minimum-image distance at most the sum of
+the radii) and what the files say twice must agree (LIGGGHTS' ``pos``
+columns and periodic flag with the atom dump).  Departures that a reader may
+reasonably accept or that the oracle cannot judge (tabs, CRLF line endings,
+another CSV format version, a LAMMPS ``dist`` column that disagrees with the
+positions, CSV normals not unit) do not make a file invalid but mark the
+verdict ``doubtful``: a reader's answer then counts as a legitimate change
+only if it equals the oracle's.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import re
 
 import numpy as np
 
-FLOAT = r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?"
+FLOAT = r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?"
 FLOAT_RE = re.compile(FLOAT)
+FLOATS_RE = re.compile(f"{FLOAT}(?:\x00{FLOAT})*")  # NUL-joined tokens (text with NUL is refused)
 INT_RE = re.compile(r"(?:0|[1-9][0-9]*)")
 NONPERIODIC = {a + b for a in "fsm" for b in "fsm"}
 
@@ -74,10 +80,12 @@ def _text(data: bytes, doubtful: list[str]) -> list[str]:
 
 
 def _floats(tokens: list[str], where: str) -> np.ndarray:
-    for t in tokens:
-        if not FLOAT_RE.fullmatch(t):
-            raise Invalid(f"{where}: not a number {t!r}")
-    a = np.array([float(t) for t in tokens])
+    if not FLOATS_RE.fullmatch("\x00".join(tokens)):
+        for t in tokens:
+            if not FLOAT_RE.fullmatch(t):
+                raise Invalid(f"{where}: not a number {t!r}")
+        raise Invalid(f"{where}: empty")
+    a = np.array(tokens, dtype=float)
     if not np.isfinite(a).all():
         raise Invalid(f"{where}: non-finite number")
     return a
@@ -272,7 +280,7 @@ def _geometry(a: Block, x, i1, i2, dim):
     return l, abs(np.linalg.det(h)), h
 
 
-def lammps_frame(a: Block, c: Block | None) -> FrameAnswer:
+def lammps_frame(a: Block, c: Block | None, doubtful: list[str]) -> FrameAnswer:
     """The frame granfabric must build from a LAMMPS atom block and its contact block (README recipe mapping)."""
     ids, x, r = _atoms(a)
     if c is None:
@@ -301,7 +309,7 @@ def lammps_frame(a: Block, c: Block | None) -> FrameAnswer:
     dist = c.col("c_pl[1]")
     norm = np.linalg.norm(l, axis=1)
     if not np.allclose(norm, dist, rtol=2e-3, atol=0):
-        raise Invalid("dist column disagrees with the minimum-image distance of the atoms")
+        doubtful.append("dist column disagrees with the atoms' minimum-image distance")
     if r is not None and (norm > (r[i1] + r[i2]) * (1 + 1e-3)).any():
         raise Invalid("contact between atoms that do not touch")
     if (norm == 0).any():
@@ -361,9 +369,21 @@ def liggghts_frame(a: Block, c: Block, w: Block | None) -> FrameAnswer:
     return ans
 
 
+@functools.lru_cache(maxsize=8)
+def _parse_cached(data: bytes) -> tuple[list[Block], str | None, tuple[str, ...]]:
+    """:func:`parse_dump` of a file, remembered (the files a case leaves alone are parsed once)."""
+    doubtful: list[str] = []
+    blocks, err = parse_dump(data, doubtful)
+    return blocks, err, tuple(doubtful)
+
+
 def pair_frames(kind: str, files: dict[str, bytes], doubtful: list[str]) -> Verdict:
     """Frames of an atom dump paired with its contact (and wall) dumps, in order."""
-    parsed = {role: parse_dump(b, doubtful) for role, b in files.items()}
+    parsed = {}
+    for role, b in files.items():
+        blocks, err, doubts = _parse_cached(b)
+        parsed[role] = (blocks, err)
+        doubtful.extend(doubts)
     atoms = parsed["atoms"][0]
     others = {role: parsed[role][0] for role in parsed if role != "atoms"}
     errors = [e for _, e in parsed.values() if e is not None]
@@ -373,7 +393,7 @@ def pair_frames(kind: str, files: dict[str, bytes], doubtful: list[str]) -> Verd
             return Verdict(frames, errors[0] if errors else "a contact file has fewer frames", doubtful)
         try:
             if kind == "lammps":
-                frames.append(lammps_frame(a, others["contacts"][k] if "contacts" in others else None))
+                frames.append(lammps_frame(a, others["contacts"][k] if "contacts" in others else None, doubtful))
             else:
                 frames.append(
                     liggghts_frame(a, others["contacts"][k], others["walls"][k] if "walls" in others else None)
@@ -400,13 +420,14 @@ def csv_frame(data: bytes, doubtful: list[str]) -> Verdict:
     """The neutral table: magic line, ``# key: value`` lines, column names, rows."""
     try:
         lines = _text(data, doubtful)
-        if not lines[0].startswith("# granfabric-contacts"):
-            raise Invalid("line 1: no magic line")
-        if lines[0] != "# granfabric-contacts 1":
-            doubtful.append("format version")
         meta = {}
-        i = 1
+        i = 0
         while i < len(lines) and lines[i].startswith("#"):
+            if lines[i].startswith("# granfabric-contacts"):
+                if i != 0 or lines[i] != "# granfabric-contacts 1":
+                    doubtful.append("magic line not first or another format version")
+                i += 1
+                continue
             key, sep, value = lines[i][1:].partition(":")
             if not sep:
                 raise Invalid(f"line {i + 1}: no key: value")
@@ -414,6 +435,8 @@ def csv_frame(data: bytes, doubtful: list[str]) -> Verdict:
                 raise Invalid(f"line {i + 1}: repeated key")
             meta[key.strip()] = value.strip()
             i += 1
+        if not lines[0].startswith("#") or not any(ln.startswith("# granfabric-contacts") for ln in lines[:i]):
+            raise Invalid("no magic line")
         dim = int(meta["dim"]) if meta.get("dim") in ("2", "3") else None
         if dim is None:
             raise Invalid("dim must be 2 or 3")
@@ -441,7 +464,7 @@ def csv_frame(data: bytes, doubtful: list[str]) -> Verdict:
         if len(a) == 0:
             raise Invalid("no contacts")
         if not np.allclose(np.linalg.norm(nrm, axis=1), 1, rtol=0, atol=1e-6):
-            raise Invalid("normal not unit")
+            doubtful.append("normal not unit")
         sig = l.T @ f / vol
         if not np.isfinite(sig).all():
             raise Invalid("non-finite stress")

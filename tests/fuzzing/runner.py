@@ -216,6 +216,16 @@ def verdict(fixture: str, texts: dict[str, bytes], incomplete_role: str | None =
     return v
 
 
+_BASE: dict[str, oracle.Verdict] = {}
+
+
+def _base(fixture: str) -> oracle.Verdict:
+    """The oracle's verdict on the unmutated fixture (cached)."""
+    if fixture not in _BASE:
+        _BASE[fixture] = verdict(fixture, {r: t for r, (t, _) in _originals(fixture).items()})
+    return _BASE[fixture]
+
+
 # ---------------------------------------------------------------- reading and comparing
 def _summary(fr) -> dict:
     cs = fr.contacts
@@ -312,7 +322,7 @@ def run_case(fixture: str, kind: str, seed: int, workdir: str) -> Result:
     with warnings.catch_warnings(), np.errstate(all="ignore"):
         warnings.simplefilter("ignore")
         v = verdict(fixture, case.texts, case.role if case.incomplete else None)
-        base = verdict(fixture, {r: t for r, (t, _) in _originals(fixture).items()})
+        base = _base(fixture)
     first = next(iter(paths))
     kw = {r: p for r, p in paths.items() if r != first}
     got: list = []
@@ -377,12 +387,17 @@ def _as_summary(a: oracle.FrameAnswer) -> dict:
 
 
 # ---------------------------------------------------------------- worker processes
-def _worker(conn, memory_mb: int) -> None:
+def _worker(conn, memory_mb: int, compiled: bool) -> None:
     import resource
 
     if memory_mb:
         resource.setrlimit(resource.RLIMIT_AS, (memory_mb << 20, memory_mb << 20))
     import granfabric  # noqa: F401  (import once, before the cases)
+
+    if compiled:  # every dump block through the compiled (numba) row parser, however small
+        from granfabric.adapters import lammps
+
+        lammps.NUMBA_MIN_VALUES = 0
 
     workdir = tempfile.mkdtemp(prefix="gf-fuzz-")
     out = tempfile.TemporaryFile()
@@ -410,9 +425,19 @@ def _worker(conn, memory_mb: int) -> None:
 
 
 def run(
-    jobs: list[tuple[str, str, int]], *, workers: int = 2, timeout: float = 20.0, memory_mb: int = 3072
+    jobs: list[tuple[str, str, int]],
+    *,
+    workers: int = 2,
+    timeout: float = 20.0,
+    memory_mb: int = 3072,
+    compiled: bool = False,
 ) -> list[Result]:
-    """Run ``(fixture, kind, seed)`` jobs in worker processes; results in job order."""
+    """Run ``(fixture, kind, seed)`` jobs in worker processes; results in job order.
+
+    ``compiled`` sends every dump block through the readers' compiled row
+    parser (``granfabric.adapters.lammps.NUMBA_MIN_VALUES = 0``), which
+    the fixtures are otherwise too small to reach.
+    """
     import multiprocessing as mp
     from multiprocessing.connection import wait
 
@@ -423,7 +448,7 @@ def run(
 
     def start():
         a, b = ctx.Pipe()
-        p = ctx.Process(target=_worker, args=(b, memory_mb), daemon=True)
+        p = ctx.Process(target=_worker, args=(b, memory_mb, compiled), daemon=True)
         p.start()
         b.close()
         pool[a] = [p, None, 0.0]
