@@ -80,6 +80,8 @@ def _text(data: bytes, doubtful: list[str]) -> list[str]:
 
 
 def _floats(tokens: list[str], where: str) -> np.ndarray:
+    if not tokens:
+        return np.zeros(0)
     if not FLOATS_RE.fullmatch("\x00".join(tokens)):
         for t in tokens:
             if not FLOAT_RE.fullmatch(t):

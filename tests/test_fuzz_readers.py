@@ -1,0 +1,146 @@
+"""The fast CI subset of the mutation fuzzer (``benchmarks/fuzz_readers.py`` is the long run).
+
+Each format gets :data:`CASES` seeded cases over its real fixtures and the
+mutation kinds of :mod:`fuzzing.mutators`, run in two worker processes
+(timeout, memory limit) and classified against the independent strict parse
+of :mod:`fuzzing.oracle`.  One test per (format, mutation kind) requires
+that no case of that cell ends in a bad outcome (error without file, frames
+lost, undocumented exception, silent wrong answer, hang).
+
+The readers' known defects (issue 17) make some cells fail today: they are
+listed in :data:`KNOWN`, (format, kind) -> the issue's item, as strict
+xfails, so that a fix turns its cells into XPASS failures and the marker is
+removed with the fix.  A failure shows the first bad cases with their
+``--case FIXTURE KIND SEED`` for the benchmark script to reproduce.
+"""
+
+from __future__ import annotations
+
+import pytest
+from fuzzing import mutators, oracle, runner
+
+#: cases per format in CI
+CASES = 150
+
+#: (format, mutation kind) -> the defect of issue 17 that makes the cell fail today
+_BOX = "issue 17 item 4: zero or negative box edges and swapped lo/hi are accepted"
+_COUNT = (
+    "issue 17 item 1 (a count smaller than the rows present: the first n rows are read; counts such as "
+    "'1_000' are accepted) and the MemoryError of a huge count"
+)
+_FLAGS = "issue 17 item 3: periodicity flags other than LAMMPS' own, or fewer than three, are accepted"
+_GZIP = "issue 17 item 10: a damaged gzip stream loses the complete frames before the damage"
+_NONFINITE = "issue 17 item 8: a non-finite stress (volume 1e-320, forces 1.7e308) with only a warning"
+_QUOTE = "issue 17, YADE tables: a '\"' in a data row raises pandas.errors.ParserError"
+KNOWN: dict[tuple[str, str], str] = {
+    ("lammps-dump", "box_bounds"): _BOX,
+    ("lammps-dump", "gzip_corrupt"): _GZIP,
+    ("lammps-dump", "gzip_cut"): _GZIP,
+    ("lammps-dump", "header_count"): _COUNT,
+    ("lammps-dump", "periodic_flags"): _FLAGS,
+    ("liggghts-dump", "box_bounds"): _BOX,
+    (
+        "liggghts-dump",
+        "duplicate_line",
+    ): "issue 17 items 1 and 2: a duplicated row is dropped with the rows past the count, "
+    "or read as a duplicated contact",
+    ("liggghts-dump", "header_count"): _COUNT,
+    ("liggghts-dump", "periodic_flags"): _FLAGS,
+    ("csv", "box_bounds"): _NONFINITE,  # the '# volume:' line
+    ("csv", "header_count"): _NONFINITE,  # no count in a CSV: a number becomes 1.7e308
+    ("csv", "truncate_file"): "issue 17 item 9: the neutral CSV has no row count or end marker",
+    ("yade-text", "box_bounds"): _QUOTE,  # no box in export.text: numbers are replaced instead
+    ("yade-text", "number"): _QUOTE,
+    ("yade-text", "truncate_file"): "issue 17 item 9: an export.text file cut inside its last line is accepted",
+}
+
+
+def _cells():
+    out = []
+    for g, fixtures in runner.GROUPS.items():
+        kinds = sorted({k for f in fixtures for k in runner.kinds_of(f)})
+        for k in kinds:
+            marks = [pytest.mark.xfail(strict=True, reason=KNOWN[g, k])] if (g, k) in KNOWN else []
+            out.append(pytest.param(g, k, marks=marks, id=f"{g}-{k}"))
+    return out
+
+
+@pytest.fixture(scope="module")
+def results():
+    jobs = [j for g in runner.GROUPS for j in runner.jobs(g, CASES)]
+    res = runner.run(jobs, workers=2, timeout=30.0)
+    assert len(res) == len(jobs)
+    assert not [r for r in res if r.outcome == "harness error"]
+    group_of = {f: g for g, fs in runner.GROUPS.items() for f in fs}
+    cells: dict = {}
+    for r in res:
+        cells.setdefault((group_of[r.fixture], r.kind), []).append(r)
+    return cells
+
+
+@pytest.mark.parametrize(("group", "kind"), _cells())
+def test_no_bad_outcome(results, group, kind):
+    cell = results.get((group, kind), [])
+    assert cell, "no case ran in this cell"
+    bad = [r for r in cell if r.outcome in runner.BAD or r.printed]
+    lines = [f"--case {r.fixture} {r.kind} {r.seed}: {r.outcome}: {r.note} -> {r.detail[:160]}" for r in bad[:5]]
+    assert not bad, f"{len(bad)} of {len(cell)} cases bad:\n" + "\n".join(lines)
+
+
+# ---------------------------------------------------------------- the harness itself
+@pytest.mark.parametrize("fixture", sorted(runner.FIXTURES))
+def test_oracle_accepts_the_fixtures_and_agrees_with_the_reader(fixture, tmp_path):
+    """Unmutated, every fixture is valid for the oracle and read as it says (checks the oracle on real data)."""
+    texts = {r: t for r, (t, _) in runner._originals(fixture).items()}
+    v = runner.verdict(fixture, texts)
+    assert v.error is None and v.frames and not v.doubtful
+    fx = runner.FIXTURES[fixture]
+    import granfabric
+
+    paths = [str(runner.DATA / rel) for _, rel in fx.files]
+    kw = {role: p for (role, _), p in zip(fx.files[1:], paths[1:], strict=True)}
+    frames = list(granfabric.io.iter_frames(paths[0], fx.format, **kw))
+    assert len(frames) == (len(v.frames) if fx.mode == "iter" else 1)
+    for fr, a in zip(frames, v.frames, strict=False):
+        assert runner._differs(runner._summary(fr), a) is None
+
+
+def test_cases_are_reproducible():
+    a = runner.build("lammps-shear3d", "number", 7)
+    b = runner.build("lammps-shear3d", "number", 7)
+    c = runner.build("lammps-shear3d", "number", 8)
+    assert a.written == b.written and a.note == b.note
+    assert a.written != c.written
+
+
+def test_every_kind_changes_the_file():
+    for fixture in runner.FIXTURES:
+        orig = runner._originals(fixture)
+        for kind in runner.kinds_of(fixture):
+            changed = [runner.build(fixture, kind, s) for s in range(3)]
+            assert any(c.texts[c.role] != orig[c.role][0] or c.incomplete for c in changed), (fixture, kind)
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "why"),
+    [
+        (b"ITEM: NUMBER OF ATOMS\n900\n", b"ITEM: NUMBER OF ATOMS\n899\n", "expected ITEM: TIMESTEP after 899 rows"),
+        (b"ITEM: NUMBER OF ATOMS\n900\n", b"ITEM: NUMBER OF ATOMS\n1_000\n", "not a non-negative integer"),
+        (b"ITEM: BOX BOUNDS pp pp pp\n", b"ITEM: BOX BOUNDS pp 0p pp\n", "bad periodicity flag"),
+        (b"ITEM: BOX BOUNDS pp pp pp\n", b"ITEM: BOX BOUNDS pp pp\n", "three periodicity flags"),
+    ],
+)
+def test_oracle_refuses(old, new, why):
+    texts = {r: t for r, (t, _) in runner._originals("lammps-biax2d").items()}
+    assert old in texts["atoms"]
+    texts["atoms"] = texts["atoms"].replace(old, new, 1)
+    v = runner.verdict("lammps-biax2d", texts)
+    assert not v.frames and why in v.error
+
+
+def test_oracle_number_grammar():
+    for ok in ("1", "-0.5", "1e-3", ".5", "5.", "+2E+07"):
+        assert oracle.FLOAT_RE.fullmatch(ok)
+    for bad in ("1_000", "inf", "nan", "0x10", "\u0661", "1e", ""):
+        assert not oracle.FLOAT_RE.fullmatch(bad)
+    assert set(mutators.KINDS) >= {"crlf", "gzip_cut", "header_count", "periodic_flags"}
