@@ -21,6 +21,7 @@ import dataclasses
 import gzip
 import os
 import pathlib
+import shutil
 import tempfile
 import time
 import warnings
@@ -387,7 +388,7 @@ def _as_summary(a: oracle.FrameAnswer) -> dict:
 
 
 # ---------------------------------------------------------------- worker processes
-def _worker(conn, memory_mb: int, compiled: bool) -> None:
+def _worker(conn, memory_mb: int, compiled: bool, workdir: str | None = None) -> None:
     import resource
 
     if memory_mb:
@@ -399,7 +400,7 @@ def _worker(conn, memory_mb: int, compiled: bool) -> None:
 
         lammps.NUMBA_MIN_VALUES = 0
 
-    workdir = tempfile.mkdtemp(prefix="gf-fuzz-")
+    workdir = tempfile.mkdtemp(prefix="gf-fuzz-", dir=workdir)
     out = tempfile.TemporaryFile()
     os.dup2(out.fileno(), 1)
     os.dup2(out.fileno(), 2)
@@ -421,7 +422,7 @@ def _worker(conn, memory_mb: int, compiled: bool) -> None:
         r.printed = os.fstat(out.fileno()).st_size > 0
         r.seconds = time.perf_counter() - t0
         conn.send(r)
-    os.rmdir(workdir)
+    shutil.rmtree(workdir, ignore_errors=True)
 
 
 def run(
@@ -442,13 +443,14 @@ def run(
     from multiprocessing.connection import wait
 
     ctx = mp.get_context("spawn")
+    top = tempfile.mkdtemp(prefix="gf-fuzz-")  # the workers' files, removed at the end (killed workers too)
     results: list[Result | None] = [None] * len(jobs)
     todo = list(range(len(jobs)))[::-1]
     pool: dict = {}  # conn -> [process, job index or None, start time]
 
     def start():
         a, b = ctx.Pipe()
-        p = ctx.Process(target=_worker, args=(b, memory_mb, compiled), daemon=True)
+        p = ctx.Process(target=_worker, args=(b, memory_mb, compiled, top), daemon=True)
         p.start()
         b.close()
         pool[a] = [p, None, 0.0]
@@ -490,6 +492,7 @@ def run(
     for conn, (p, _, _) in pool.items():
         conn.send(None)
         p.join(timeout=5)
+    shutil.rmtree(top, ignore_errors=True)
     return [r for r in results if r is not None]
 
 
