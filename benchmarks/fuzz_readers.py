@@ -52,6 +52,9 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
 
     if args.case:
+        import resource
+
+        resource.setrlimit(resource.RLIMIT_AS, (args.memory_mb << 20, args.memory_mb << 20))
         fx, kind, seed = args.case[0], args.case[1], int(args.case[2])
         c = runner.build(fx, kind, seed)
         print(f"mutated file: {c.role}, {c.note}")
