@@ -86,6 +86,11 @@ def main(argv=None) -> int:
     by = Counter((group_of[r.fixture], r.kind, r.outcome) for r in results if r.outcome in runner.BAD)
     for (g, k, o), n in sorted(by.items()):
         print(f"  {g:14s} {k:15s} {o:24s} {n}")
+    printed = [r for r in results if r.printed]
+    if printed:
+        print(f"\ncases where the reader printed ({len(printed)}):")
+        for r in printed[: args.examples * 5]:
+            print(f"  --case {r.fixture} {r.kind} {r.seed}: {r.role}: {r.note} -> {r.outcome}")
     for o in runner.BAD:
         ex = [r for r in results if r.outcome == o]
         if not ex:

@@ -308,7 +308,16 @@ class Result:
 
 
 def run_case(fixture: str, kind: str, seed: int, workdir: str) -> Result:
-    """Build, read and classify one case (in the current process)."""
+    """Build, read and classify one case (in the current process).
+
+    The reader's warnings are ignored (its answer is judged, not its
+    warnings), and so are floating-point warnings of the comparison.
+    """
+    with np.errstate(all="ignore"):
+        return _run_case(fixture, kind, seed, workdir)
+
+
+def _run_case(fixture: str, kind: str, seed: int, workdir: str) -> Result:
     import granfabric
     from granfabric.errors import GranfabricError
 
