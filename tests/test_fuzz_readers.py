@@ -22,35 +22,13 @@ from fuzzing import mutators, oracle, runner
 #: cases per format in CI
 CASES = 150
 
-#: (format, mutation kind) -> the defect of issue 17 that makes the cell fail today
-_BOX = "issue 17 item 4: zero or negative box edges and swapped lo/hi are accepted"
-_COUNT = (
-    "issue 17 item 1 (a count smaller than the rows present: the first n rows are read; counts such as "
-    "'1_000' are accepted) and the MemoryError of a huge count"
-)
-_FLAGS = "issue 17 item 3: periodicity flags other than LAMMPS' own, or fewer than three, are accepted"
-_GZIP = "issue 17 item 10: a damaged gzip stream loses the complete frames before the damage"
-_NONFINITE = "issue 17 item 8: a non-finite stress (volume 1e-320, forces 1.7e308) with only a warning"
-_QUOTE = "issue 17, YADE tables: a '\"' in a data row raises pandas.errors.ParserError"
+#: (format, mutation kind) -> the defect of issue 17 that makes the cell fail today.  The cells of the
+#: other defects the fuzzer found first (box bounds, header counts, periodic flags, cut gzip streams,
+#: duplicated LIGGGHTS rows, non-finite CSV results, CSV files cut at a row boundary, quotes in YADE
+#: rows) pass since the readers were fixed.  What is left cannot be seen in a format granfabric does
+#: not control: YADE's export.text has no row count, so a cut inside its last line that leaves a
+#: shorter number is a valid file (README, "Reading simulator output").
 KNOWN: dict[tuple[str, str], str] = {
-    ("lammps-dump", "box_bounds"): _BOX,
-    ("lammps-dump", "gzip_corrupt"): _GZIP,
-    ("lammps-dump", "gzip_cut"): _GZIP,
-    ("lammps-dump", "header_count"): _COUNT,
-    ("lammps-dump", "periodic_flags"): _FLAGS,
-    ("liggghts-dump", "box_bounds"): _BOX,
-    (
-        "liggghts-dump",
-        "duplicate_line",
-    ): "issue 17 items 1 and 2: a duplicated row is dropped with the rows past the count, "
-    "or read as a duplicated contact",
-    ("liggghts-dump", "header_count"): _COUNT,
-    ("liggghts-dump", "periodic_flags"): _FLAGS,
-    ("csv", "box_bounds"): _NONFINITE,  # the '# volume:' line
-    ("csv", "header_count"): _NONFINITE,  # no count in a CSV: a number becomes 1.7e308
-    ("csv", "truncate_file"): "issue 17 item 9: the neutral CSV has no row count or end marker",
-    ("yade-text", "box_bounds"): _QUOTE,  # no box in export.text: numbers are replaced instead
-    ("yade-text", "number"): _QUOTE,
     ("yade-text", "truncate_file"): "issue 17 item 9: an export.text file cut inside its last line is accepted",
 }
 
