@@ -30,11 +30,11 @@ suffices.
 from __future__ import annotations
 
 import math
-import os
-import tempfile
 
-import numba
 import numpy as np
+
+from granfabric._numba import cache_dir
+from granfabric._numba import jit as _jit
 
 from ._text import MAX_LINE_BYTES
 
@@ -58,56 +58,6 @@ def _pow5_128():
             c = c << (128 - c.bit_length()) if c.bit_length() < 128 else c >> (c.bit_length() - 128)
         hi[k], lo[k] = c >> 64, c & ((1 << 64) - 1)
     return hi, lo
-
-
-def _writable(path: str) -> bool:
-    try:
-        os.makedirs(path, exist_ok=True)
-        tempfile.TemporaryFile(dir=path).close()
-    except OSError:
-        return False
-    return True
-
-
-def cache_dir() -> str | None:
-    """Where the compiled parser is cached: ``NUMBA_CACHE_DIR``, else the user's cache directory.
-
-    The user's directory is ``$XDG_CACHE_HOME/granfabric/numba``
-    (``~/.cache/granfabric/numba`` without ``XDG_CACHE_HOME``).  None when
-    the directory cannot be created or written: the parser is then not
-    cached.  Never the package's own directory.
-    """
-    if numba.config.CACHE_DIR:
-        return numba.config.CACHE_DIR if _writable(numba.config.CACHE_DIR) else None
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    path = os.path.join(base, "granfabric", "numba")
-    return path if os.path.isabs(path) and _writable(path) else None
-
-
-def _jit(**kw):
-    """numba.njit; with ``cache=True``, cached in :func:`cache_dir` (not cached when it is None).
-
-    numba picks a cache's directory when a function is decorated, from
-    ``numba.config.CACHE_DIR`` (what ``NUMBA_CACHE_DIR`` sets): it is set
-    to the directory for this decoration only and restored afterwards.
-    """
-    if not kw.pop("cache", False):
-        return numba.njit(**kw)
-    where = cache_dir()
-    if where is None:
-        return numba.njit(**kw)
-
-    def decorate(fn):
-        saved = numba.config.CACHE_DIR
-        numba.config.CACHE_DIR = where
-        try:
-            return numba.njit(cache=True, **kw)(fn)
-        except RuntimeError:  # pragma: no cover - numba found no usable locator
-            return numba.njit(**kw)(fn)
-        finally:
-            numba.config.CACHE_DIR = saved
-
-    return decorate
 
 
 _P5_HI, _P5_LO = _pow5_128()

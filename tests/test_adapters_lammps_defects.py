@@ -454,12 +454,14 @@ def test_strict_numbers():
 
 # ---------------------------------------------------------------- numba cache
 def test_compiled_parser_cache_is_not_in_the_package(monkeypatch, tmp_path):
-    monkeypatch.setattr(_numparse.numba.config, "CACHE_DIR", "")
+    from granfabric import _numba  # where the cache directory is chosen (the parser and the solver's kernels)
+
+    monkeypatch.setattr(_numba.numba.config, "CACHE_DIR", "")
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     assert _numparse.cache_dir() == str(tmp_path / "granfabric" / "numba")
-    monkeypatch.setattr(_numparse.numba.config, "CACHE_DIR", str(tmp_path / "mine"))
+    monkeypatch.setattr(_numba.numba.config, "CACHE_DIR", str(tmp_path / "mine"))
     assert _numparse.cache_dir() == str(tmp_path / "mine")
-    monkeypatch.setattr(_numparse, "_writable", lambda path: False)
+    monkeypatch.setattr(_numba, "_writable", lambda path: False)
     assert _numparse.cache_dir() is None
     package = pathlib.Path(_numparse.__file__).resolve().parent
     where = getattr(getattr(_numparse.parse_lines, "_cache", None), "_cache_path", None)

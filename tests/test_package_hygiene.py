@@ -55,3 +55,19 @@ def test_no_builtin_exception_is_raised_by_the_package():
     """
     found = [r for p in _package_files() for r in _bare_raises(p)]
     assert not found, "raise a granfabric.errors class instead:\n" + "\n".join(found)
+
+
+def test_compiled_code_is_never_cached_inside_the_package():
+    """Numba's cache=True would write next to the modules; granfabric._numba points it at the user's cache."""
+    from granfabric.adapters import _numparse
+
+    from granfabric.nscd import _kernels
+
+    package = ROOT.resolve()
+    adapters = pathlib.Path(_numparse.__file__).resolve().parent
+    for fn in (_kernels._gs2, _kernels._gs3, _kernels.apply_all, _numparse.parse_lines):
+        where = getattr(getattr(fn, "_cache", None), "_cache_path", None)
+        assert where is not None, fn
+        where = pathlib.Path(where).resolve()
+        for root in (package, adapters):
+            assert root != where and root not in where.parents, (fn, where)

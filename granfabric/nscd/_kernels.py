@@ -1,4 +1,4 @@
-"""Compiled hot loops of the NSCD solver (numba, ``cache=True``).
+"""Compiled hot loops of the NSCD solver (numba, cached outside the package by :mod:`granfabric._numba`).
 
 Every kernel takes the dimension ``d`` (2 or 3) as a runtime argument and
 2D arrays of shape ``(n, d)`` / ``(n, rd)`` (``rd = 1`` in 2D, 3 in 3D), so
@@ -15,7 +15,8 @@ body 1 and ``-r2 n`` on body 2.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from .._numba import jit as njit
 
 # indices of the convergence record returned by gauss_seidel
 STAT_ITER = 0
