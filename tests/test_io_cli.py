@@ -261,3 +261,22 @@ def test_cli_refuses_a_cut_table_and_an_endless_file(tmp_path, cli):
     if pathlib.Path("/dev/zero").exists():
         out = cli("analyze", "/dev/zero", "--format", "csv")
         assert out.returncode == 2 and "/dev/zero, line 1: line longer than" in out.stderr
+
+
+def test_series_refuses_one_frame_options_and_keeps_the_series_without_a_critical_state(capsys):
+    from granfabric.cli import main
+
+    lam = pathlib.Path(__file__).resolve().parents[1] / "reference_data" / "lammps"
+    frames = [str(lam / "biax2d.atoms_frames.dump.gz"), "--contacts", str(lam / "biax2d.contacts_frames.dump.gz")]
+    for flags in (["--step", "5"], ["--xi-curve"], ["--pdf", "log"]):
+        assert main(["series", *frames, *flags]) == 2
+        err = capsys.readouterr().err
+        assert f"{flags[0]}: options for one frame, not for the series of every frame" in err
+    assert main(["series", *frames, "--critical-state", "-q", "--json"]) == 0  # 4 frames: no window
+    out, err = capsys.readouterr()
+    d = json.loads(out)
+    assert len(d["series"]) == 4
+    assert d["critical_state"]["found"] is False and "need at least 10" in d["critical_state"]["reason"]
+    assert "granfabric: no critical state: critical state: 4 rows" in err
+    assert main(["series", *frames, "--critical-state", "--tol", "1.5"]) == 2
+    assert "--tol must be in (0, 1), got 1.5" in capsys.readouterr().err

@@ -11,8 +11,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 
-from ..errors import UsageError
+from ..errors import InsufficientDataError, UsageError
 from ._common import add_bootstrap_arguments, columns, csv_row, json_default, read_options, table
 
 __all__ = ["EPILOG", "SUMMARY", "add_arguments", "run"]
@@ -69,6 +70,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         action="store_true",
         help="with --series: detect the stationary window and print its means",
     )
+    p.add_argument(
+        "--tol",
+        type=float,
+        default=0.02,
+        help="with --critical-state: largest relative drift of the window's means (default: 0.02)",
+    )
     p.add_argument("--mu-s", type=float, help="interparticle friction coefficient (sliding statistics)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     add_bootstrap_arguments(p)
@@ -98,6 +105,16 @@ def run(args: argparse.Namespace) -> int:
     opts = read_options(args)
     if args.critical_state and not args.series:
         raise UsageError("--critical-state needs --series")
+    if args.series:
+        one_frame = [f for f, on in (("--step", args.step is not None), ("--xi-curve", args.xi_curve),
+                                     ("--xi", args.xi is not None), ("--pdf", args.pdf is not None)) if on]  # fmt: skip
+        if one_frame:
+            raise UsageError(
+                f"{', '.join(one_frame)}: options for one frame, not for the series of every frame; "
+                "drop them, or use granfabric analyze without --series"
+            )
+    if not (args.tol > 0 and args.tol < 1):
+        raise UsageError(f"--tol must be in (0, 1), got {args.tol}")
     if args.series:
         return _run_series(args, opts)
     frame = read(args.file, args.format, **opts)
@@ -187,9 +204,15 @@ def _run_series(args: argparse.Namespace, opts: dict) -> int:
         )
         df = df.merge(bands, on="frame", how="left")
         out["series"] = df
+    cs = None
     if args.critical_state:
-        cs = critical_state(df)
-        out["critical_state"] = cs.to_dict()
+        try:
+            cs = critical_state(df, tol=args.tol)
+        except InsufficientDataError as exc:  # no window: the series is still the answer, with the reason
+            out["critical_state"] = {"found": False, "reason": str(exc)}
+            print(f"granfabric: no critical state: {exc}", file=sys.stderr)
+    if cs is not None:
+        out["critical_state"] = {"found": True, **cs.to_dict()}
         if args.bootstrap:
             from ..uncertainty import critical_state_intervals
 
