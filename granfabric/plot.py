@@ -203,9 +203,9 @@ def _frame_parts(obj, what: str, particles=None):
 
 def _contacts_of(obj, what: str) -> ContactSet:
     """The contact set of a Frame (which must carry contacts) or a ContactSet."""
-    if isinstance(obj, Frame) and not obj.contacts_known:
-        raise MissingFieldError("contacts", what, "this frame was read from a file without contact information")
-    return _frame_parts(obj, what)[0]
+    from .networks.threshold import contacts_of
+
+    return contacts_of(obj, what)
 
 
 def _new_ax(ax, figsize=(4.5, 4.0), **kw):

@@ -15,7 +15,6 @@ Every public name is available from :mod:`granfabric.networks` itself.
 from .coordination import Coordination, coordination, remove_rattlers
 from .pdf import LOG_FLOOR, ForcePDF, force_pdf
 from .sliding import Sliding, sliding
-from .threshold import contacts_of as _contacts_of  # noqa: F401 - the old private name, used by granfabric.plot
 from .threshold import mean_normal_force, subnetwork_mask
 from .weak_strong import WeakStrong, weak_strong
 from .xi import SubnetworkAnisotropies, XiCurve, subnetwork_anisotropies, xi_curve

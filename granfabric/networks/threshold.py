@@ -34,7 +34,7 @@ def contacts_of(obj, what: str) -> ContactSet:
         return obj.contacts
     if isinstance(obj, ContactSet):
         return obj
-    raise InputTypeError(f"{what}: expected a ContactSet or a Frame, got {type(obj).__name__}")
+    raise InputTypeError(f"{what}: expected a ContactSet or a Frame, got {type(obj).__name__}", option="contacts")
 
 
 def mean_normal_force(contacts, *, mean_over: str = "all") -> float:
