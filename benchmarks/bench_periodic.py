@@ -6,10 +6,10 @@ A sample of ``n`` disks is compacted in a periodic cell
 (``compact_periodic``, loose route, ``mu_s = 0.5``) and one simple-shear
 step's contact problem is captured.  On that one problem, in one run:
 
-* the Gauss–Seidel sweeps: the walled kernel
-  (``_kernels.gauss_seidel``, no walls in the problem) and the periodic one
-  (``_periodic_kernels.gauss_seidel_cell``: the mean-flow offsets ``L l``
-  and the servo update of ``L_yy``), the same contacts, order and start,
+* the Gauss–Seidel sweeps of the one kernel ``_kernels.gauss_seidel``:
+  its walled path (``cell`` False, no walls in the problem) and its
+  periodic path (``cell`` True: the mean-flow offsets ``L l`` and the servo
+  update of ``L_yy``), the same contacts, order and start,
   a fixed number of sweeps (``tol`` so small that neither stops), the best
   of ``--repeat`` runs of each, alternated;
 * the detection and the contact geometry: ``candidate_contacts`` +
@@ -51,7 +51,6 @@ def main(argv=None):
     args = ap.parse_args(argv)
 
     from granfabric.nscd import _kernels as K
-    from granfabric.nscd._periodic_kernels import apply_all_cell, gauss_seidel_cell
     from granfabric.nscd.delassus import diagonal_blocks
     from granfabric.nscd.detection import candidate_contacts, periodic_candidates
     from granfabric.nscd.laws import contact_friction, signorini_offset
@@ -83,25 +82,25 @@ def main(argv=None):
     L0 = cell.velocity_gradient.copy()
     imc = cell.inverse_mass
     vw, imw, wn = np.zeros(1), np.zeros(1), np.zeros((1, 2))
+    pc, no_cell = np.zeros(nc), np.zeros((2, 2))
 
     def gs_walled():
         P = np.zeros((nc, 2))
         K.gauss_seidel(
             2, order, c1, c2, nrm, goff, r1, r2, wnn, wtt, mu, P, v0.copy(), w0.copy(), vw.copy(), sim.im, sim.ii,
-            imw, wn, 1.0, 1e-300, 1, args.sweeps, 1, 0,
+            imw, wn, 1.0, 1e-300, 1, args.sweeps, 1, 0, pc, False, wn, no_cell, no_cell,
         )  # fmt: skip
 
     def gs_cell():
         P = np.zeros((nc, 2))
         L = L0.copy()
-        gauss_seidel_cell(
-            2, order, c1, c2, nrm, branch, goff, r1, r2, wnn, wtt, mu, P, v0.copy(), w0.copy(), sim.im, sim.ii,
-            L, imc, 1.0, 1e-300, 1, args.sweeps, 1, 0,
+        K.gauss_seidel(
+            2, order, c1, c2, nrm, goff, r1, r2, wnn, wtt, mu, P, v0.copy(), w0.copy(), vw.copy(), sim.im, sim.ii,
+            imw, wn, 1.0, 1e-300, 1, args.sweeps, 1, 0, pc, True, branch, L, imc,
         )  # fmt: skip
 
     gs_walled()
     gs_cell()  # compiled
-    apply_all_cell(2, c1[:0], c2[:0], nrm[:0], r1[:0], r2[:0], v0.copy(), w0.copy(), sim.im, sim.ii, branch[:0], L0.copy(), imc, np.zeros((0, 2)))  # fmt: skip
     t_gs_w, t_gs_c = best_pair(gs_walled, gs_cell, args.repeat)
 
     # detection + geometry on the same positions: the walled box around the cell, and the cell

@@ -17,7 +17,6 @@ pytest.importorskip("numba")
 from granfabric.errors import NSCDError
 from granfabric.nscd import ContactDynamics, Wall, frame_from_state
 from granfabric.nscd import _kernels as K
-from granfabric.nscd import _kernels_cohesion as KC
 from granfabric.nscd.delassus import delassus_problem, natural_residual
 from granfabric.nscd.laws import cohesion_impulse, contact_cohesion
 from granfabric.nscd.protocols import box_walls, random_packing
@@ -33,7 +32,7 @@ def _down(d, g=G):
     return out
 
 
-def _chain(d, n, fc, *, wall_fc=None, tol=1e-10):
+def _chain(d, n, fc, *, wall_fc=None, tol=1e-10, solver="nlgs"):
     """``n`` unit-diameter particles hanging in a vertical line from a ceiling at height 0."""
     x = np.zeros((n, d))
     x[:, -1] = -0.5 - np.arange(n)
@@ -51,6 +50,7 @@ def _chain(d, n, fc, *, wall_fc=None, tol=1e-10):
         lock_rotation=True,
         tol=tol,
         max_iter=10_000,
+        solver=solver,
     )
 
 
@@ -92,14 +92,18 @@ def test_a_pair_hangs_until_its_weight_exceeds_the_adhesion(d):
     assert sim.x[0, -1] == pytest.approx(-0.5, abs=1e-9)
 
 
+@pytest.mark.parametrize("solver", ["nlgs", "apgd"])
 @pytest.mark.parametrize("d", [2, 3])
 @pytest.mark.parametrize("margin", [1.01, 0.99])
-def test_a_hanging_chain_fails_at_its_top_contact_at_the_predicted_load(d, margin):
-    """N particles of weight m g: contact k from the top pulls (N - k) m g; the chain holds iff (N - 1) m g <= f_c."""
+def test_a_hanging_chain_fails_at_its_top_contact_at_the_predicted_load(d, margin, solver):
+    """N particles of weight m g: contact k from the top pulls (N - k) m g; the chain holds iff (N - 1) m g <= f_c.
+
+    The same with ``solver="apgd"``, which takes the cohesive law through the shifted impulse ``P + P_c n``.
+    """
     n = 5
     m = _chain(d, n, fc=None).m[0]
     fc = margin * (n - 1) * m * G
-    sim = _chain(d, n, fc=fc)
+    sim = _chain(d, n, fc=fc, solver=solver)
     sim.run(20, on_nonconvergence="raise")
     if margin > 1:
         assert np.abs(sim.v).max() < 1e-8 * G * sim.dt
@@ -186,8 +190,12 @@ def test_without_cohesion_the_results_are_unchanged_bit_for_bit(d):
         assert [s.iterations for s in runs[0].history] == [s.iterations for s in other.history]
 
 
-def test_the_cohesive_kernel_with_zero_cohesion_is_the_plain_one():
-    """gauss_seidel_cohesive with P_c = 0 gives the plain kernel's impulses and sweeps (np.array_equal)."""
+def test_the_one_kernel_without_mean_flow_is_the_walled_sweep_bit_for_bit():
+    """gauss_seidel with ``cell`` True but L = 0 and no servo gives the walled sweep's impulses, velocities, stats.
+
+    The cell's terms (``L l`` in the relative velocity, the servo's update) then add exact zeros, so the two
+    paths of the one kernel agree bit for bit on particle-particle contacts (np.array_equal).
+    """
     rng = np.random.default_rng(2)
     x, r, lo, hi = random_packing(30, 2, rng, spacing=1.0, size_ratio=1.5)
     sim = ContactDynamics(x, r, dt=0.02, walls=box_walls(lo, hi, mu_wall=0.3), gravity=_down(2, 50.0), alert=0.25)
@@ -195,26 +203,32 @@ def test_the_cohesive_kernel_with_zero_cohesion_is_the_plain_one():
     cand = sim._candidates(sim.x, np.array([w.point for w in sim.walls]), np.array([w.normal for w in sim.walls]))
     from granfabric.nscd.delassus import diagonal_blocks
     from granfabric.nscd.laws import contact_friction, signorini_offset
-    from granfabric.nscd.walls import wall_arrays
 
-    _, nm, vw0, imw = wall_arrays(sim.walls, 2)
-    wnn, wtt = diagonal_blocks(cand.c1, cand.c2, cand.r1, cand.r2, sim.im, sim.ii, imw)
-    mu = contact_friction(cand.c2, sim.mu, np.array([w.mu for w in sim.walls]))
-    goff = signorini_offset(cand.gap, sim.dt, "IQS")
-    order = np.random.default_rng(0).permutation(cand.c1.size).astype(np.int64)
+    pp = cand.c2 >= 0  # particle-particle contacts only: a cell has no walls
+    c1, c2, nrm, gap, r1, r2 = cand.c1[pp], cand.c2[pp], cand.normal[pp], cand.gap[pp], cand.r1[pp], cand.r2[pp]
+    nc = c1.size
+    assert nc > 20
+    no_wall = (np.zeros(1), np.zeros(1), np.zeros((1, 2)))
+    wnn, wtt = diagonal_blocks(c1, c2, r1, r2, sim.im, sim.ii, no_wall[1])
+    mu = contact_friction(c2, sim.mu, np.zeros(1))
+    goff = signorini_offset(gap, sim.dt, "IQS")
+    order = np.random.default_rng(0).permutation(nc).astype(np.int64)
+    branch = nrm * (r1 + r2 + gap)[:, None]
     out = []
-    for cohesive in (False, True):
-        P = np.zeros((cand.c1.size, 2))
-        v, w, vw = sim.v + sim.dt * sim.gravity, sim.w.copy(), vw0.copy()
-        args = (cand.c1, cand.c2, cand.normal, goff)
-        rest = (cand.r1, cand.r2, wnn, wtt, mu, P, v, w, vw, sim.im, sim.ii, imw, nm, 1.0, 1e-4, 1, 500, 1, 0)
-        if cohesive:
-            st = KC.gauss_seidel_cohesive(2, order, *args, np.zeros(cand.c1.size), *rest)
-        else:
-            st = K.gauss_seidel(2, order, *args, *rest)
-        out.append((P, v, st))
-    assert np.array_equal(out[0][0], out[1][0]) and np.array_equal(out[0][1], out[1][1])
-    assert np.array_equal(out[0][2], out[1][2])
+    for cell in (False, True):
+        P = np.zeros((nc, 2))
+        v, w = sim.v + sim.dt * sim.gravity, sim.w.copy()
+        L = np.zeros((2, 2))
+        st = K.gauss_seidel(
+            2, order, c1, c2, nrm, goff, r1, r2, wnn, wtt, mu, P, v, w, no_wall[0], sim.im, sim.ii, no_wall[1],
+            no_wall[2], 1.0, 1e-4, 1, 500, 1, 0,
+            np.zeros(nc), cell, branch if cell else np.zeros((1, 2)), L, np.zeros((2, 2)),
+        )  # fmt: skip
+        assert not L.any()
+        out.append((P, v, w, st))
+    for a_, b_ in zip(out[0], out[1], strict=True):
+        assert np.array_equal(a_, b_)
+    assert out[0][3][K.STAT_CONVERGED] and np.abs(out[0][0]).max() > 0
 
 
 @pytest.mark.parametrize("d", [2, 3])
@@ -377,15 +391,59 @@ def test_a_broken_bond_stays_broken_with_the_breakable_law(breakable):
         assert abs(rel) < 1e-9
 
 
-def test_cohesion_is_refused_where_its_kernel_does_not_reach():
+def _cell_pair(x1, gap_axis, fc, rel_speed, side=6.0):
+    """Two unit disks along ``gap_axis``, particle 2 receding at ``rel_speed``, in a periodic box.
+
+    They start overlapping by what the step's first half opens (``h (1 - theta) u``, theta = 1/2) and 1e-9 more,
+    so that the intermediate configuration touches (the IQS offset is 0).
+    """
+    from granfabric.nscd.cell import Cell
+
+    x = np.array([x1, x1], dtype=float)
+    x[1, gap_axis] += 2.0 - 0.5e-2 * rel_speed - 1e-9
+    v = np.zeros((2, 2))
+    v[1, gap_axis] = rel_speed
+    cell = Cell.box(np.array([side, side]))
+    x = cell.wrap(x)
+    sim = ContactDynamics(
+        x, np.ones(2), dt=1e-2, velocity=v, cell=cell, cohesion=fc, cohesion_range=RANGE, tol=1e-12, max_iter=1000
+    )
+    sim.step()
+    assert sim.c1.size == 1
+    return float(sim.P[0] @ sim.normal[0]), sim
+
+
+@pytest.mark.parametrize("axis", [0, 1])
+@pytest.mark.parametrize("frac", [0.5, 2.0])
+def test_adhesion_holds_a_receding_pair_across_a_periodic_boundary(axis, frac):
+    """Cohesion in a periodic cell: a receding pair is pulled back as the same pair inside the cell.
+
+    Particle 2 recedes at u from particle 1 (equal masses m): stopping the separation takes the impulse
+    m u / 2; it is taken in tension when m u / 2 <= h f_c (the pair then moves together), otherwise the
+    contact pulls h f_c and the pair separates at u - 2 h f_c / m.
+    """
+    m = ContactDynamics(np.zeros((1, 2)), [1.0], dt=1.0).m[0]
+    h, u = 1e-2, 0.3
+    fc = frac * m * u / 2 / h
+    inside, _ = _cell_pair(np.array([2.0, 2.0]), axis, fc, u)
+    x1 = np.array([2.0, 2.0])
+    x1[axis] = 5.0  # particle 2 at 7 wraps to 1: the contact goes through the image
+    across, sim = _cell_pair(x1, axis, fc, u)
+    assert sim._shift[0].any()
+    expected = -min(m * u / 2, h * fc)
+    assert inside == pytest.approx(expected, rel=1e-10)
+    assert across == pytest.approx(inside, rel=1e-12)
+    sep = sim.v[1, axis] - sim.v[0, axis]
+    assert sep == pytest.approx(max(0.0, u - 2 * h * fc / m), abs=1e-10)
+
+
+def test_cohesion_is_accepted_with_every_solver_and_cell():
     from granfabric.nscd.cell import Cell
 
     x = np.array([[1.0, 1.0], [3.0, 1.0]])
     r = np.ones(2)
-    with pytest.raises(NSCDError, match=r"cohesion is not available with solver='apgd' yet"):
-        ContactDynamics(x, r, dt=0.01, solver="apgd", cohesion=0.1)
-    with pytest.raises(NSCDError, match="cohesion is not available in a periodic cell yet"):
-        ContactDynamics(x, r, dt=0.01, cell=Cell.box(np.array([6.0, 6.0])), cohesion=0.1)
+    assert ContactDynamics(x, r, dt=0.01, solver="apgd", cohesion=0.1).cohesive
+    assert ContactDynamics(x, r, dt=0.01, cell=Cell.box(np.array([6.0, 6.0])), cohesion=0.1).cohesive
     sim = ContactDynamics(x, r, dt=0.01, cell=Cell.box(np.array([6.0, 6.0])))
-    with pytest.raises(NSCDError, match="periodic cell"):
-        sim.set_cohesion(0.2)
+    sim.set_cohesion(0.2)
+    assert sim.cohesive

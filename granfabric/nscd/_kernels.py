@@ -10,6 +10,12 @@ body 1 = particle ``c1[k]`` and body 2 = particle ``c2[k]`` when
 ``P[k]`` (a global vector) is exerted by body 1 on body 2.  The contact
 normal ``n`` points from body 1 to body 2; the lever arms are ``r1 n`` on
 body 1 and ``-r2 n`` on body 2.
+
+One Gauss–Seidel kernel, :func:`gauss_seidel`, serves every path of the
+solver: walls, the periodic cell (mean-flow offsets and the cell servo)
+and the cohesive law (a per-contact shift of the normal impulse); a path's
+extra terms are skipped or add exact zeros where they do not apply, so the
+walled cohesionless solve is the same arithmetic as before they existed.
 """
 
 from __future__ import annotations
@@ -160,37 +166,24 @@ def _converged(acc, tol, norm, stats):
 
 @njit(cache=True)
 def _gs2(
-    order,
-    c1,
-    c2,
-    nrm,
-    goff,
-    r1,
-    r2,
-    wnn,
-    wtt,
-    mu,
-    P,
-    v,
-    w,
-    vw,
-    im,
-    ii,
-    imw,
-    wall_normal,
-    relax,
-    tol,
-    min_iter,
-    max_iter,
-    check_every,
-    norm,
-    stats,
-):
-    """Gauss-Seidel sweeps in 2D (the local solve written out for speed)."""
+    order, c1, c2, nrm, goff, r1, r2, wnn, wtt, mu, P, v, w, vw, im, ii, imw, wall_normal, relax, tol, min_iter,
+    max_iter, check_every, norm, pc, cell, branch, L, imc, stats,
+):  # fmt: skip
+    """Gauss-Seidel sweeps in 2D (the local solve written out for speed; see :func:`gauss_seidel`)."""
     nc = c1.shape[0]
     acc = np.zeros(8)
+    # the cell's velocity gradient, held in scalars during the sweeps (servo on the diagonal only)
+    l00 = L[0, 0]
+    l01 = L[0, 1]
+    l10 = L[1, 0]
+    l11 = L[1, 1]
+    m00 = imc[0, 0]
+    m11 = imc[1, 1]
+    lx = 0.0
+    ly = 0.0
     it = 0
-    while it < max_iter:
+    done = False
+    while it < max_iter and not done:
         it += 1
         check = (it % check_every == 0) and it >= min_iter
         acc[:] = 0.0
@@ -202,7 +195,7 @@ def _gs2(
             ny = nrm[k, 1]
             a1 = r1[k]
             a2 = r2[k]
-            # u = v2 - r2 w2 t - v1 - r1 w1 t
+            # u = v2 - r2 w2 t - v1 - r1 w1 t (+ L l in a cell)
             ux = -v[i, 0]
             uy = -v[i, 1]
             ut_rot = -a1 * w[i, 0]
@@ -214,17 +207,26 @@ def _gs2(
                 wl = -j - 1
                 ux += vw[wl] * wall_normal[wl, 0]
                 uy += vw[wl] * wall_normal[wl, 1]
+            if cell:
+                lx = branch[k, 0]
+                ly = branch[k, 1]
+                ux += l00 * lx
+                ux += l01 * ly
+                uy += l10 * lx
+                uy += l11 * ly
             px = P[k, 0]
             py = P[k, 1]
             pn_old = px * nx + py * ny
             pt_old = py * nx - px * ny
             bn = ux * nx + uy * ny + goff[k] - wnn[k] * pn_old
             bt = uy * nx - ux * ny + ut_rot - wtt[k] * pt_old
+            pck = pc[k]
             pn = -bn / wnn[k]
-            if pn < 0.0:
-                pn = 0.0
+            lo = 0.0 - pck
+            if pn < lo:
+                pn = lo
             pt = -bt / wtt[k]
-            lim = mu[k] * pn
+            lim = mu[k] * (pn + pck)
             if pt > lim:
                 pt = lim
             elif pt < -lim:
@@ -247,50 +249,43 @@ def _gs2(
             else:
                 wl = -j - 1
                 vw[wl] += imw[wl] * (dx * wall_normal[wl, 0] + dy * wall_normal[wl, 1])
+            if cell:
+                l00 += m00 * dx * lx
+                l11 += m11 * dy * ly
             if check:
-                pn_new, dpt2, rt2, rdvt = pn, dpt * dpt, 0.25 * (pt + pt_old) * (pt + pt_old), 0.5 * (pt + pt_old) * dpt
-                _accumulate(acc, wnn[k], wtt[k], pn_old, pn_new, dpt2, rt2, rdvt)
+                rt = 0.5 * (pt + pt_old)
+                _accumulate(acc, wnn[k], wtt[k], pn_old, pn, dpt * dpt, rt * rt, rt * dpt)
+                if pn < 0.0:
+                    acc[7] += 1.0  # a tensile (cohesive) contact carries force too
         if check:
             stats[STAT_ITER] = it
             if _converged(acc, tol, norm, stats):
                 stats[STAT_CONVERGED] = 1.0
-                return
+                done = True
     stats[STAT_ITER] = it
+    if cell:
+        L[0, 0] = l00
+        L[1, 1] = l11
 
 
 @njit(cache=True)
 def _gs3(
-    order,
-    c1,
-    c2,
-    nrm,
-    goff,
-    r1,
-    r2,
-    wnn,
-    wtt,
-    mu,
-    P,
-    v,
-    w,
-    vw,
-    im,
-    ii,
-    imw,
-    wall_normal,
-    relax,
-    tol,
-    min_iter,
-    max_iter,
-    check_every,
-    norm,
-    stats,
-):
-    """Gauss-Seidel sweeps in 3D (the local solve written out for speed)."""
+    order, c1, c2, nrm, goff, r1, r2, wnn, wtt, mu, P, v, w, vw, im, ii, imw, wall_normal, relax, tol, min_iter,
+    max_iter, check_every, norm, pc, cell, branch, L, imc, stats,
+):  # fmt: skip
+    """Gauss-Seidel sweeps in 3D (the local solve written out for speed; see :func:`gauss_seidel`)."""
     nc = c1.shape[0]
     acc = np.zeros(8)
+    l00, l01, l02 = L[0, 0], L[0, 1], L[0, 2]
+    l10, l11, l12 = L[1, 0], L[1, 1], L[1, 2]
+    l20, l21, l22 = L[2, 0], L[2, 1], L[2, 2]
+    m00, m11, m22 = imc[0, 0], imc[1, 1], imc[2, 2]
+    lx = 0.0
+    ly = 0.0
+    lz = 0.0
     it = 0
-    while it < max_iter:
+    done = False
+    while it < max_iter and not done:
         it += 1
         check = (it % check_every == 0) and it >= min_iter
         acc[:] = 0.0
@@ -303,7 +298,7 @@ def _gs3(
             nz = nrm[k, 2]
             a1 = r1[k]
             a2 = r2[k]
-            # u = v2 - r2 (w2 x n) - v1 - r1 (w1 x n)
+            # u = v2 - r2 (w2 x n) - v1 - r1 (w1 x n) (+ L l in a cell)
             wx = w[i, 0]
             wy = w[i, 1]
             wz = w[i, 2]
@@ -314,9 +309,19 @@ def _gs3(
                 wx = w[j, 0]
                 wy = w[j, 1]
                 wz = w[j, 2]
-                ux += v[j, 0] - a2 * (wy * nz - wz * ny)
-                uy += v[j, 1] - a2 * (wz * nx - wx * nz)
-                uz += v[j, 2] - a2 * (wx * ny - wy * nx)
+                sx = v[j, 0] - a2 * (wy * nz - wz * ny)
+                sy = v[j, 1] - a2 * (wz * nx - wx * nz)
+                sz = v[j, 2] - a2 * (wx * ny - wy * nx)
+                if cell:
+                    lx = branch[k, 0]
+                    ly = branch[k, 1]
+                    lz = branch[k, 2]
+                    sx = sx + l00 * lx + l01 * ly + l02 * lz
+                    sy = sy + l10 * lx + l11 * ly + l12 * lz
+                    sz = sz + l20 * lx + l21 * ly + l22 * lz
+                ux += sx
+                uy += sy
+                uz += sz
             else:
                 wl = -j - 1
                 ux += vw[wl] * wall_normal[wl, 0]
@@ -335,10 +340,12 @@ def _gs3(
             tx = -((ux - un * nx) - W * ptx) / W
             ty = -((uy - un * ny) - W * pty) / W
             tz = -((uz - un * nz) - W * ptz) / W
+            pck = pc[k]
             pn = -bn / wnn[k]
-            if pn < 0.0:
-                pn = 0.0
-            lim = mu[k] * pn
+            lo = 0.0 - pck
+            if pn < lo:
+                pn = lo
+            lim = mu[k] * (pn + pck)
             s2 = tx * tx + ty * ty + tz * tz
             if s2 > lim * lim:
                 sc = lim / np.sqrt(s2)
@@ -381,63 +388,71 @@ def _gs3(
             else:
                 wl = -j - 1
                 vw[wl] += imw[wl] * (dx * wall_normal[wl, 0] + dy * wall_normal[wl, 1] + dz * wall_normal[wl, 2])
-            rx = 0.5 * (tx + ptx)
-            ry = 0.5 * (ty + pty)
-            rz = 0.5 * (tz + ptz)
+            if cell:
+                l00 += m00 * dx * lx
+                l11 += m11 * dy * ly
+                l22 += m22 * dz * lz
             if check:
-                pn_new, dpt2, rt2, rdvt = (
-                    pn,
-                    dtx * dtx + dty * dty + dtz * dtz,
-                    rx * rx + ry * ry + rz * rz,
+                rx = 0.5 * (tx + ptx)
+                ry = 0.5 * (ty + pty)
+                rz = 0.5 * (tz + ptz)
+                _accumulate(
+                    acc, wnn[k], wtt[k], pn_old, pn, dtx * dtx + dty * dty + dtz * dtz, rx * rx + ry * ry + rz * rz,
                     rx * dtx + ry * dty + rz * dtz,
-                )
-                _accumulate(acc, wnn[k], wtt[k], pn_old, pn_new, dpt2, rt2, rdvt)
+                )  # fmt: skip
+                if pn < 0.0:
+                    acc[7] += 1.0  # a tensile (cohesive) contact carries force too
         if check:
             stats[STAT_ITER] = it
             if _converged(acc, tol, norm, stats):
                 stats[STAT_CONVERGED] = 1.0
-                return
+                done = True
     stats[STAT_ITER] = it
+    if cell:
+        L[0, 0] = l00
+        L[1, 1] = l11
+        L[2, 2] = l22
 
 
 @njit(cache=True)
 def gauss_seidel(
-    d,
-    order,
-    c1,
-    c2,
-    nrm,
-    goff,
-    r1,
-    r2,
-    wnn,
-    wtt,
-    mu,
-    P,
-    v,
-    w,
-    vw,
-    im,
-    ii,
-    imw,
-    wall_normal,
-    relax,
-    tol,
-    min_iter,
-    max_iter,
-    check_every,
-    norm,
-):
-    """Non-linear Gauss-Seidel over contacts with the exact diagonal local solve.
+    d, order, c1, c2, nrm, goff, r1, r2, wnn, wtt, mu, P, v, w, vw, im, ii, imw, wall_normal, relax, tol, min_iter,
+    max_iter, check_every, norm, pc, cell, branch, L, imc,
+):  # fmt: skip
+    r"""Non-linear Gauss-Seidel over contacts with the exact diagonal local solve: every law and cell of the solver.
 
-    For contact ``k`` with ``b = U_k - W_kk P_k + goff_k n`` (``U_k`` the
-    current relative velocity, which already contains ``W_kk P_k``):
-    ``P_N = max(0, -b_N / W_NN)``, ``P_T = -b_T / W_TT`` projected on the
-    disk ``|P_T| <= mu P_N``, then ``P <- relax P_new + (1 - relax) P_old``.
+    The one sweep of the solver (NLGS), for walls, a periodic cell and the
+    cohesive law alike.
 
-    Convergence (LMGC90 ``nlgs`` check, on sweeps that are multiples of
+    **Local solve.**  For contact ``k`` with ``b = U_k - W_kk P_k + goff_k n``
+    (``U_k`` the current relative velocity, which already contains
+    ``W_kk P_k``) and the cohesion impulse ``P_c = pc[k] >= 0``:
+    ``P_N = max(-P_c, -b_N / W_NN)``, ``P_T = -b_T / W_TT`` projected on the
+    disk ``|P_T| <= mu (P_N + P_c)``, then
+    ``P <- relax P_new + (1 - relax) P_old``.  With ``P_c = 0`` this is the
+    plain Signorini-Coulomb law exactly (``P_N = max(0, .)``, the same
+    operations); with ``P_c = h f_c > 0`` it is the cohesive law of
+    :mod:`granfabric.nscd.laws` (LMGC90's IQS_WET_DS_CLB: Signorini and
+    Coulomb act on the shifted impulse ``P_N + P_c``), exact for the
+    diagonal block of a disk or sphere contact.
+
+    **Periodic cell** (``cell`` True; particle-particle contacts only, see
+    :mod:`granfabric.nscd.cell`).  The relative velocity includes the mean
+    flow ``L l_k`` (``L`` the cell's velocity gradient, shape (d, d), and
+    ``l_k = branch[k]`` the branch vector through the image), and the
+    servoed normal components ``L[a, a]`` (where ``imc[a, a] = 1/M > 0``;
+    ``imc`` zero where ``L`` is prescribed) are unknowns updated with every
+    impulse change, ``L[a, a] += imc[a, a] dP_a l_a``, as a force-controlled
+    wall is; they are written back into ``L``.  The local solve keeps the
+    particles' diagonal blocks only: the cell's share of the block,
+    ``l_a^2 / M``, is of relative order ``I_c / P`` and left to the
+    iteration.  With ``cell`` False, ``branch``, ``L`` and ``imc`` are not
+    read beyond their first (d, d) entries (pass zeros).
+
+    **Convergence** (LMGC90 ``nlgs`` check, on sweeps that are multiples of
     ``check_every``): with ``dV = W dP``, ``R = (P_new + P_old)/2``,
-    ``WR = W R`` and ``N`` the number of force-carrying contacts,
+    ``WR = W R`` and ``N`` the number of force-carrying contacts
+    (``P_N != 0``: tensile contacts count),
     ``QuadWR = sqrt(sum |WR|^2 / N)``,
     ``QuadDV = sqrt(sum |dV|^2 / N) / (QuadWR tol)``,
     ``MeanWRR = sum R.WR / N``,
@@ -455,58 +470,20 @@ def gauss_seidel(
         return stats
     if d == 2:
         _gs2(
-            order,
-            c1,
-            c2,
-            nrm,
-            goff,
-            r1,
-            r2,
-            wnn,
-            wtt,
-            mu,
-            P,
-            v,
-            w,
-            vw,
-            im,
-            ii,
-            imw,
-            wall_normal,
-            relax,
-            tol,
-            min_iter,
-            max_iter,
-            check_every,
-            norm,
-            stats,
-        )
+            order, c1, c2, nrm, goff, r1, r2, wnn, wtt, mu, P, v, w, vw, im, ii, imw, wall_normal, relax, tol,
+            min_iter, max_iter, check_every, norm, pc, cell, branch, L, imc, stats,
+        )  # fmt: skip
     else:
         _gs3(
-            order,
-            c1,
-            c2,
-            nrm,
-            goff,
-            r1,
-            r2,
-            wnn,
-            wtt,
-            mu,
-            P,
-            v,
-            w,
-            vw,
-            im,
-            ii,
-            imw,
-            wall_normal,
-            relax,
-            tol,
-            min_iter,
-            max_iter,
-            check_every,
-            norm,
-            stats,
-        )
+            order, c1, c2, nrm, goff, r1, r2, wnn, wtt, mu, P, v, w, vw, im, ii, imw, wall_normal, relax, tol,
+            min_iter, max_iter, check_every, norm, pc, cell, branch, L, imc, stats,
+        )  # fmt: skip
     return stats
+
+
+@njit(cache=True)
+def apply_cell_servo(d, P, branch, L, imc):
+    """Add the impulses ``P`` to the servoed ``L[a, a]`` of a cell (warm start): ``L[a, a] += imc[a, a] P_a l_a``."""
+    for k in range(P.shape[0]):
+        for a in range(d):
+            L[a, a] += imc[a, a] * P[k, a] * branch[k, a]

@@ -12,7 +12,7 @@ velocity gradient at the start of the step,
 detection by the minimum image in the cell ``h_m``
 (:func:`~granfabric.nscd.detection.periodic_candidates`), the contact
 problem with the offsets ``L l`` (and the servo's components of ``L`` as
-unknowns, :func:`granfabric.nscd._periodic_kernels.gauss_seidel_cell`),
+unknowns, the ``cell`` case of :func:`granfabric.nscd._kernels.gauss_seidel`),
 then
 
 .. math::
@@ -30,7 +30,6 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from . import _kernels as K
-from ._periodic_kernels import apply_all_cell, gauss_seidel_cell
 from .delassus import contact_velocities, diagonal_blocks, natural_residual
 from .detection import periodic_candidates
 from .laws import contact_friction, signorini_offset
@@ -72,44 +71,24 @@ def periodic_step(sim: ContactDynamics) -> StepInfo:
         L[a, a] = (L_old[a, a] - h * vm * cell.target_stress[a] * imc[a, a]) / (1.0 + h * cell.damping)
     imc_step = imc / (1.0 + h * cell.damping)
     v_free, w_free, L_free = v.copy(), w.copy(), L.copy()
+    pc = sim._cohesion_impulses(keys, gap, c2, r1, r2)
+    no_wall = (np.zeros(1), np.zeros(1), np.zeros((1, d)))  # vw, imw, wall normals: no walls in a cell
     if nc:
-        apply_all_cell(d, c1, c2, nrm, r1, r2, v, w, sim.im, sim.ii, branch, L, imc_step, P)
+        K.apply_all(d, c1, c2, nrm, r1, r2, v, w, no_wall[0], sim.im, sim.ii, no_wall[1], no_wall[2], P)
+        K.apply_cell_servo(d, P, branch, L, imc_step)
     order = sim.rng.permutation(nc).astype(np.int64)
-    stats = gauss_seidel_cell(
-        d,
-        order,
-        c1,
-        c2,
-        nrm,
-        branch,
-        goff,
-        r1,
-        r2,
-        wnn,
-        wtt,
-        mu,
-        P,
-        v,
-        w,
-        sim.im,
-        sim.ii,
-        L,
-        imc_step,
-        sim.relax,
-        sim.tol,
-        sim.min_iter,
-        sim.max_iter,
-        sim.check_every,
-        0 if sim.norm == "Quad" else 1,
-    )
+    stats = K.gauss_seidel(
+        d, order, c1, c2, nrm, goff, r1, r2, wnn, wtt, mu, P, v, w, no_wall[0], sim.im, sim.ii, no_wall[1],
+        no_wall[2], sim.relax, sim.tol, sim.min_iter, sim.max_iter, sim.check_every, 0 if sim.norm == "Quad" else 1,
+        np.zeros(nc) if pc is None else pc, True, branch, L, imc_step,
+    )  # fmt: skip
     residual = 0.0
     if nc:
         geo = (c1, c2, nrm, r1, r2)
-        no_wall = (np.zeros(1), np.zeros((1, d)))
         off = goff[:, None] * nrm
-        q = contact_velocities(*geo, v_free, w_free, no_wall[0], no_wall[1]) + off + branch @ L_free.T
-        u = contact_velocities(*geo, v, w, no_wall[0], no_wall[1]) + off + branch @ L.T
-        residual = natural_residual(nrm, u, P, mu, float(np.linalg.norm(q)))
+        q = contact_velocities(*geo, v_free, w_free, no_wall[0], no_wall[2]) + off + branch @ L_free.T
+        u = contact_velocities(*geo, v, w, no_wall[0], no_wall[2]) + off + branch @ L.T
+        residual = natural_residual(nrm, u, P, mu, float(np.linalg.norm(q)), shift=pc)
     x_new = xm + h * th * (v + (xm - o) @ L.T)
     h_new = hm + h * th * (L @ hm)
     overlap = 0.0

@@ -7,8 +7,8 @@ velocity (which Signorini law) and the friction coefficient of each
 contact, and the cohesion impulse ``P_c = h f_c`` of each contact under
 the cohesive law (:func:`cohesion_impulse`).  The exact local solve of the
 law for one contact is part of the Gauss–Seidel kernels
-(:func:`granfabric.nscd._kernels.gauss_seidel`, and
-:mod:`granfabric.nscd._kernels_cohesion` for the cohesive law).
+(:func:`granfabric.nscd._kernels.gauss_seidel`, one kernel for the plain
+and the cohesive law).
 
 The cohesive law (LMGC90's IQS_WET_DS_CLB)
 ------------------------------------------

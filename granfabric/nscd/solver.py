@@ -97,7 +97,6 @@ from numpy.typing import ArrayLike
 
 from ..errors import NSCDConvergenceWarning, NSCDError
 from . import _kernels as K
-from . import _kernels_cohesion as KC
 from . import bodies
 from ._checks import as_float, as_float_array, check_rng
 from .delassus import FreeState, contact_velocities, delassus_problem, diagonal_blocks, natural_residual
@@ -309,8 +308,10 @@ class ContactDynamics:
         range is cohesive.  True: LMGC90's xQS_WET_DS_CLB, bonds that break
         stay broken: the contacts within the range at the first step with
         cohesion are bonded, a bond breaks when its contact leaves the
-        range, and no new bond forms (:attr:`bonds`).  Cohesion is not
-        available with a ``cell`` or with ``solver="apgd"`` yet.
+        range, and no new bond forms (:attr:`bonds`).  The law holds with
+        walls and in a periodic cell (one Gauss–Seidel kernel for both,
+        :func:`granfabric.nscd._kernels.gauss_seidel`) and with
+        ``solver="apgd"`` (through the shifted impulse ``P + P_c n``).
 
     Raises
     ------
@@ -324,8 +325,7 @@ class ContactDynamics:
         has a non-periodic axis or comes with walls, ``solver="apgd"``
         with a ``cell``, a negative or non-finite ``cohesion``,
         ``wall_cohesion`` or ``cohesion_range``, a ``cohesion_range`` beyond
-        the alert distance, an unknown ``cohesion_rule``, or cohesion with a
-        ``cell`` or ``solver="apgd"``.
+        the alert distance, or an unknown ``cohesion_rule``.
     InputTypeError
         If ``rng`` is not a :class:`numpy.random.Generator`.
 
@@ -496,16 +496,6 @@ class ContactDynamics:
         self.cell = _check_cell(cell, self) if cell is not None else None
         if self.cell is not None and solver != "nlgs":
             raise NSCDError(f"solver={solver!r} is not available in a periodic cell: its sweeps are Gauss-Seidel")
-        self._check_cohesion_paths()
-
-    def _check_cohesion_paths(self) -> None:
-        """Refuse cohesion where its kernel does not reach: in a periodic cell and with ``solver="apgd"``."""
-        if not ((self.cohesion or 0.0) > 0 or self.wall_cohesion > 0):
-            return
-        if getattr(self, "cell", None) is not None:
-            raise NSCDError("cohesion is not available in a periodic cell yet (the periodic sweeps have no shift)")
-        if self.solver != "nlgs":
-            raise NSCDError(f"cohesion is not available with solver={self.solver!r} yet (only with 'nlgs')")
 
     def set_cohesion(
         self,
@@ -546,8 +536,6 @@ class ContactDynamics:
         self.cohesion_range = gc
         self.cohesion_breakable = bool(breakable)
         self._bonds: np.ndarray | None = None
-        if hasattr(self, "solver"):
-            self._check_cohesion_paths()
 
     @property
     def cohesive(self) -> bool:
@@ -701,64 +689,93 @@ class ContactDynamics:
         P = self._warm_start(cand.keys)
         # the local problem of this step, kept for export (see delassus_problem)
         self._free = FreeState(v.copy(), w.copy(), vw.copy(), goff, mu, imw, nm)
+        pc = self._cohesion_impulses(cand.keys, gap, c2, r1, r2)
         if self.solver == "apgd":
-            from . import _apgd
-
-            stats = _apgd.apgd(
-                d, c1, c2, nrm, goff, r1, r2, wnn, wtt, mu, P, v, w, vw, self.im, self.ii, imw, nm,
-                self.tol, self.max_iter, self.check_every, _apgd.INNER,
-            )  # fmt: skip
-            return P, stats, self._residual(cand, P, v, w, vw, goff, mu, nm)
+            return self._solve_apgd(cand, P, pc, v, w, vw, wnn, wtt, goff, mu, imw, nm)
         if nc:
             K.apply_all(d, c1, c2, nrm, r1, r2, v, w, vw, self.im, self.ii, imw, nm, P)
         order = self.rng.permutation(nc).astype(np.int64)
-        if self.cohesive:
-            fc = contact_cohesion(c2, r1, r2, d, self.cohesion or 0.0, self.cohesion_rule, self.wall_cohesion)
-            pc = cohesion_impulse(gap, fc, self.dt, self.cohesion_range)
-            if self.cohesion_breakable:
-                within = gap <= self.cohesion_range
-                if self._bonds is not None and self._bonds.size:
-                    pos = np.minimum(np.searchsorted(self._bonds, cand.keys), self._bonds.size - 1)
-                    within &= self._bonds[pos] == cand.keys
-                elif self._bonds is not None:
-                    within[:] = False  # every bond has broken
-                self._bonds = cand.keys[within]
-                pc = np.where(within, pc, 0.0)
-            self._pc = pc
-            stats = KC.gauss_seidel_cohesive(
-                d, order, c1, c2, nrm, goff, pc, r1, r2, wnn, wtt, mu, P, v, w, vw, self.im, self.ii, imw, nm,
-                self.relax, self.tol, self.min_iter, self.max_iter, self.check_every,
-                0 if self.norm == "Quad" else 1,
-            )  # fmt: skip
-            return P, stats, self._residual(cand, P, v, w, vw, goff, mu, nm)
-        self._pc = None
+        no_cell = np.zeros((d, d))
         stats = K.gauss_seidel(
-            d,
-            order,
-            c1,
-            c2,
-            nrm,
-            goff,
-            r1,
-            r2,
-            wnn,
-            wtt,
-            mu,
-            P,
-            v,
-            w,
-            vw,
-            self.im,
-            self.ii,
-            imw,
-            nm,
-            self.relax,
-            self.tol,
-            self.min_iter,
-            self.max_iter,
-            self.check_every,
-            0 if self.norm == "Quad" else 1,
-        )
+            d, order, c1, c2, nrm, goff, r1, r2, wnn, wtt, mu, P, v, w, vw, self.im, self.ii, imw, nm,
+            self.relax, self.tol, self.min_iter, self.max_iter, self.check_every, 0 if self.norm == "Quad" else 1,
+            np.zeros(nc) if pc is None else pc, False, np.zeros((1, d)), no_cell, no_cell,
+        )  # fmt: skip
+        return P, stats, self._residual(cand, P, v, w, vw, goff, mu, nm)
+
+    def _cohesion_impulses(
+        self, keys: np.ndarray, gap: np.ndarray, c2: np.ndarray, r1: np.ndarray, r2: np.ndarray
+    ) -> np.ndarray | None:
+        """The step's cohesion impulses ``P_c = h f_c`` of the candidates (None without cohesion).
+
+        Kept as ``self._pc`` for the residual and the frames; with breakable
+        bonds, the bonds that survive (within the range and still intact) are
+        kept in ``self._bonds``.
+        """
+        if not self.cohesive:
+            self._pc = None
+            return None
+        fc = contact_cohesion(c2, r1, r2, self.dim, self.cohesion or 0.0, self.cohesion_rule, self.wall_cohesion)
+        pc = cohesion_impulse(gap, fc, self.dt, self.cohesion_range)
+        if self.cohesion_breakable:
+            within = gap <= self.cohesion_range
+            if self._bonds is not None and self._bonds.size:
+                pos = np.minimum(np.searchsorted(self._bonds, keys), self._bonds.size - 1)
+                within &= self._bonds[pos] == keys
+            elif self._bonds is not None:
+                within[:] = False  # every bond has broken
+            self._bonds = keys[within]
+            pc = np.where(within, pc, 0.0)
+        self._pc = pc
+        return pc
+
+    def _solve_apgd(
+        self,
+        cand: _Candidates,
+        P: np.ndarray,
+        pc: np.ndarray | None,
+        v: np.ndarray,
+        w: np.ndarray,
+        vw: np.ndarray,
+        wnn: np.ndarray,
+        wtt: np.ndarray,
+        goff: np.ndarray,
+        mu: np.ndarray,
+        imw: np.ndarray,
+        nm: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray, float]:
+        """``solver="apgd"``; the cohesive law through the shifted impulse.
+
+        With cohesion impulses ``P_c`` the cohesive law is the plain one in
+        ``Q = P + P_c n`` (:mod:`granfabric.nscd.laws`): the solver is given
+        the free velocities with the impulses ``-P_c n`` applied and the warm
+        start ``Q``, and ``P = Q - P_c n`` is returned.  The natural-map
+        residual it stops on is then the shifted one exactly.
+        """
+        from . import _apgd
+
+        d = self.dim
+        c1, c2, _, nrm, _, r1, r2 = cand
+        shift = None
+        tol = self.tol
+        if pc is not None and pc.any():
+            geo = (c1, c2, nrm, r1, r2)
+            off = goff[:, None] * nrm
+            q_free = float(np.linalg.norm(contact_velocities(*geo, v, w, vw, nm) + off))
+            shift = pc[:, None] * nrm
+            K.apply_all(d, c1, c2, nrm, r1, r2, v, w, vw, self.im, self.ii, imw, nm, -shift)
+            P += shift
+            # apgd normalises its residual by the free velocities it is given: keep the tolerance on the true ones
+            q_shifted = float(np.linalg.norm(contact_velocities(*geo, v, w, vw, nm) + off))
+            if q_shifted > 0:
+                tol *= q_free / q_shifted
+        stats = _apgd.apgd(
+            d, c1, c2, nrm, goff, r1, r2, wnn, wtt, mu, P, v, w, vw, self.im, self.ii, imw, nm,
+            tol, self.max_iter, self.check_every, _apgd.INNER,
+        )  # fmt: skip
+        if shift is not None:
+            P -= shift
+            stats[K.STAT_N_ACTIVE] = float(np.count_nonzero(np.einsum("ij,ij->i", P, nrm)))  # tensile ones too
         return P, stats, self._residual(cand, P, v, w, vw, goff, mu, nm)
 
     def _residual(
