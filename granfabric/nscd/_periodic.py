@@ -109,20 +109,7 @@ def periodic_step(sim: ContactDynamics) -> StepInfo:
     sim._max_overlap_cell = overlap
     sim.step_count += 1
     sim.time += h
-    info = StepInfo(
-        step=sim.step_count,
-        n_candidates=nc,
-        n_active=int(stats[K.STAT_N_ACTIVE]),
-        iterations=int(stats[K.STAT_ITER]),
-        converged=bool(stats[K.STAT_CONVERGED]),
-        mean_dvor=float(stats[K.STAT_MEAN_DVOR]),
-        quad_dv=float(stats[K.STAT_QUAD_DV]),
-        quad_dvr=float(stats[K.STAT_QUAD_DVR]),
-        maxm_dv=float(stats[K.STAT_MAXM_DV]),
-        maxm_dvr=float(stats[K.STAT_MAXM_DVR]),
-        max_overlap=overlap,
-        residual=residual,
-    )
+    info = StepInfo.from_stats(stats, step=sim.step_count, n_candidates=nc, max_overlap=overlap, residual=residual)
     sim.last = info
     sim.history.append(info)
     return info

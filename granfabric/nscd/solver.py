@@ -174,6 +174,26 @@ class StepInfo:
     max_overlap: float
     residual: float = float("nan")
 
+    @classmethod
+    def from_stats(
+        cls, stats: np.ndarray, *, step: int, n_candidates: int, max_overlap: float, residual: float
+    ) -> StepInfo:
+        """The record of a step from the kernel's convergence record ``stats`` (the ``STAT_*`` indices)."""
+        return cls(
+            step=step,
+            n_candidates=n_candidates,
+            n_active=int(stats[K.STAT_N_ACTIVE]),
+            iterations=int(stats[K.STAT_ITER]),
+            converged=bool(stats[K.STAT_CONVERGED]),
+            mean_dvor=float(stats[K.STAT_MEAN_DVOR]),
+            quad_dv=float(stats[K.STAT_QUAD_DV]),
+            quad_dvr=float(stats[K.STAT_QUAD_DVR]),
+            maxm_dv=float(stats[K.STAT_MAXM_DV]),
+            maxm_dvr=float(stats[K.STAT_MAXM_DVR]),
+            max_overlap=max_overlap,
+            residual=residual,
+        )
+
     @property
     def capped(self) -> bool:
         """True when the solve stopped at the iteration cap (``not converged``)."""
@@ -618,17 +638,10 @@ class ContactDynamics:
         self._ptm = ptm[: len(self.walls)]
         self.step_count += 1
         self.time += h
-        info = StepInfo(
+        info = StepInfo.from_stats(
+            stats,
             step=self.step_count,
             n_candidates=cand.c1.shape[0],
-            n_active=int(stats[K.STAT_N_ACTIVE]),
-            iterations=int(stats[K.STAT_ITER]),
-            converged=bool(stats[K.STAT_CONVERGED]),
-            mean_dvor=float(stats[K.STAT_MEAN_DVOR]),
-            quad_dv=float(stats[K.STAT_QUAD_DV]),
-            quad_dvr=float(stats[K.STAT_QUAD_DVR]),
-            maxm_dv=float(stats[K.STAT_MAXM_DV]),
-            maxm_dvr=float(stats[K.STAT_MAXM_DVR]),
             max_overlap=self.max_overlap(),
             residual=residual,
         )
