@@ -1,0 +1,168 @@
+"""Regenerate the README's measured tables from the committed run outputs, so that no figure is copied by hand.
+
+Run:  python benchmarks/readme_tables.py          # rewrite every block
+      python benchmarks/readme_tables.py --check  # exit 1 if a block is stale
+
+Each block of the README between ``<!-- NAME:begin ... -->`` and
+``<!-- NAME:end -->`` is the output of the function registered for NAME in
+:data:`BLOCKS`, computed from files under ``reference_data/``.
+``tests/test_readme_tables.py`` checks that the README equals what this
+script writes.  (The reproduction section has its own generator,
+``benchmarks/update_readme_reproduce.py``.)
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from collections.abc import Callable
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+NSCD = ROOT / "reference_data" / "nscd"
+
+
+def _results(name: str) -> dict:
+    return json.loads((NSCD / f"{name}.json").read_text())["results"]
+
+
+def _pct(x: float, digits: int = 1) -> str:
+    return f"{100 * x:.{digits}f}%"
+
+
+def _minutes(seconds: float) -> str:
+    return f"{seconds:,.0f} s ({seconds / 60:.0f} min)"
+
+
+#: rows of the 2D table: label, key, seed's value, formatter
+_ROWS_2D: list[tuple[str, str, str, Callable[[float], str]]] = [
+    ("q/p against ½(a + a_n + a_t), relative difference", "rel_err_half_sum", "< 0.05", lambda x: f"{x:.3f}"),
+    ("q/p (critical)", "q_over_p_c", "–", lambda x: f"{x:.3f}"),
+    ("½(a + a_n + a_t)", "half_sum_anisotropies_c", "–", lambda x: f"{x:.3f}"),
+    ("z_0 prepared (non-rattler)", "z0_nonrattler", "3.7 dense, 3.1 loose", lambda x: f"{x:.3f}"),
+    ("z_c (non-rattler)", "z_c", "3.35", lambda x: f"{x:.3f}"),
+    ("a_c", "a_c", "0.24", lambda x: f"{x:.3f}"),
+    ("weak contacts (f_n < ⟨f_n⟩)", "weak_fraction", "58%", _pct),
+    ("weak share of p", "weak_p_share", "29%", _pct),
+    ("q(ξ = 1)/q", "q_weak_over_q", "≈ 0", lambda x: f"{x:.3f}"),
+    ("sliding contacts", "sliding_fraction", "≈ 10%", _pct),
+    ("of which in the weak network", "sliding_weak_share", "almost all", lambda x: _pct(x, 0)),
+    ("q_t/q", "q_t_over_q", "< 10%", _pct),
+    ("solid fraction, critical", "solid_fraction_c", "–", lambda x: f"{x:.4f}"),
+    ("largest overlap while shearing / ⟨d⟩", "max_overlap_shear_over_d", "–", lambda x: f"{x:.2g}"),
+]
+
+
+def _window(r: dict) -> str:
+    if r["critical_window_found"]:
+        return f"the 5% stationary window (from strain_q {r['critical_window_start_strain']:.2f})"
+    return f"the last {r['frames_in_window']} of {r['frames']} frames (no 5% stationary window)"
+
+
+def _sci(x: float) -> str:
+    """``2e-3`` for 0.002."""
+    m, e = f"{x:.0e}".split("e")
+    return f"{m}e{int(e)}"
+
+
+def validation() -> str:
+    """The walled biaxial (2,000 and 5,000 disks) and triaxial (2,000 spheres) runs of validate_nscd.py."""
+    r2 = _results("validation_2000")
+    routes = [k for k in ("dense", "loose") if k in r2]
+    out = [
+        "| quantity | seed | " + " | ".join(f"{r2[k]['n']:,} {k}" for k in routes) + " |",
+        "|---|---|" + "---|" * len(routes),
+    ]
+    for label, key, seed, fmt in _ROWS_2D:
+        out.append(f"| {label} | {seed} | " + " | ".join(fmt(r2[k][key]) for k in routes) + " |")
+    d, lo = r2["dense"], r2["loose"]
+    out += [
+        "",
+        f"Windows: dense, {_window(d)}; loose, {_window(lo)}. Loose and dense samples reach the same critical "
+        f"state in z_c ({lo['z_c']:.3f} / {d['z_c']:.3f}) and solid fraction ({lo['solid_fraction_c']:.4f} / "
+        f"{d['solid_fraction_c']:.4f}); q/p differs by {_pct(abs(lo['q_over_p_c'] / d['q_over_p_c'] - 1), 0)} "
+        f"and a_c by {_pct(abs(lo['a_c'] / d['a_c'] - 1), 0)}. Compaction: "
+        f"{d['seconds_compaction']:.0f} s (dense) and {lo['seconds_compaction']:.0f} s (loose) to the static "
+        f"criterion; shear {d['seconds_shear']:,.0f} s and {lo['seconds_shear']:,.0f} s, the two runs side by "
+        f"side on the 2-core machine. z_c is {3.35 - 0.5 * (d['z_c'] + lo['z_c']):.2f} below the seed's 3.35 "
+        f"and the sliding fraction {0.5 * (d['sliding_fraction'] + lo['sliding_fraction']) / 0.10:.1f}× its 10%.",
+    ]
+    r5 = _results("validation_5000")["dense"]
+    out += [
+        "",
+        f"The {r5['n']:,}-disk biaxial test (`--n {r5['n']} --routes dense`, I = {_sci(r5['inertial'])}) ran from its "
+        f"isotropic state to {r5['final_axial_strain']:.0%} axial strain in {_minutes(r5['seconds_shear'])}; its "
+        f"compaction got static in {r5['compaction_steps']:,} steps ({r5['seconds_compaction']:.0f} s). Over "
+        f"{_window(r5)}: q/p {r5['q_over_p_c']:.3f} against ½(a + a_n + a_t) "
+        f"{r5['half_sum_anisotropies_c']:.3f} ({_pct(r5['rel_err_half_sum'])}), z_c {r5['z_c']:.2f}, a_c "
+        f"{r5['a_c']:.3f}, sliding {_pct(r5['sliding_fraction'], 0)} ({_pct(r5['sliding_weak_share'], 0)} in "
+        f"the weak network); the largest overlap while shearing was {r5['max_overlap_shear_over_d']:.2g} ⟨d⟩ "
+        f"(`reference_data/nscd/validation_{r5['n']}.csv`).",
+    ]
+    r3 = _results("validation_3d_2000")["dense"]
+    out += [
+        "",
+        f"In 3D (`--dim 3 --n {r3['n']} --routes dense --max-iter {r3['max_iter']}`, triaxial, σ_3 constant, "
+        f"I = {_sci(r3['inertial'])}; `reference_data/nscd/validation_3d_{r3['n']}.csv`), over {_window(r3)}:",
+        "",
+        f"| {r3['n']:,} spheres, dense | measured |",
+        "|---|---|",
+        f"| q/p, the seed's q = (σ_1 − σ_3)/3 | {r3['q_over_p_c']:.3f} |",
+        f"| q/p with σ_3 → (σ_2 + σ_3)/2 (`q_over_p_axisymmetric`) | {r3['q_over_p_axisymmetric_c']:.4f} |",
+        f"| 2/5 (a + a_n + a_t) (eq. qcp3D) | {r3['q_over_p_predicted_c']:.3f}: "
+        f"−{_pct(r3['rel_err_half_sum'])} of the first, −{_pct(r3['rel_err_axisymmetric'])} of the second |",
+        f"| exact coaxial law (granfabric.symbolic) | {r3['q_over_p_exact_c']:.3f} |",
+        f"| a_c, a_nc, a_tc | {r3['a_c']:.3f}, {r3['a_nc']:.3f}, {r3['a_tc']:.3f} |",
+        f"| z_0, z_c (non-rattler) | {r3['z0_nonrattler']:.2f}, {r3['z_c']:.2f} |",
+        f"| weak contacts, their share of p | {_pct(r3['weak_fraction'], 0)}, {_pct(r3['weak_p_share'], 0)} |",
+        f"| sliding contacts, in the weak network | {_pct(r3['sliding_fraction'], 0)}, "
+        f"{_pct(r3['sliding_weak_share'], 0)} |",
+        f"| q_t/q | {_pct(r3['q_t_over_q'], 0)} |",
+        f"| shear steps stopped at the {r3['max_iter']:,}-sweep cap | {r3['unconverged_steps']:,} |",
+        f"| shear time | {_minutes(r3['seconds_shear'])} |",
+    ]
+    return "\n".join(out)
+
+
+#: the generated blocks: README marker name -> (generator, the files it reads, for the marker line)
+BLOCKS: dict[str, tuple[Callable[[], str], str]] = {
+    "validation": (validation, "reference_data/nscd/validation_{2000,5000,3d_2000}.json"),
+}
+
+
+def render(name: str) -> str:
+    """The whole block NAME, markers included."""
+    fn, source = BLOCKS[name]
+    return (
+        f"<!-- {name}:begin - generated from {source} by benchmarks/readme_tables.py; do not edit -->\n"
+        f"{fn()}\n<!-- {name}:end -->"
+    )
+
+
+def update(text: str) -> str:
+    """``text`` (a README) with every registered block regenerated; a block without markers is an error."""
+    for name in BLOCKS:
+        begin, end = f"<!-- {name}:begin", f"<!-- {name}:end -->"
+        i, j = text.find(begin), text.find(end)
+        if i < 0 or j < i:
+            raise SystemExit(f"README.md has no '{begin} ...' / '{end}' markers")
+        text = text[:i] + render(name) + text[j + len(end) :]
+    return text
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = sys.argv[1:] if argv is None else argv
+    path = ROOT / "README.md"
+    text = path.read_text(encoding="utf-8")
+    new = update(text)
+    if "--check" in args:
+        print("README.md tables up to date" if new == text else "README.md tables are stale")
+        return 0 if new == text else 1
+    if new != text:
+        path.write_text(new, encoding="utf-8")
+    print(f"README.md {'updated' if new != text else 'already up to date'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,31 @@
+"""The README's measured tables are generated from the committed run outputs (benchmarks/readme_tables.py)."""
+
+import importlib.util
+import pathlib
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+
+
+def _module():
+    spec = importlib.util.spec_from_file_location("readme_tables", ROOT / "benchmarks" / "readme_tables.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_every_generated_block_of_the_readme_equals_its_committed_output():
+    mod = _module()
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    for name in mod.BLOCKS:
+        block = mod.render(name)
+        assert block in text, f"README.md's '{name}' block is stale: run python benchmarks/readme_tables.py"
+
+
+def test_the_validation_block_carries_the_committed_figures():
+    import json
+
+    mod = _module()
+    block = mod.render("validation")
+    r = json.loads((ROOT / "reference_data/nscd/validation_3d_2000.json").read_text())["results"]["dense"]
+    assert f"| q/p, the seed's q = (σ_1 − σ_3)/3 | {r['q_over_p_c']:.3f} |" in block
+    assert f"{r['unconverged_steps']:,}" in block
