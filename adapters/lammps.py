@@ -12,7 +12,10 @@ What is read
 * **Contact dumps** (``dump local`` of ``compute pair/local`` and
   ``compute property/local patom1 patom2``): columns have generic names
   (``c_pl[2]``), so the caller says what each one means with a mapping
-  (:data:`GRANULAR_PAIR_LOCAL` is the one for the recipe in the README).
+  (:data:`GRANULAR_PAIR_LOCAL` is the one for the recipe in the README), or
+  passes the input script (or log) that wrote the dump, ``columns_from=``,
+  and the mapping is derived from its ``compute`` and ``dump local`` lines
+  (:func:`column_map_from_script`).
 
 Conventions, verified on the fixtures in ``reference_data/lammps`` (LAMMPS
 29 Sep 2021, Debian): for granular pair styles ``compute pair/local fx fy
@@ -80,7 +83,7 @@ from typing import Any
 import numpy as np
 
 from granfabric.contacts import Cell, ContactSet, Frame, Particles
-from granfabric.errors import ContactDataError, FormatError
+from granfabric.errors import ContactDataError, FormatError, OptionError
 
 from ._dump import (
     MAX_ID,
@@ -93,6 +96,7 @@ from ._dump import (
     integer_ids,
     sphere_contacts,
 )
+from ._lammps_input import GRANULAR_STYLES, column_map_from_script, local_dump_columns
 from ._table import Lines, TableReader, thread_count
 from ._text import open_binary, strict_float, strict_int, unpack_head
 
@@ -100,6 +104,7 @@ __all__ = [
     "BOUNDARY_FLAGS",
     "BRANCH_RADII_FACTOR",
     "GRANULAR_PAIR_LOCAL",
+    "GRANULAR_STYLES",
     "MAPPING_TOLERANCE",
     "MAX_ID",
     "NUMBA_MIN_VALUES",
@@ -108,6 +113,7 @@ __all__ = [
     "box_flags",
     "box_matrix",
     "check_mapped_columns",
+    "column_map_from_script",
     "iter_dump",
     "iter_frames",
     "read_frame",
@@ -138,7 +144,10 @@ _MAPPING_KEYS = {
 }
 
 #: The hint of a column map that does not fit (the command line words it as ``--map KEY=COLUMN``).
-MAP_HINT = "pass the column mapping of its compute keywords (id1=, id2=, force_normal=, ...)"
+MAP_HINT = (
+    "pass the column mapping of its compute keywords (id1=, id2=, force_normal=, ...), or the input script "
+    "that wrote the dump as columns_from="
+)
 
 #: Largest sine of the angle between the mapped ``force_normal`` columns and the branch vector, and
 #: largest relative difference between ``|f.n|`` and a mapped ``normal_force`` column.  Round-off of
@@ -556,17 +565,25 @@ def _check_layout(block: DumpBlock, mapping: Mapping) -> None:
     LAMMPS' granular recipe needs two computes (``property/local`` for the
     ids, ``pair/local`` for the forces); ``compute pair/gran/local`` writes
     ids, positions and forces from one.  Only when a mapped column is
-    missing, so a map that fits is never second-guessed.
+    missing, so a map that fits is never second-guessed; other layouts
+    missing a mapped column are named with the hint of :data:`MAP_HINT`.
     """
     cols = [c for c in block.columns if c != "index"]
     wanted = _mapped_columns(mapping) or set()
     if not cols or all(c in block.columns for c in wanted):
         return
     parts = [re.fullmatch(r"c_(\w+)\[(\d+)\]", c) for c in cols]
-    if not all(parts) or len({m.group(1) for m in parts if m}) != 1:
-        return
-    if [int(m.group(2)) for m in parts if m] != list(range(1, len(cols) + 1)):
-        return
+    if (
+        not all(parts)
+        or len({m.group(1) for m in parts if m}) != 1
+        or [int(m.group(2)) for m in parts if m] != list(range(1, len(cols) + 1))
+    ):
+        missing = sorted(c for c in wanted if c not in block.columns)
+        raise FormatError(
+            f"no column {missing[0]!r} in this dump (the column map's); it has {' '.join(block.columns)}: {MAP_HINT}",
+            path=block.path,
+            line=block.first_line - 1,
+        )
     raise FormatError(
         f"the {len(cols)} columns {cols[0]}..{cols[-1]} are one compute's, as LIGGGHTS' compute pair/gran/local "
         "writes them (a LAMMPS dump local of the README recipe has c_pp[1] c_pp[2] and c_pl[...]): "
@@ -855,7 +872,13 @@ def _no_frames():
 
 
 def iter_frames(
-    path, contacts=None, *, dim: int | None = None, mapping: Mapping | None = None, **mapping_kw
+    path,
+    contacts=None,
+    *,
+    dim: int | None = None,
+    mapping: Mapping | None = None,
+    columns_from=None,
+    **mapping_kw,
 ) -> Generator[Frame, None, None]:
     """Iterate over the frames of an atom dump, paired by timestep with a contact dump.
 
@@ -874,6 +897,13 @@ def iter_frames(
         the force on particle id1 due to id2 (``compute pair/local``), or
         ``"id2"``; ``contact_point`` (three names).  Default:
         :data:`GRANULAR_PAIR_LOCAL`.  Keywords (``id1="c_pp[1]"``) update it.
+    columns_from : path-like, optional
+        The LAMMPS input script (or log) that wrote the contact dump: the
+        mapping is derived from its ``compute property/local``, ``compute
+        pair/local`` and ``dump local`` lines by
+        :func:`column_map_from_script`, taking the ``dump local`` line whose
+        columns are the contact dump's header.  Not with ``mapping``;
+        keywords still update the derived map.
 
     Yields
     ------
@@ -886,9 +916,13 @@ def iter_frames(
     FormatError
         Mismatched timesteps, unknown atom ids, duplicated contacts, bad
         rows, missing columns, unknown mapping keys.
+        With ``columns_from``: what :func:`column_map_from_script` raises.
     OptionError
-        ``dim`` other than None, 2 or 3.
+        ``dim`` other than None, 2 or 3; ``columns_from`` with ``mapping``
+        or without ``contacts``.
     """
+    if columns_from is not None:
+        mapping = _script_mapping(columns_from, contacts, mapping)
     if mapping_kw:
         mapping = {**(mapping or GRANULAR_PAIR_LOCAL), **mapping_kw}
     used = _mapped_columns(mapping or GRANULAR_PAIR_LOCAL)  # the contact columns are parsed, only these kept
@@ -923,6 +957,23 @@ def iter_frames(
             )
 
 
+def _script_mapping(columns_from, contacts, mapping) -> dict:
+    """The column map of ``contacts`` from the input script ``columns_from`` (see :func:`iter_frames`)."""
+    if mapping is not None:
+        raise OptionError(
+            "give either mapping= or columns_from= (the input script the map is derived from), not both",
+            option="columns_from",
+            value=columns_from,
+        )
+    if contacts is None:
+        raise OptionError(
+            "columns_from= (the input script) maps the columns of a contact dump: pass contacts= too",
+            option="columns_from",
+            value=columns_from,
+        )
+    return column_map_from_script(columns_from, local_dump_columns(contacts))
+
+
 def read_frame(
     path,
     contacts=None,
@@ -930,10 +981,13 @@ def read_frame(
     dim: int | None = None,
     step: int | None = None,
     mapping: Mapping | None = None,
+    columns_from=None,
     **mapping_kw,
 ) -> Frame:
     """Read one frame (the first, or the one at ``step``); see :func:`iter_frames`."""
-    with closing(iter_frames(path, contacts, dim=dim, mapping=mapping, **mapping_kw)) as frames:
+    with closing(
+        iter_frames(path, contacts, dim=dim, mapping=mapping, columns_from=columns_from, **mapping_kw)
+    ) as frames:
         for fr in frames:
             if step is None or fr.step == step:
                 return fr

@@ -340,7 +340,7 @@ FORMATS: dict[str, FileFormat] = {
             "read_frame",
             "iter_frames",
             "LAMMPS text dump: dump custom atoms (+ contacts= dump local)",
-            options=("contacts", "dim", "step", "mapping"),
+            options=("contacts", "dim", "step", "mapping", "columns_from"),
             extra_options="column mapping keys (id1, id2, force, force_normal, force_tangential, force_on, contact_point, normal_force)",
             sniff="sniff",
         ),

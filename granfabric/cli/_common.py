@@ -94,7 +94,9 @@ def positive(text: str) -> float:
 
 
 def add_reader_arguments(p: argparse.ArgumentParser, *, step_help: str) -> None:
-    """``--format``, ``--contacts``, ``--walls``, ``--dim``, ``--volume``, ``--step`` and ``--map`` (analyze, series, plot).
+    """``--format``, ``--contacts``, ``--walls``, ``--dim``, ``--volume``, ``--step``, ``--lammps-input`` and ``--map``.
+
+    For analyze, series and plot.
 
     The formats are not ``choices`` (a reader added to :data:`granfabric.io.FORMATS` works at
     once, and an unknown name is refused by :func:`granfabric.io.read` with the list); the help
@@ -119,6 +121,13 @@ def add_reader_arguments(p: argparse.ArgumentParser, *, step_help: str) -> None:
         help="YADE: the bodies file written by yade_export.export_bodies, paired with its interactions file",
     )
     p.add_argument("--step", type=int, help=step_help)
+    p.add_argument(
+        "--lammps-input",
+        metavar="FILE",
+        help="LAMMPS: the input script (or log) that wrote the --contacts dump; the column map is derived "
+        "from its compute property/local, compute pair/local and dump local lines (default: the README "
+        "recipe's map, or --map)",
+    )
     p.add_argument(
         "--map",
         action="append",
@@ -161,14 +170,15 @@ def read_options(args: argparse.Namespace) -> dict[str, Any]:
     """Keyword options of :func:`granfabric.io.read` from the parsed arguments.
 
     ``--dim``, ``--volume``, ``--contacts``, ``--walls``, ``--bodies`` and ``--step`` when
-    given, and each ``--map KEY=COLUMN[,COLUMN...]`` as ``KEY=COLUMN`` (one
+    given, ``--lammps-input`` as ``columns_from``, and each ``--map KEY=COLUMN[,COLUMN...]`` as ``KEY=COLUMN`` (one
     column) or ``KEY=(COLUMN, ...)``.
 
     Raises
     ------
     UsageError
         A ``--map`` item without ``=``, key or value; ``--volume walls`` for
-        a file that is not a YADE interactions file.
+        a file that is not a YADE interactions file; ``--lammps-input`` for a
+        file that is not a LAMMPS dump, or without ``--contacts``.
     """
     opts = {
         k: v
@@ -191,6 +201,18 @@ def read_options(args: argparse.Namespace) -> dict[str, Any]:
                 f"--volume walls is the box between the six walls of a YADE scene (the yade_export "
                 f"interactions file with --bodies); {args.file} is {fmt}: give --volume a number"
             )
+    script = getattr(args, "lammps_input", None)
+    if script is not None:
+        from ..io import detect_format
+
+        fmt = args.format or detect_format(args.file)
+        if fmt != "lammps-dump":
+            raise UsageError(
+                f"--lammps-input maps the columns of a LAMMPS dump local (--contacts); {args.file} is {fmt}"
+            )
+        if args.contacts is None:
+            raise UsageError("--lammps-input maps the columns of the contact dump: give --contacts FILE too")
+        opts["columns_from"] = script
     for item in args.map:
         key, sep, value = item.partition("=")
         if not sep or not key or not value:
@@ -266,6 +288,7 @@ FLAGS = {
     "mu_s": "--mu-s",
     "method": "--method",
     "bodies": "--bodies",
+    "columns_from": "--lammps-input",
 }
 
 #: Reader options without a flag of their own, given on the command line as ``--map KEY=FILE``.
@@ -286,8 +309,10 @@ _PHRASES = (
         "KEY=COLUMN for these columns",
     ),
     (
-        "pass the column mapping of its compute keywords (id1=, id2=, force_normal=, ...)",
-        "give --map KEY=COLUMN for what each column means (id1, id2, force_normal, ...)",
+        "pass the column mapping of its compute keywords (id1=, id2=, force_normal=, ...), or the input script "
+        "that wrote the dump as columns_from=",
+        "give --map KEY=COLUMN for what each column means (id1, id2, force_normal, ...), or --lammps-input "
+        "with the input script that wrote the dump",
     ),
 )
 # not inside a repr such as "ContactSet(N=3, dim=2, volume=1.0)": no "(" or ", " just before the keyword
