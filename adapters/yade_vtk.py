@@ -30,6 +30,23 @@ Conventions (verified on ``reference_data/yade``, YADE 2023.02a; see its README)
 * Sphere-wall interactions go to ``frame.wall_contacts`` as in
   :mod:`granfabric.adapters.yade`; the file has no contact points, so wall
   contacts from VTK have no ``branch`` unless ``wall_branch="wall_position"``.
+
+Interaction files with ids
+--------------------------
+``exportInteractions(what=dict(id1='i.id1', id2='i.id2', ...))`` writes the
+ids as CELL_DATA; with them the ids come from the file and no sphere file is
+needed.  Optional arrays used when present: ``normal`` (``i.geom.normal``,
+instead of ``l/|l|``), ``contactPoint`` (``i.geom.contactPoint``: the contact
+points, and the branch of wall contacts, sphere centre -> contact point, the
+default ``wall_branch="contact_point"``) and ``cellDist`` (integer image
+shifts, counted in the metadata; the line ends already include them).  Walls
+are the ids missing from ``spheres=`` when given, else the keys of
+``wall_positions=``, else (with ``normal`` and ``contactPoint``) the bodies
+whose line-end centre lies off the line of a contact point along its normal,
+by more than :data:`ALIGN_TOLERANCE` (a sphere's centre is on it), else none
+when ``cell=`` is given.  Wall centres are the line ends of the walls, so
+``volume="walls"`` gives the box between six walls from the file alone.
+Ids above :data:`MAX_VTK_ID` are refused (``%g`` prints 6 digits).
 """
 
 from __future__ import annotations
@@ -49,7 +66,7 @@ from ._text import unpack_head
 #: Longest line of a .vtu file (inline base64 arrays are one line each).
 _VTU_MAX_LINE = 1 << 26
 
-__all__ = ["read_periodic_cell", "read_vtk", "read_vtu", "sniff_vtk", "sniff_vtu"]
+__all__ = ["ALIGN_TOLERANCE", "MAX_VTK_ID", "read_periodic_cell", "read_vtk", "read_vtu", "sniff_vtk", "sniff_vtu"]
 
 
 # -------------------------------------------------------------- legacy VTK
@@ -279,8 +296,9 @@ def read_vtk(
     path : path-like
     spheres : path-like or Particles, optional
         For an interaction file: the ``exportSpheres`` file (or particles with
-        *wrapped* positions and ids) of the same step.  Needed, since the
-        interaction file has no ids.
+        *wrapped* positions and ids) of the same step.  Needed when the
+        interaction file has no ids (``id1``/``id2`` CELL_DATA); with ids, it
+        gives the particles and tells the walls (ids not among them).
     cell : Cell or path-like, optional
         The periodic cell (or the ``exportPeriodicCell`` file): needed for a
         periodic scene to wrap the image of body 2 back onto a sphere; its
@@ -288,12 +306,14 @@ def read_vtk(
     wall_positions : mapping id -> (3,), optional
         Positions of the walls (``State.pos``): line ends at one of them are
         sphere-wall interactions, read into ``frame.wall_contacts``.
-    wall_branch : {None, "wall_position"}
-        The file has no contact points, so wall contacts carry no branch
+    wall_branch : {None, "wall_position", "contact_point"}
+        Without contact points in the file, wall contacts carry no branch
         vector (the stress with them raises MissingFieldError) unless
-        ``"wall_position"`` (YADE's ``getStress`` choice).
-    volume : float, optional
-        Control volume of an aperiodic scene.
+        ``"wall_position"`` (YADE's ``getStress`` choice).  A file with
+        ``contactPoint`` takes ``"contact_point"`` by default.
+    volume : float or "walls", optional
+        Control volume of an aperiodic scene; ``"walls"``: the box between
+        six axis-aligned walls, from the wall centres of a file with ids.
     tolerance : float
         Matching tolerance relative to the largest coordinate (the file has 6 digits).
 
@@ -314,21 +334,31 @@ def read_vtk(
         not finite; an id or a LINES index that is not an exact integer in
         range; an array with the wrong number of components; a coordinate
         beyond 1e100; a line longer than 1 MiB; line ends that match no
-        sphere or wall.
+        sphere or wall; with ids: an id above :data:`MAX_VTK_ID`, ``id1``
+        without ``id2``, a sphere-sphere branch not along its normal, a
+        wall with two positions, an interaction between two walls.
     MissingFieldError
-        An interaction file without ``spheres=``; wall contacts without ``shearForce``.
+        An interaction file without ids and without ``spheres=``; one with
+        ids but neither ``normal`` and ``contactPoint`` nor ``spheres=``,
+        ``wall_positions=`` or ``cell=`` to tell the walls; wall contacts
+        without ``shearForce``.
     OptionError
-        ``wall_branch`` other than None or ``"wall_position"``; ``spheres=``
+        ``wall_branch`` other than None or ``"wall_position"`` (or
+        ``"contact_point"`` for a file with ``contactPoint``); ``spheres=``
         particles with positions beyond 1e100.
     """
     path = os.fspath(path)
-    if wall_branch not in (None, "wall_position"):
-        raise OptionError(
+
+    def bad_branch():
+        return OptionError(
             f"wall_branch must be one of None, 'wall_position' (no contact points in VTK); got {wall_branch!r}",
             option="wall_branch",
             value=wall_branch,
             choices=(None, "wall_position"),
         )
+
+    if wall_branch not in (None, "wall_position", "contact_point"):
+        raise bad_branch()
     v = _parse_vtk(path)
     ds = v.get("dataset")
     pdat, cdat = v["point_data"], v["cell_data"]
@@ -416,7 +446,13 @@ def read_vtk(
     fn = _field(v, "cell_data", "normalForce", path, 3).values
     fs = _field(v, "cell_data", "shearForce", path, 3).values if "shearForce" in cdat else None
     check_magnitude(pts, path, lambda i: int(v["points_lines"][i]), "POINTS")
+    if wall_branch == "contact_point" and "contactPoint" not in cdat:
+        raise bad_branch()
     p1, p2 = pts[a], pts[b]
+    if "id1" in cdat or "id2" in cdat:
+        return _read_with_ids(
+            v, path, p1, p2, fn, fs, spheres, cell, wall_positions, wall_branch, volume, v["points_lines"][0::2]
+        )
     branch = p2 - p1
     if spheres is None:
         raise MissingFieldError(
@@ -529,6 +565,200 @@ def read_vtk(
         "normal": "l/|l| (no normal in the file)",
         "wall_branch": wall_branch,
     }
+    return Frame(cs, particles=sp, cell=c, wall_contacts=wc, metadata=md)
+
+
+#: Largest sine of the angle between the branch vector and the normal of a sphere-sphere interaction in
+#: a VTK file (6 significant digits), and between ``contactPoint - centre`` and the normal for the
+#: sphere of a sphere-wall interaction.  A wall's centre is off that line unless the sphere sits in front
+#: of it within this angle.
+ALIGN_TOLERANCE = 1e-3
+
+#: VTKExporter prints every number with ``%g`` (6 significant digits): ids from 10**6 on cannot be told apart.
+MAX_VTK_ID = 999_999
+
+
+def _sin2(u: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """Squared sine of the angle between the rows of u and w (0 for zero rows)."""
+    uu, ww, uw = (np.einsum("ij,ij->i", x, y) for x, y in ((u, u), (w, w), (u, w)))
+    den = uu * ww
+    return np.where(den > 0, 1.0 - uw * uw / np.where(den > 0, den, 1.0), 0.0)
+
+
+def _read_with_ids(v, path, p1, p2, fn, fs, spheres, cell, wall_positions, wall_branch, volume, rows) -> Frame:
+    """An exportInteractions file with ``id1``/``id2`` (and optionally ``normal``, ``contactPoint``, ``cellDist``).
+
+    ``rows``: the line of each interaction's first point, for the messages.
+    """
+    cdat = v["cell_data"]
+    for name in ("id1", "id2"):
+        if name not in cdat:
+            raise FormatError(
+                f"interaction file with {'id2' if name == 'id1' else 'id1'} but without CELL_DATA {name!r}",
+                path=path,
+                column=name,
+                expected="exportInteractions(what=dict(id1='i.id1', id2='i.id2', ...))",
+            )
+    arr = {k: _field(v, "cell_data", k, path, 1) for k in ("id1", "id2")}
+    ids = {k: _ints(a.values, a.lines, path, k, low=0) for k, a in arr.items()}
+    for k, x in ids.items():
+        if len(x) and int(x.max()) > MAX_VTK_ID:
+            i = int(np.argmax(x))
+            raise FormatError(
+                f"id {int(x[i])} of 10**6 or more: VTKExporter prints ids with 6 significant digits, so ids from "
+                "10**6 on cannot be told apart; read yade_export's interaction table instead",
+                path=path,
+                line=int(arr[k].lines[i]),
+                column=k,
+            )
+    id1, id2 = ids["id1"], ids["id2"]
+    branch = p2 - p1
+    nf = _field(v, "cell_data", "normal", path, 3) if "normal" in cdat else None
+    cpf = _field(v, "cell_data", "contactPoint", path, 3) if "contactPoint" in cdat else None
+    cdf = _field(v, "cell_data", "cellDist", path, 3) if "cellDist" in cdat else None
+    cell_dist = _ints(cdf.values.ravel(), np.repeat(cdf.lines, 3), path, "cellDist").reshape(-1, 3) if cdf else None
+    c = _as_cell(cell)
+    sp = None
+    if spheres is not None:
+        sp = spheres.particles if isinstance(spheres, Frame) else spheres
+        if not isinstance(sp, Particles):
+            sp = read_vtk(spheres).particles
+    # ---- which bodies are walls
+    how: str
+    if sp is not None:
+        wall = {k: ~np.isin(x, sp.ids) for k, x in (("id1", id1), ("id2", id2))}
+        how = "ids not among the spheres of spheres="
+    elif wall_positions:
+        keys = np.array(sorted(wall_positions), dtype=np.int64)
+        wall = {"id1": np.isin(id1, keys), "id2": np.isin(id2, keys)}
+        how = "the ids of wall_positions="
+    elif c is not None:
+        wall = {"id1": np.zeros(len(id1), bool), "id2": np.zeros(len(id2), bool)}
+        how = "none (a periodic scene)"
+    elif nf is not None and cpf is not None:
+        # a sphere's centre lies on the line of the contact point along the normal, a wall's centre does not
+        n = nf.values
+        off = _sin2(cpf.values - p1, n) > ALIGN_TOLERANCE**2
+        off2 = _sin2(cpf.values - p2, n) > ALIGN_TOLERANCE**2
+        walls = np.union1d(id1[off], id2[off2])
+        wall = {"id1": np.isin(id1, walls), "id2": np.isin(id2, walls)}
+        how = "bodies whose centre is off the line of a contact point along its normal"
+    else:
+        raise MissingFieldError(
+            "normal, contactPoint",
+            "telling walls from spheres in a VTK interaction file",
+            "export normal='i.geom.normal' and contactPoint='i.geom.contactPoint' too, or pass spheres= (the "
+            "exportSpheres file) or wall_positions=",
+        )
+    both = wall["id1"] & wall["id2"]
+    if both.any():
+        i = int(np.flatnonzero(both)[0])
+        raise FormatError(
+            f"interaction between bodies {id1[i]} and {id2[i]}, neither of which is a sphere ({how})",
+            path=path,
+            line=int(rows[i]),
+        )
+    isw = wall["id1"] | wall["id2"]
+    ss = ~isw
+    # ---- wall centres from the line ends (every line end of a body is that body's State.pos)
+    wall_pos: dict[int, np.ndarray] = {}
+    for w_ids, w_mask, pts in ((id1, wall["id1"], p1), (id2, wall["id2"], p2)):
+        for k in np.flatnonzero(w_mask):
+            wid = int(w_ids[k])
+            if wid not in wall_pos:
+                wall_pos[wid] = pts[k]
+            elif not np.array_equal(wall_pos[wid], pts[k]):
+                raise FormatError(
+                    f"wall {wid} has two positions, {wall_pos[wid].tolist()} and {pts[k].tolist()}",
+                    path=path,
+                    line=int(rows[k]),
+                )
+    if wall_positions:
+        wall_pos = {int(k): np.asarray(x, float) for k, x in wall_positions.items()} | {
+            k: x for k, x in wall_pos.items() if k not in wall_positions
+        }
+    # ---- volume
+    if isinstance(volume, str):
+        if volume != "walls":
+            raise OptionError(f"volume must be a number or 'walls'; got {volume!r}", option="volume", value=volume)
+        if c is not None:
+            raise FormatError("volume='walls' in a periodic scene (its volume is the cell's)", path=path)
+        from .yade import _box_from_walls
+
+        vol, _normals = _box_from_walls(wall_pos, path)
+    else:
+        vol = c.volume if c is not None else volume
+    # ---- normals: the file's (unit to 6 digits), else l/|l|
+    lb = np.linalg.norm(branch, axis=1)
+    n = nf.values / np.linalg.norm(nf.values, axis=1)[:, None] if nf is not None else branch / lb[:, None]
+    if nf is not None:
+        off = ss & (_sin2(branch, n) > ALIGN_TOLERANCE**2)
+        if off.any():
+            i = int(np.flatnonzero(off)[0])
+            hint = "" if cell_dist is None else f" (cellDist {cell_dist[i].tolist()})"
+            raise FormatError(
+                f"sphere-sphere interaction {id1[i]}-{id2[i]}: the branch vector between its line ends is not "
+                f"along its normal{hint}; are walls among the bodies? ({how})",
+                path=path,
+                line=int(rows[i]),
+            )
+    f = fn + fs if fs is not None else None
+    cp = cpf.values if cpf is not None else None
+    try:
+        cs = ContactSet(
+            id1[ss],
+            id2[ss],
+            branch[ss],
+            n[ss],
+            force=None if f is None else f[ss],
+            normal_force=None if f is not None else np.einsum("ij,ij->i", fn[ss], n[ss]),
+            contact_point=None if cp is None else cp[ss],
+            volume=vol,
+            dim=3,
+            normalize=True,
+        )
+    except ContactDataError as exc:
+        raise FormatError(
+            str(exc), path=path, line=None if exc.index is None else int(rows[np.flatnonzero(ss)[exc.index]])
+        ) from None
+    if sp is not None:
+        missing = ~np.isin(np.concatenate([cs.id1, cs.id2]), sp.ids)
+        if missing.any():  # cannot happen: non-sphere ids are walls; kept as a guard of the rule above
+            raise FormatError("a contact names a body missing from spheres=", path=path)
+    wc = None
+    branch_rule = wall_branch or ("contact_point" if cp is not None else None)
+    if isw.any():
+        if f is None:
+            raise MissingFieldError("shearForce", "the wall contacts", "export shearForce in the interaction file")
+        wall_is_1 = wall["id1"][isw]
+        s = np.where(wall_is_1, -1.0, 1.0)[:, None]
+        xs = np.where(wall_is_1[:, None], p2[isw], p1[isw])
+        wid = np.where(wall_is_1, id1[isw], id2[isw])
+        if branch_rule == "contact_point":
+            bw = cp[isw] - xs
+        elif branch_rule == "wall_position":
+            bw = np.array([wall_pos[int(k)] for k in wid]).reshape(-1, 3) - xs
+        else:
+            bw = None
+        wc = WallContacts(
+            particle=np.where(wall_is_1, id2[isw], id1[isw]),
+            wall=wid,
+            normal=-s * n[isw],
+            force=s * f[isw],
+            branch=bw,
+        )
+    md = {
+        "source": "YADE VTKExporter.exportInteractions",
+        "path": path,
+        "precision": 6,
+        "ids": "id1, id2 of the file",
+        "normal": "the file's normal" if nf is not None else "l/|l| (no normal in the file)",
+        "walls": how,
+        "wall_positions": {k: x.tolist() for k, x in sorted(wall_pos.items())},
+        "wall_branch": branch_rule if isw.any() else wall_branch,
+    }
+    if cell_dist is not None:
+        md["cell_dist_nonzero"] = int(np.count_nonzero(cell_dist[ss].any(axis=1)))
     return Frame(cs, particles=sp, cell=c, wall_contacts=wc, metadata=md)
 
 

@@ -8,7 +8,7 @@ here=$(cd "$(dirname "$0")" && pwd)
 # GF_FIXTURE_OUT=DIR writes the files to DIR instead of this folder (used by the regeneration test)
 out=${GF_FIXTURE_OUT:-$here}
 mkdir -p "$out"
-cases=${*:-"peri3d_shear walls3d_triax"}
+cases=${*:-"peri3d_shear walls3d_triax vtk_ids"}
 for case in $cases; do
     work=$(mktemp -d)
     cp "$here/$case.py" "$here/../../adapters/yade_export.py" "$work/"
@@ -21,5 +21,5 @@ for case in $cases; do
     done
     cp "$work/$case.expected.json" "$out/"
     rm -rf "$work"
-    if [ "$out" = "$here" ]; then python3 "$here/check_$case.py" | tail -n 1; fi
+    if [ "$out" = "$here" ] && [ -f "$here/check_$case.py" ]; then python3 "$here/check_$case.py" | tail -n 1; fi
 done
