@@ -268,12 +268,43 @@ def show_progress(args: argparse.Namespace) -> bool:
     return bool(getattr(sys.stderr, "isatty", lambda: False)())
 
 
-def frame_total(path: str) -> int | None:
-    """The number of frames of a run directory (``frame_*.npz``), for the progress bar; None for a file."""
+#: Bytes read at a time by :func:`frame_total`.
+COUNT_CHUNK = 1 << 22
+
+
+def frame_total(path: str, format: str | None = None) -> int | None:
+    """The number of frames of a file or run directory, for the progress bar; None when it cannot be told cheaply.
+
+    A run directory: its ``frame_*.npz`` files.  A LAMMPS or LIGGGHTS dump
+    (``format``, or detected): its ``ITEM: TIMESTEP`` lines, counted in one
+    pass over the (decompressed) bytes without parsing.  Any other file, or
+    one that cannot be read: None (the reader then names the problem).
+    """
     import pathlib
 
     d = pathlib.Path(path)
-    return len(list(d.glob("frame_*.npz"))) or None if d.is_dir() else None
+    if d.is_dir():
+        return len(list(d.glob("frame_*.npz"))) or None
+    from ..errors import FormatError
+
+    try:
+        if format is None:
+            from ..io import detect_format
+
+            format = detect_format(path)
+        if format not in ("lammps-dump", "liggghts-dump"):
+            return None
+        from granfabric.adapters._text import open_binary
+
+        key, count, tail = b"ITEM: TIMESTEP", 0, b""
+        with open_binary(path) as fh:
+            while chunk := fh.read(COUNT_CHUNK):
+                buf = tail + chunk
+                count += buf.count(key)
+                tail = buf[-(len(key) - 1) :]  # too short to hold a key: none is counted twice
+        return count or None
+    except (FormatError, OSError, EOFError, ValueError):
+        return None
 
 
 # ------------------------------------------------------------------ messages

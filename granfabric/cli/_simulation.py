@@ -6,7 +6,9 @@ isotropic compaction (:func:`~granfabric.nscd.protocols.compact`), shear it
 ``output`` is given, write every frame to ``output/frame_<step>.npz``
 (readable with :func:`granfabric.nscd.read_frames`).  They are generators of
 frames, so the caller can stream them into an analysis; ``progress`` (for
-instance :func:`tqdm_progress`) is called with each frame.
+instance :func:`tqdm_progress`) is called with each frame, and its
+``compaction`` method, when it has one (:func:`tqdm_stages`), with each
+window of the compaction.
 
 Imports the solver (numba) at module level: the subcommands import this
 module inside their ``run``.
@@ -32,7 +34,7 @@ from ..nscd.protocols import (
     triaxial,
 )
 
-__all__ = ["simulate_biaxial", "simulate_shear", "simulate_triaxial", "tqdm_progress"]
+__all__ = ["simulate_biaxial", "simulate_shear", "simulate_triaxial", "tqdm_progress", "tqdm_stages"]
 
 
 class _TqdmProgress:
@@ -52,6 +54,74 @@ class _TqdmProgress:
             unconv=m["solver_unconverged_steps"],
             I=f"{m['inertial_number']:.1e}",
         )
+
+    def close(self) -> None:
+        """Close the bar."""
+        self.bar.close()
+
+
+class _StageProgress:
+    """A compaction bar (steps, rms velocity, stress), then the strain bar of :func:`tqdm_progress`."""
+
+    def __init__(self, max_strain: float, desc: str, tqdm_kwargs: dict):
+        from tqdm import tqdm
+
+        self._tqdm, self._kw, self._max_strain, self._desc = tqdm, tqdm_kwargs, max_strain, desc
+        self.stage_bar: Any = tqdm(desc=f"{desc}: compaction", unit=" steps", total=None, **tqdm_kwargs)
+        self.shear: _TqdmProgress | None = None
+
+    def compaction(self, steps: int, velocity: float, stress: np.ndarray) -> None:
+        """The callback of :func:`~granfabric.nscd.protocols.compact` (and ``compact_periodic``)."""
+        bar = self.stage_bar
+        bar.update(max(0, int(steps) - bar.n))
+        bar.set_postfix(v_rms=f"{velocity:.1e}", stress=f"{float(np.mean(stress)):.3g}")
+
+    def __call__(self, frame: Frame) -> None:
+        if self.shear is None:  # the first frame of the test: the compaction is over
+            self.stage_bar.close()
+            kw = {**self._kw, "desc": f"{self._desc}: shear"}
+            self.shear = _TqdmProgress(self._tqdm(total=round(100 * self._max_strain, 2), unit="% strain", **kw))
+        self.shear(frame)
+
+    @property
+    def bar(self) -> Any:
+        """The bar of the current stage."""
+        return self.stage_bar if self.shear is None else self.shear.bar
+
+    def close(self) -> None:
+        """Close both bars."""
+        self.stage_bar.close()
+        if self.shear is not None:
+            self.shear.close()
+
+
+def tqdm_stages(max_strain: float, desc: str, **tqdm_kwargs: Any) -> _StageProgress:
+    """Progress of a whole run: a compaction bar, then the strain bar of :func:`tqdm_progress`.
+
+    Parameters
+    ----------
+    max_strain : float
+        Final strain of the test: the second bar advances in per cent of it.
+    desc : str
+        The run's name: the bars read ``desc: compaction`` (steps so far,
+        rms velocity in units of the reference velocity, mean stress of the
+        last window) and ``desc: shear``.
+    **tqdm_kwargs
+        Passed to ``tqdm.tqdm`` (``file``, ...).  As in :func:`tqdm_progress`
+        the bars show only on a terminal unless ``disable`` is given or
+        ``TQDM_DISABLE`` decides: no carriage-return frames go into files.
+
+    Returns
+    -------
+    callable
+        Called with each frame of the test; its ``compaction`` method is the
+        ``progress`` callback of the compaction.  Call ``close()`` when done.
+    """
+    import os
+
+    if "TQDM_DISABLE" not in os.environ:
+        tqdm_kwargs.setdefault("disable", None)
+    return _StageProgress(max_strain, desc, tqdm_kwargs)
 
 
 def tqdm_progress(max_strain: float, **tqdm_kwargs: Any) -> _TqdmProgress:
@@ -117,6 +187,7 @@ def _simulate(
         distribution=distribution,
         dt=dt,
         on_nonconvergence=on_nonconvergence,
+        progress=getattr(progress, "compaction", None),
     )
     frames = shear(
         prep,
@@ -313,6 +384,7 @@ def simulate_shear(
         distribution=distribution,
         dt=dt,
         on_nonconvergence=on_nonconvergence,
+        progress=getattr(progress, "compaction", None),
     )
     if test != "shear":
         axial = periodic_biaxial if test == "biaxial" else periodic_triaxial

@@ -318,9 +318,9 @@ def _run_series(args: argparse.Namespace, opts: dict) -> int:
 
     opts.pop("step", None)
     frames = iter_frames(args.file, args.format, **opts)
-    df = analyze_series(
-        frames, mu_s=args.mu_s, method=args.method, progress=show_progress(args), total=frame_total(args.file)
-    )
+    progress = show_progress(args)
+    total = frame_total(args.file, args.format) if progress else None  # a pass over the file only for the bar
+    df = analyze_series(frames, mu_s=args.mu_s, method=args.method, progress=progress, total=total)
     out = {"series": df}
     if args.bootstrap:
         from ..uncertainty import bootstrap_series

@@ -66,9 +66,9 @@ def run(args: argparse.Namespace) -> int:
         An option out of its range (checked before the solver starts).
     """
     check_simulation_args(args)
-    from ._simulation import tqdm_progress
+    from ._simulation import tqdm_stages
 
-    progress = None if args.quiet else tqdm_progress(args.strain, desc="demo", file=sys.stderr)
+    progress = None if args.quiet else tqdm_stages(args.strain, "demo", file=sys.stderr)
     try:
         s = run_demo(
             args.output,
@@ -83,7 +83,7 @@ def run(args: argparse.Namespace) -> int:
         )
     finally:
         if progress is not None:
-            progress.bar.close()
+            progress.close()
 
     def f(v: float | None) -> str:
         return "n/a" if v is None else f"{v:.3f}"
@@ -149,7 +149,9 @@ def run_demo(
     route : {"dense", "loose"}
         Preparation route of :func:`~granfabric.nscd.protocols.compact`.
     progress : callable, optional
-        Called with each frame (e.g. :func:`granfabric.cli._simulation.tqdm_progress`).
+        Called with each frame (e.g. :func:`granfabric.cli._simulation.tqdm_progress`); its
+        ``compaction`` method, when it has one (:func:`granfabric.cli._simulation.tqdm_stages`),
+        with each window of the compaction.
     analysis_progress : bool
         Progress bar of :func:`granfabric.series.analyze_series`.
 
@@ -179,7 +181,16 @@ def run_demo(
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     rng = np.random.default_rng(seed)
-    prep = compact(n, 2, route=route, mu_s=mu_s, rng=rng, dt=dt, on_nonconvergence="ignore")
+    prep = compact(
+        n,
+        2,
+        route=route,
+        mu_s=mu_s,
+        rng=rng,
+        dt=dt,
+        on_nonconvergence="ignore",
+        progress=getattr(progress, "compaction", None),
+    )
     z0 = coordination(frame_from_state(prep.sim, box=prep.box)).z_nonrattler
     t_prep = time.perf_counter() - t0
     frames = []

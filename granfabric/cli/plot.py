@@ -156,7 +156,9 @@ def _make_figure(args: argparse.Namespace, opts: dict, plt: Any) -> Any:
 
         opts.pop("step", None)
         df = analyze_series(
-            iter_frames(args.file, args.format, **opts), progress=show_progress(args), total=frame_total(args.file)
+            iter_frames(args.file, args.format, **opts),
+            progress=show_progress(args),
+            total=frame_total(args.file, args.format) if show_progress(args) else None,
         )
         if kind == "series":
             critical = None

@@ -105,9 +105,9 @@ def run(args: argparse.Namespace) -> int:
     if args.cohesion and (args.test == "shear" or args.periodic):
         raise UsageError("--cohesion is for the walled biaxial and triaxial tests only (not in a periodic cell yet)")
     _prepare_output(args.output, args.overwrite)  # after every argument check: nothing is deleted for a bad call
-    from ._simulation import simulate_biaxial, simulate_shear, simulate_triaxial, tqdm_progress
+    from ._simulation import simulate_biaxial, simulate_shear, simulate_triaxial, tqdm_stages
 
-    progress = None if args.quiet else tqdm_progress(args.strain, desc=args.test, file=sys.stderr)
+    progress = None if args.quiet else tqdm_stages(args.strain, args.test, file=sys.stderr)
     extra = {}
     if args.test == "shear":
         sim = simulate_shear
@@ -140,7 +140,7 @@ def run(args: argparse.Namespace) -> int:
             last, count = fr, count + 1
     finally:
         if progress is not None:
-            progress.bar.close()
+            progress.close()
     assert last is not None  # the shear yields a frame every --every steps and at the end
     m = last.metadata
     if args.test == "shear":

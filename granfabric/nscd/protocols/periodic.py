@@ -25,7 +25,7 @@ inertial number ``servo_inertial`` (its gain and drift are derived in
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from typing import Any
 
 import numpy as np
@@ -192,6 +192,7 @@ def compact_periodic(
     *,
     rng: np.random.Generator | None = None,
     settings: PeriodicCompactionSettings | None = None,
+    progress: Callable[[int, float, np.ndarray], Any] | None = None,
     **overrides: Any,
 ) -> PeriodicCompaction:
     """Isotropic compaction of ``n`` disks (``dim=2``) or spheres (``dim=3``) in a periodic cell.
@@ -218,6 +219,10 @@ def compact_periodic(
     rng : numpy.random.Generator, optional
         Radii, lattice order, jitter and contact orders; ``default_rng(0)`` when omitted.
     settings : PeriodicCompactionSettings, optional
+    progress : callable, optional
+        Called after every window as ``progress(steps, v_rms / v_p,
+        diagonal of the window-mean cell stress)`` (as
+        :func:`~granfabric.nscd.protocols.compact`'s).
     **overrides
         Fields of :class:`PeriodicCompactionSettings`.
 
@@ -273,6 +278,8 @@ def compact_periodic(
             k = min(cfg.check_every, cfg.max_steps - steps)
             stress = _window(sim, k, infos)
             steps += k
+            if progress is not None:
+                progress(steps, rms_velocity(sim) / v_p, np.diag(stress))
             L = cell.velocity_gradient
             ok = (
                 rms_velocity(sim) < cfg.static_velocity * v_p
