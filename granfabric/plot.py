@@ -28,6 +28,7 @@ if TYPE_CHECKING:
 __all__ = [
     "NETWORK_GREYS",
     "PALETTE",
+    "STRAIN_LABELS",
     "accessible_states",
     "direction_density",
     "force_network",
@@ -35,6 +36,7 @@ __all__ = [
     "fourier_fit_figure",
     "rose",
     "series_figure",
+    "strain_axis",
     "xi_figure",
 ]
 
@@ -565,10 +567,53 @@ def _band(ax, x, df, col, colour):
         ax.fill_between(x, df[lo].to_numpy(float), df[hi].to_numpy(float), color=colour, alpha=0.2, lw=0)
 
 
+#: Axis label of each strain column of a series (``strain_test`` by the key in ``df.attrs['strain_test']``).
+STRAIN_LABELS = {
+    "strain_q": r"cumulative shear strain $\varepsilon_q$",
+    "strain_v": r"cumulative volumetric strain $\varepsilon_v$",
+    "axial_strain": r"axial strain $\varepsilon_a$ of the test (from the prepared state)",
+    "shear_strain_test": r"shear strain $\gamma$ of the test (from the prepared state)",
+    "strain_test": "strain of the test (from the prepared state)",
+}
+
+
+def strain_axis(df: pd.DataFrame, strain: str | None = None) -> tuple[np.ndarray, str]:
+    r"""The abscissa of a series figure and its label.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        From :func:`granfabric.series.analyze_series`.
+    strain : str, optional
+        A column.  Default: ``strain_test`` (the test's own strain from the
+        prepared state, :func:`granfabric.series.frame_row`) when every row
+        has it, else ``strain_q`` (cumulative shear strain from the first
+        frame).  A column without a value in every row gives the frame number.
+
+    Returns
+    -------
+    (ndarray, str)
+        The values and the axis label, which names the strain:
+        :data:`STRAIN_LABELS` (``strain_test`` as axial or shear strain by
+        ``df.attrs['strain_test']``), the column name for other columns, or
+        ``"frame"``.
+    """
+    if strain is None:
+        strain = "strain_test" if "strain_test" in df and df["strain_test"].notna().all() else "strain_q"
+    if strain in df and df[strain].notna().all():
+        key = df.attrs.get("strain_test", "strain_test") if strain == "strain_test" else strain
+        return df[strain].to_numpy(float), STRAIN_LABELS.get(key, STRAIN_LABELS.get(strain, strain))
+    return np.arange(len(df), dtype=float), "frame"
+
+
 def series_figure(
-    df: pd.DataFrame, *, critical: CriticalState | None = None, strain: str = "strain_q", fig: Figure | None = None
+    df: pd.DataFrame,
+    *,
+    critical: CriticalState | None = None,
+    strain: str | None = None,
+    fig: Figure | None = None,
 ) -> Figure:
-    r"""Evolution with the cumulative shear strain :math:`\varepsilon_q`.
+    r"""Evolution with the strain: the test's own strain when the series has it, else :math:`\varepsilon_q`.
 
     Four panels sharing the abscissa (seed Figs. qp, ae, ane_ate, qpp):
     :math:`q/p` measured and predicted from the anisotropies (seed eq. qcp /
@@ -583,8 +628,11 @@ def series_figure(
     df : pandas.DataFrame
         From :func:`granfabric.series.analyze_series`.
     critical : CriticalState, optional
-    strain : str
-        Abscissa column; the frame number is used when it has no values.
+    strain : str, optional
+        Abscissa column (:func:`strain_axis`): by default ``strain_test``
+        when every row has it (frames of the bundled solver), else
+        ``strain_q``; the frame number when the column has no values.  The
+        axis label says which strain.
     fig : matplotlib Figure, optional
 
     Returns
@@ -595,12 +643,7 @@ def series_figure(
     plt = _plt()
     if len(df) == 0:
         raise InsufficientDataError("series figure: the table has no rows")
-    if strain in df and df[strain].notna().all():
-        x = df[strain].to_numpy(float)
-        xlabel = r"cumulative shear strain $\varepsilon_q$" if strain == "strain_q" else strain
-    else:
-        x = np.arange(len(df), dtype=float)
-        xlabel = "frame"
+    x, xlabel = strain_axis(df, strain)
     if fig is None:
         fig = plt.figure(figsize=(5.0, 8.0), layout="constrained")
     axes = fig.subplots(4, 1, sharex=True, squeeze=True)

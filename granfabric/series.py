@@ -364,7 +364,9 @@ def analyze_series(
     (signed along the major principal stress direction), ``q_t_over_q``,
     ``weak_fraction``, ``weak_p_share``, ``sliding_fraction``, and ``notes``
     (reasons for missing values with ``errors="nan"``).  Missing values are
-    NaN in the table.  ``df.attrs['dim']`` holds the dimension.
+    NaN in the table.  ``df.attrs['dim']`` holds the dimension, and
+    ``df.attrs['strain_test']`` the metadata key of ``strain_test``
+    (``"axial_strain"`` or ``"shear_strain_test"``) when every frame has the same one.
 
     Memory: frames are consumed one at a time (with a pool: at most
     ``max_in_flight`` frames pending, default ``2 x workers``); only the
@@ -428,12 +430,15 @@ def analyze_series(
         raise OptionError("give either processes= or client=, not both", option="processes", value=processes)
     pool = None
     dims: set[int] = set()
+    strain_keys: set[str | None] = set()
 
     def tag(frames_: Iterable[Frame]) -> Iterator[Frame]:
         for f in frames_:
             if not isinstance(f, Frame):
                 raise InputTypeError(f"analyze_series: expected Frame objects, got {type(f).__name__}", option="frames")
             dims.add(f.dim)
+            meta = f.metadata or {}
+            strain_keys.add(next((k for k in _TEST_STRAIN_KEYS if isinstance(meta.get(k), int | float)), None))
             yield f
 
     if client is not None:
@@ -468,6 +473,8 @@ def analyze_series(
         if col not in ("frame", "step", "time", "n_particles", "n_contacts"):
             df[col] = pd.to_numeric(df[col], errors="coerce").astype(float)
     df.attrs["dim"] = dims.pop()
+    if len(strain_keys) == 1 and None not in strain_keys:
+        df.attrs["strain_test"] = strain_keys.pop()  # which metadata key strain_test came from, for the plots
     return df
 
 

@@ -32,7 +32,8 @@ EPILOG = """kinds:
   pdf       force PDFs on linear and log axes with the weak/strong fits
   lambert   3D contact-direction density, Lambert equal-area projection
   states    accessible-states domain a_max(z) with the file's (z, a) trajectory (all frames)
-  series    q/p measured and predicted, a, a_n, a_t, z, solid fraction against shear strain (all frames)
+  series    q/p measured and predicted, a, a_n, a_t, z, solid fraction against strain (all frames): the
+            test's own strain for granfabric simulate runs, else the cumulative shear strain
 
 examples:
   granfabric plot rose reference_data/synthetic/contacts_2d.csv -o rose.png
