@@ -30,17 +30,20 @@ __all__ = ["EPILOG", "SUMMARY", "add_arguments", "run"]
 
 SUMMARY = "stress, anisotropies and the stress-force-fabric law of one contact table"
 
-EPILOG = """examples:
+EPILOG = """examples (the reference_data/ paths run from a checkout of the repository; the others stand for your files):
   granfabric analyze reference_data/synthetic/contacts_2d.csv
-  granfabric analyze contacts.csv --dim 3 --volume 8.0 --json
-  granfabric analyze dump.atoms.gz --contacts dump.contacts.gz
-  granfabric analyze dump.atoms --contacts dump.local --map id1=c_pp[1] --map id2=c_pp[2] \\
-      --map force=c_pl[2],c_pl[3],c_pl[4] --map force_on=id1
   granfabric analyze reference_data/synthetic/contacts_2d.csv --bootstrap 1000 --seed 1   # 95% intervals
   granfabric analyze reference_data/synthetic/contacts_2d.csv --csv > row.csv
-  granfabric analyze polygons.csv --both-frames --by-type --count contacts   # non-circular particles
+  granfabric analyze reference_data/lammps/biax2d.atoms_full.dump.gz \\
+      --contacts reference_data/lammps/biax2d.contacts_full.dump.gz \\
+      --lammps-input reference_data/lammps/in.biax2d             # column map from the input script
   granfabric analyze reference_data/yade/walls3d_triax.interactions.txt.gz \\
       --bodies reference_data/yade/walls3d_triax.bodies.txt.gz --volume walls   # + p_walls, q_over_p_walls
+  granfabric analyze reference_data/yade/vtk_ids.walls-intrs-00000000.vtk.gz --volume walls   # YADE VTK with ids
+  granfabric analyze contacts.csv --dim 3 --volume 8.0 --json
+  granfabric analyze dump.atoms --contacts dump.local --map id1=c_pp[1] --map id2=c_pp[2] \\
+      --map force=c_pl[2],c_pl[3],c_pl[4] --map force_on=id1
+  granfabric analyze polygons.csv --both-frames --by-type --count contacts   # non-circular particles
 """
 
 

@@ -39,7 +39,7 @@ __all__ = ["EPILOG", "SUMMARY", "add_arguments", "run", "run_demo"]
 SUMMARY = "simulate a small biaxial test, analyse it and write the seed-style figures and a table"
 
 EPILOG = """examples:
-  granfabric demo                      # 120 disks, about a minute; writes granfabric-demo/
+  granfabric demo                      # 120 disks, 26.6 s measured (README); writes granfabric-demo/
   granfabric demo -o demo --n 400      # larger, slower, closer to a critical state
 """
 

@@ -12,7 +12,8 @@ SUMMARY = "every frame of a multi-frame file -> one table (same as analyze --ser
 
 EPILOG = """examples:
   granfabric series run/ --critical-state            # frames written by granfabric simulate
-  granfabric series atoms.dump.gz --contacts contacts.dump.gz --json > series.json
+  granfabric series reference_data/lammps/biax2d.atoms_frames.dump.gz \\
+      --contacts reference_data/lammps/biax2d.contacts_frames.dump.gz --json > series.json   # from a checkout
 """
 
 

@@ -19,12 +19,12 @@ SUMMARY = (
     "run the bundled contact-dynamics solver: a biaxial (2D disks), triaxial (3D spheres) or periodic simple-shear test"
 )
 
-EPILOG = """examples:
+EPILOG = """examples (times measured on 2 cores; the README says where):
+  granfabric simulate shear --n 500 --strain 0.2 --inertial 4e-3 -o run4   # periodic cell, sigma_yy held: 113 s
   granfabric simulate biaxial -o run1                       # 500 disks, dense route, to 30% axial strain
-  granfabric simulate biaxial --n 2000 --route loose --mu-s 0.5 --strain 0.3 --every 50 -o run2
+  granfabric simulate biaxial --n 2000 --route loose --mu-s 0.5 --strain 0.3 --every 50 -o run2   # ~21 min
   granfabric simulate triaxial --n 500 --inertial 1e-3 -o run3
   granfabric simulate biaxial --n 2000 --mu-s 0.4 --size-distribution seed3 -o s2   # the seed's disks S2
-  granfabric simulate shear --n 500 --strain 1 -o run4        # periodic cell, sigma_yy constant, to gamma = 1
   granfabric simulate shear --dim 3 --n 300 --strain 0.5 -o run5
   granfabric simulate biaxial --periodic --n 500 -o run6     # no walls: sigma_xx by the cell servo
   granfabric simulate biaxial --cohesion 0.5 -o run7        # adhesion f_c = 0.5 p <d>^(d-1) while shearing
