@@ -40,6 +40,7 @@ EPILOG = """examples (the reference_data/ paths run from a checkout of the repos
   granfabric analyze reference_data/yade/walls3d_triax.interactions.txt.gz \\
       --bodies reference_data/yade/walls3d_triax.bodies.txt.gz --volume walls   # + p_walls, q_over_p_walls
   granfabric analyze reference_data/yade/vtk_ids.walls-intrs-00000000.vtk.gz --volume walls   # YADE VTK with ids
+  granfabric analyze reference_data/lammps/shear3d_triclinic.atoms_full.dump.gz --from-particles 1e-6   # no contacts
   granfabric analyze contacts.csv --dim 3 --volume 8.0 --json
   granfabric analyze dump.atoms --contacts dump.local --map id1=c_pp[1] --map id2=c_pp[2] \\
       --map force=c_pl[2],c_pl[3],c_pl[4] --map force_on=id1
@@ -104,6 +105,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         type=float,
         help="interparticle friction coefficient, for the sliding statistics (default: the frames' metadata, else none)",
     )
+    p.add_argument(
+        "--from-particles",
+        type=float,
+        metavar="GAP",
+        help="for a file with particles but no contacts: geometric contacts from the positions and radii, "
+        "centre distance <= (1 + GAP)(r1 + r2) (e.g. 1e-6); prints the coordination and the fabric (no forces)",
+    )
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar (default: a bar on a terminal)")
     add_bootstrap_arguments(p)
     out = p.add_mutually_exclusive_group()
@@ -144,6 +152,8 @@ def run(args: argparse.Namespace) -> int:
             )
     if not (args.tol > 0 and args.tol < 1):
         raise UsageError(f"--tol must be in (0, 1), got {args.tol}")
+    if args.from_particles is not None:
+        return _run_geometric(args, opts)
     if args.series:
         return _run_series(args, opts)
     frame = read(args.file, args.format, **opts)
@@ -213,6 +223,59 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _run_geometric(args: argparse.Namespace, opts: dict) -> int:
+    """``--from-particles GAP``: the coordination and fabric of the contacts found from the particles alone.
+
+    Raises
+    ------
+    UsageError
+        With ``--series`` or an option that needs forces or contacts from
+        the file (``--bootstrap``, ``--xi-curve``, ``--pdf``,
+        ``--both-frames``, ``--by-type``, ``--csv``); for a file that has
+        contacts already.
+    """
+    from ..contacts import from_particles
+    from ..fabric import fabric_anisotropy
+    from ..io import read
+    from ..networks import coordination
+
+    bad = [f for f, on in (("--series", args.series), ("--bootstrap", args.bootstrap), ("--xi-curve", args.xi_curve),
+                           ("--pdf", args.pdf is not None), ("--both-frames", args.both_frames),
+                           ("--by-type", args.by_type), ("--csv", args.csv)) if on]  # fmt: skip
+    if bad:
+        raise UsageError(
+            f"--from-particles gives force-less contacts of one frame: not with {', '.join(bad)} "
+            "(in Python: granfabric.contacts.from_particles on each frame)"
+        )
+    frame = read(args.file, args.format, **opts)
+    if len(frame.contacts):
+        raise UsageError(
+            f"--from-particles finds contacts from the particles, but {args.file} has {len(frame.contacts)} "
+            "contacts of its own: drop --from-particles to analyse them"
+        )
+    _say_which_frame(args, frame)
+    cs = from_particles(frame, gap=args.from_particles)
+    co = coordination(cs, frame.particles)
+    fa = fabric_anisotropy(cs) if len(cs) else None
+    res = {
+        "dim": cs.dim,
+        "contacts": "geometric (from the particles' positions and radii; no forces)",
+        "gap": args.from_particles,
+        "n_particles": co.n_particles,
+        "n_contacts": len(cs),
+        "z": co.z_geometric,
+        "z_nonrattler": co.z_nonrattler,
+        "rattler_fraction": co.rattler_fraction,
+        "a": None if fa is None else fa.a,
+        "theta_b": None if fa is None else fa.theta_b,
+    }
+    if args.json:
+        print(json.dumps(res, indent=2, default=json_default))
+    else:
+        print(table(res))
+    return 0
+
+
 def _with_walls(frame: object, contacts: object) -> dict:
     """With particle-wall contacts: the stress of the volume between the walls, walls included.
 
@@ -249,10 +312,11 @@ def _check_not_empty(args: argparse.Namespace, frame: object) -> None:
 
         fmt = args.format or detect_format(args.file)
         hint = (
-            "give the contact file (its dump local) with --contacts"
+            "give the contact file (its dump local) with --contacts, or --from-particles GAP for geometric "
+            "contacts (no forces)"
             if fmt in ("lammps-dump", "liggghts-dump")
-            else "read the simulator's contact or interaction file instead (geometric, force-less contacts: "
-            "granfabric.contacts.from_particles in Python)"
+            else "read the simulator's contact or interaction file instead, or give --from-particles GAP for "
+            "geometric, force-less contacts (granfabric.contacts.from_particles in Python)"
         )
         raise InsufficientDataError(
             f"{args.file}: {n} particles and no contacts: this {fmt} file holds the particles only; {hint}"
