@@ -1,6 +1,6 @@
 """``granfabric plot``: one of the seed's figures from a contact file (:mod:`granfabric.plot`).
 
-The figure format follows the extension of ``-o`` (PNG, PDF or SVG);
+The figure format follows the extension of ``-o`` (any format matplotlib writes: PNG, PDF, SVG, JPEG, ...);
 matplotlib is imported (with the Agg backend) only when a figure is drawn.
 """
 
@@ -23,7 +23,7 @@ from ._common import (
 
 __all__ = ["EPILOG", "KINDS", "SUMMARY", "add_arguments", "run"]
 
-SUMMARY = "write one of the seed's figures (PNG, PDF or SVG by the extension of -o)"
+SUMMARY = "write one of the seed's figures (any format matplotlib writes, by the extension of -o)"
 
 EPILOG = """kinds:
   rose      polar roses of P(theta), <f_n>(theta), <f_t>(theta) with the harmonic fits (3D: on --plane)
