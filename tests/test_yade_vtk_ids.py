@@ -150,3 +150,10 @@ def test_cli_volume_walls_on_vtk(capsys):
     out = json.loads(capsys.readouterr().out)
     assert out["n_contacts"] == EXP["walls"]["ninteractions_real_sphere_sphere"]
     assert out["n_wall_contacts"] == EXP["walls"]["ninteractions_real"] - out["n_contacts"]
+
+
+def test_cli_volume_walls_with_format_yade_vtk(capsys):
+    from granfabric.cli import main
+
+    assert main(["analyze", str(WALLS), "--format", "yade-vtk", "--volume", "walls", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["n_wall_contacts"] == 166

@@ -196,10 +196,11 @@ def read_options(args: argparse.Namespace) -> dict[str, Any]:
         from ..io import detect_format
 
         fmt = args.format or detect_format(args.file)
-        if fmt != "yade":
+        if fmt not in ("yade", "yade-vtk"):
             raise UsageError(
                 f"--volume walls is the box between the six walls of a YADE scene (the yade_export "
-                f"interactions file with --bodies); {args.file} is {fmt}: give --volume a number"
+                f"interactions file with --bodies, or a VTK interaction file with ids); {args.file} is {fmt}: "
+                "give --volume a number"
             )
     script = getattr(args, "lammps_input", None)
     if script is not None:
