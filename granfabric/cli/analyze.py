@@ -30,7 +30,8 @@ __all__ = ["EPILOG", "SUMMARY", "add_arguments", "run"]
 
 SUMMARY = "stress, anisotropies and the stress-force-fabric law of one contact table"
 
-EPILOG = """examples (the reference_data/ paths run from a checkout of the repository; the others stand for your files):
+EPILOG = """examples:
+  # the reference_data/ paths run from a checkout of the repository; the others stand for your files
   granfabric analyze reference_data/synthetic/contacts_2d.csv
   granfabric analyze reference_data/synthetic/contacts_2d.csv --bootstrap 1000 --seed 1   # 95% intervals
   granfabric analyze reference_data/synthetic/contacts_2d.csv --csv > row.csv

@@ -19,7 +19,8 @@ SUMMARY = (
     "run the bundled contact-dynamics solver: a biaxial (2D disks), triaxial (3D spheres) or periodic simple-shear test"
 )
 
-EPILOG = """examples (times measured on 2 cores; the README says where):
+EPILOG = """examples:
+  # times measured on 2 cores (the README says where)
   granfabric simulate shear --n 500 --strain 0.2 --inertial 4e-3 -o run4   # periodic cell, sigma_yy held: 113 s
   granfabric simulate biaxial -o run1                       # 500 disks, dense route, to 30% axial strain
   granfabric simulate biaxial --n 2000 --route loose --mu-s 0.5 --strain 0.3 --every 50 -o run2   # ~21 min
