@@ -46,7 +46,9 @@ def test_help_example_runs(words, tmp_path, monkeypatch, capsys):
     rest = words[3:] if sub == "plot" else words[2:]
     positional = [w for w in rest[:1] if not w.startswith("-")]  # the input file or run directory
     paths = positional + [w for w in rest if "/" in w or w.endswith((".csv", ".gz", ".dump", ".atoms", ".local"))]
-    if any(not (ROOT / w).exists() for w in paths if w.startswith("reference_data") or w in positional):
+    missing = [w for w in paths if w.startswith("reference_data") and not (ROOT / w).exists()]
+    assert not missing, f"the example names repository files that do not exist: {missing}"
+    if any(not (ROOT / w).exists() for w in positional):
         pytest.skip("names your own files, or a run of granfabric simulate")
     monkeypatch.chdir(ROOT)
     args = list(words[1:])
