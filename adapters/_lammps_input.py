@@ -4,7 +4,8 @@ A ``dump local`` header names its columns ``c_pl[2]``: which ``compute
 pair/local`` keyword each column holds is written only in the input
 script.  :func:`column_map_from_script` reads the script's ``variable``,
 ``compute``, ``uncompute``, ``pair_style``, ``dump``, ``undump``,
-``dump_modify ... colname``, ``include`` and ``clear`` commands (every other
+``dump_modify ... colname``, ``include`` and ``clear`` commands (``dump
+local``, ``local/gz`` and ``local/zstd``; every other
 line is skipped, so a LAMMPS log, which echoes each command, works too) and
 derives the column mapping of :func:`granfabric.adapters.lammps.iter_frames`.
 
@@ -247,7 +248,7 @@ def _read(script: _Script, path: str, depth: int = 0) -> None:
             for s in _SUFFIXES:
                 style = style.removesuffix(s)
             script.pair_style = (style, path, lineno)
-        elif cmd == "dump" and len(words) >= 4 and words[3] == "local":
+        elif cmd == "dump" and len(words) >= 4 and words[3] in ("local", "local/gz", "local/zstd"):
             d = {
                 "id": words[1],
                 "file": words[5] if len(words) > 5 else "",

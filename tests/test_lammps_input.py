@@ -139,7 +139,7 @@ def test_non_granular_style_maps_the_whole_force(tmp_path):
     script = tmp_path / "in.lj"
     script.write_text(
         "pair_style lj/cut 2.5\ncompute f all pair/local fx fy fz\ncompute i all property/local natom1 natom2\n"
-        "dump c all local 10 c.dump c_i[1] c_i[2] c_f[1] c_f[2] c_f[3]\n"
+        "dump c all local/gz 10 c.dump.gz c_i[1] c_i[2] c_f[1] c_f[2] c_f[3]\n"
     )
     m = lammps.column_map_from_script(script)
     assert m == {"id1": "c_i[1]", "id2": "c_i[2]", "force": ("c_f[1]", "c_f[2]", "c_f[3]"), "force_on": "id1"}
