@@ -1,6 +1,6 @@
 """``granfabric plot``: one of the seed's figures from a contact file (:mod:`granfabric.plot`).
 
-The figure format follows the extension of ``-o`` (PNG, PDF or SVG);
+The figure format follows the extension of ``-o`` (any format matplotlib writes: PNG, PDF, SVG, JPEG, ...);
 matplotlib is imported (with the Agg backend) only when a figure is drawn.
 """
 
@@ -23,7 +23,7 @@ from ._common import (
 
 __all__ = ["EPILOG", "KINDS", "SUMMARY", "add_arguments", "run"]
 
-SUMMARY = "write one of the seed's figures (PNG, PDF or SVG by the extension of -o)"
+SUMMARY = "write one of the seed's figures (any format matplotlib writes, by the extension of -o)"
 
 EPILOG = """kinds:
   rose      polar roses of P(theta), <f_n>(theta), <f_t>(theta) with the harmonic fits (3D: on --plane)
@@ -32,7 +32,8 @@ EPILOG = """kinds:
   pdf       force PDFs on linear and log axes with the weak/strong fits
   lambert   3D contact-direction density, Lambert equal-area projection
   states    accessible-states domain a_max(z) with the file's (z, a) trajectory (all frames)
-  series    q/p measured and predicted, a, a_n, a_t, z, solid fraction against shear strain (all frames)
+  series    q/p measured and predicted, a, a_n, a_t, z, solid fraction against strain (all frames): the
+            test's own strain for granfabric simulate runs, else the cumulative shear strain
 
 examples:
   granfabric plot rose reference_data/synthetic/contacts_2d.csv -o rose.png
@@ -156,7 +157,9 @@ def _make_figure(args: argparse.Namespace, opts: dict, plt: Any) -> Any:
 
         opts.pop("step", None)
         df = analyze_series(
-            iter_frames(args.file, args.format, **opts), progress=show_progress(args), total=frame_total(args.file)
+            iter_frames(args.file, args.format, **opts),
+            progress=show_progress(args),
+            total=frame_total(args.file, args.format) if show_progress(args) else None,
         )
         if kind == "series":
             critical = None

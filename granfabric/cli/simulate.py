@@ -20,11 +20,12 @@ SUMMARY = (
 )
 
 EPILOG = """examples:
+  # times measured on 2 cores (the README says where)
+  granfabric simulate shear --n 500 --strain 0.2 --inertial 4e-3 -o run4   # periodic cell, sigma_yy held: 113 s
   granfabric simulate biaxial -o run1                       # 500 disks, dense route, to 30% axial strain
-  granfabric simulate biaxial --n 2000 --route loose --mu-s 0.5 --strain 0.3 --every 50 -o run2
+  granfabric simulate biaxial --n 2000 --route loose --mu-s 0.5 --strain 0.3 --every 50 -o run2   # ~21 min
   granfabric simulate triaxial --n 500 --inertial 1e-3 -o run3
   granfabric simulate biaxial --n 2000 --mu-s 0.4 --size-distribution seed3 -o s2   # the seed's disks S2
-  granfabric simulate shear --n 500 --strain 1 -o run4        # periodic cell, sigma_yy constant, to gamma = 1
   granfabric simulate shear --dim 3 --n 300 --strain 0.5 -o run5
   granfabric simulate biaxial --periodic --n 500 -o run6     # no walls: sigma_xx by the cell servo
   granfabric simulate biaxial --cohesion 0.5 -o run7        # adhesion f_c = 0.5 p <d>^(d-1) while shearing
@@ -105,9 +106,9 @@ def run(args: argparse.Namespace) -> int:
     if args.cohesion and (args.test == "shear" or args.periodic):
         raise UsageError("--cohesion is for the walled biaxial and triaxial tests only (not in a periodic cell yet)")
     _prepare_output(args.output, args.overwrite)  # after every argument check: nothing is deleted for a bad call
-    from ._simulation import simulate_biaxial, simulate_shear, simulate_triaxial, tqdm_progress
+    from ._simulation import simulate_biaxial, simulate_shear, simulate_triaxial, tqdm_stages
 
-    progress = None if args.quiet else tqdm_progress(args.strain, desc=args.test, file=sys.stderr)
+    progress = None if args.quiet else tqdm_stages(args.strain, args.test, file=sys.stderr)
     extra = {}
     if args.test == "shear":
         sim = simulate_shear
@@ -140,7 +141,7 @@ def run(args: argparse.Namespace) -> int:
             last, count = fr, count + 1
     finally:
         if progress is not None:
-            progress.bar.close()
+            progress.close()
     assert last is not None  # the shear yields a frame every --every steps and at the end
     m = last.metadata
     if args.test == "shear":
