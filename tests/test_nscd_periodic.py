@@ -219,7 +219,8 @@ def test_simple_shear_holds_the_normal_stress_and_reads_back_as_a_series(prep2d,
     )
     assert len(frames) >= 3
     last = frames[-1].metadata
-    assert last["test"] == "simple_shear" and last["shear_strain_test"] >= 0.02
+    # reached 0.02 (to the stop test's relative 1e-9: 200 steps of I dt / t_p sum to 0.02 - 7e-17)
+    assert last["test"] == "simple_shear" and last["shear_strain_test"] >= 0.02 * (1 - 1e-9)
     tilt = frames[-1].cell.matrix[1, 0] / frames[-1].cell.matrix[1, 1]  # h_xy / h_yy
     assert last["shear_strain"] == pytest.approx(tilt, rel=0.05)
     syy = np.array([f.metadata["sigma_yy_window"] for f in frames])
@@ -228,6 +229,25 @@ def test_simple_shear_holds_the_normal_stress_and_reads_back_as_a_series(prep2d,
     df = analyze_series(read_frames(tmp_path), mu_s=0.5, errors="nan", progress=False)
     assert len(df) == len(frames)
     assert np.all(np.diff(df["strain_q"].to_numpy(float)) > 0)  # strains from the frames' cells
+
+
+def test_simple_shear_stops_on_the_step_that_reaches_the_strain(prep2d):
+    # 0.02 / (I dt / t_p) = 200 steps exactly; t_p = <d> = 1 - 1e-16 here, and the summed strain's round-off
+    # used to add a 201st step, whose frame averaged sigma_yy over that one step (the README example's
+    # "sigma_yy/sigma_n 1.83"): the last frame's window now holds `every` steps like the others
+    src = prep2d
+    sim = _fresh(src, seed=5)
+    prep = PeriodicCompaction(sim, src.static, src.steps, src.stress, src.solid_fraction, src.settings)
+    frames = list(simple_shear(prep, inertial=5e-3, max_strain=0.02, every=40, on_nonconvergence="ignore"))
+    assert sim.step_count == 200
+    assert [f.metadata["solver_steps_in_window"] for f in frames] == [40] * 5
+    assert frames[-1].metadata["shear_strain_test"] == pytest.approx(0.02, rel=1e-12)
+    # a strain that is not a whole number of steps: the step that passes it is the last one
+    sim = _fresh(src, seed=5)
+    prep = PeriodicCompaction(sim, src.static, src.steps, src.stress, src.solid_fraction, src.settings)
+    frames = list(simple_shear(prep, inertial=5e-3, max_strain=0.02005, every=40, on_nonconvergence="ignore"))
+    assert sim.step_count == 201 and frames[-1].metadata["solver_steps_in_window"] == 1
+    assert frames[-1].metadata["shear_strain_test"] > 0.02005
 
 
 def test_stress_invariants():

@@ -54,6 +54,10 @@ __all__ = [
 
 _ROUTES = ("dense", "loose")
 
+#: relative tolerance of the simple-shear stop test ``gamma >= max_strain``: far above the round-off of a sum of
+#: ``max_strain / (rate dt)`` equal steps (about 1e-12 for 10^4 steps), far below one step (above 1e-7 in practice)
+_STRAIN_ROUNDOFF = 1e-9
+
 
 def cell_solid_fraction(sim: ContactDynamics) -> float:
     """Solid fraction: particle volume (area in 2D) over the cell volume."""
@@ -356,7 +360,13 @@ def simple_shear(
     (``cell_stress``) and averaged over the steps since the previous frame
     (``cell_stress_window``), ``p_cell``, ``q_cell``, ``q_over_p_cell`` and
     ``sigma_yy_window`` from the window mean, ``solid_fraction``, the
-    inertial numbers and the solver statistics of the window.
+    inertial numbers and the solver statistics of the window
+    (``solver_steps_in_window``: the last frame's window is shorter when
+    ``max_strain`` is not reached on a multiple of ``every`` steps).  The
+    test stops at the first step whose shear strain reaches ``max_strain``
+    (to a relative ``1e-9``, so that the round-off of the summed strain
+    adds no step when ``max_strain`` is a whole number of steps
+    ``gamma_dot dt``), or after ``max_steps``.
 
     Parameters
     ----------
@@ -453,8 +463,11 @@ def _simple_shear(prep: PeriodicCompaction, cfg: SimpleShearSettings) -> Iterato
         window.clear()
         return frame_from_state(sim, metadata=meta)
 
+    # the shear strain is a sum of steps rate * dt; its round-off must not add one more step (and a final frame
+    # whose window holds that one step alone) when max_strain is a whole number of steps
+    end = cfg.max_strain * (1.0 - _STRAIN_ROUNDOFF)
     try:
-        while cell.shear_strain - gamma0 < cfg.max_strain:
+        while cell.shear_strain - gamma0 < end:
             if cfg.max_steps is not None and sim.step_count - step0 >= cfg.max_steps:
                 break
             info = sim.step()
