@@ -315,6 +315,7 @@ def test_cli_simulate_shear_writes_periodic_frames(tmp_path, capsys):
     assert code == 0, e
     assert "% strain" not in e  # no progress bar into a captured (non-terminal) stream
     assert "frames in" in o and "shear strain 0.01" in o and "sigma_yy/sigma_n" in o
+    assert "(mean of the last 10 steps)" in o  # 0.01 at I = 1e-2 is 50 steps exactly: windows 20, 20, 10
     frames = list(iter_frames(out))
     assert len(frames) >= 2
     assert all(f.cell.periodic == (True, True) for f in frames)

@@ -146,7 +146,8 @@ def run(args: argparse.Namespace) -> int:
     if args.test == "shear":
         print(
             f"{count} frames in {args.output}: shear strain {m['shear_strain_test']:.4f}, q/p (cell) "
-            f"{m['q_over_p_cell']:.4f}, sigma_yy/sigma_n {m['sigma_yy_window'] / m['sigma_n']:.4f}, "
+            f"{m['q_over_p_cell']:.4f}, sigma_yy/sigma_n {m['sigma_yy_window'] / m['sigma_n']:.4f} "
+            f"(mean of the last {m['solver_steps_in_window']} steps), "
             f"inertial number {m['inertial_number']:.2e}, preparation static: {m['preparation_static']}"
         )
         return 0

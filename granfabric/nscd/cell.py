@@ -66,7 +66,24 @@ relative drift is about ``10 |d tan psi| I^2 / I_c``: ``< 1e-3`` for
 ``I = I_c = 1e-3``, zero on average at the critical state (``psi = 0``).  A
 smaller ``I_c`` (heavier cell) lags more and a larger one lets the stress
 fluctuations of rigid grains shake the cell: ``I_cell`` fluctuates by
-about ``I_c`` times the relative stress fluctuation.  An optional cell
+about ``I_c`` times the relative stress fluctuation.
+
+Over any window of ``k`` steps (duration ``T = k dt``) the servo's balance
+is exact: ``mean(sigma_aa) - sigma0 = M (L_aa(end) - L_aa(start)) / (V
+T)`` (to the change of ``V`` in the window), so the error of a window mean
+is the change of the cell's strain-rate inertial number over the window,
+``(I_cell(end) - I_cell(start)) / (I_c T / t_p)``, and it falls like
+``1/T``.  A single step's stress is not servoed to anything: the stress of
+rigid grains fluctuates from step to step.  Measured on the README's
+example (500 disks, dense, ``I = I_c = 4e-3``, ``dt = 0.02 t_p``, shear
+strain 0.2): single steps ``sigma_yy / sigma_n`` 1.004 +- 0.41 (0.06 to
+6.5), and the rms error of window means 0.19, 0.078, 0.051, 0.031, 0.012
+over windows of 0.2, 1, 2, 4 and 10 ``t_p``; at 4 ``t_p`` the same as the
+500-disk runs at ``I = 2e-3`` (0.028-0.032, ``dt = 0.04 t_p``, 100-step
+windows), so a larger ``I = I_c`` does not make the servo lag more.  The
+largest window error is the start of the test, while the servo accelerates
+the cell to the dilation rate (0.15 over the first 2 ``t_p`` above).  An
+optional cell
 damping ``c`` (1/time) adds ``-c M L_aa`` to the servo (implicitly), to
 drain the cell's own oscillation during preparation.
 """
