@@ -376,7 +376,7 @@ README_ROWS_3D = [
     ("solid fraction, prepared / critical", ("solid_fraction_0", "solid_fraction_c"), "-"),
     ("sigma_yy / sigma_n, mean over the test", "sigma_yy_mean", "1"),
     ("steps unconverged at the sweep cap", "unconverged_share", "-"),
-    ("final strain (shear; walls: axial)", ("final_shear_strain", "final_axial_strain"), "-"),
+    ("final strain (gamma; walls: axial)", ("final_shear_strain", "final_axial_strain"), "-"),
 ]
 
 #: the README's generated tables: name -> (periodic JSON, dimension, rows, walled columns (header, JSON, route))

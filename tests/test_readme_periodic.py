@@ -20,7 +20,7 @@ REFDIR = ROOT / "reference_data" / "nscd"
 def test_readme_periodic_tables_equal_the_committed_runs():
     readme = (ROOT / "README.md").read_text(encoding="utf-8")
     blocks = vp.readme_blocks(readme)
-    assert {"2000", "500"} <= set(blocks), "README.md lost a generated periodic table"
+    assert {"2000", "500", "3d_500"} <= set(blocks), "README.md lost a generated periodic table"
     assert set(blocks) <= set(vp.README_TABLES)
     for name, block in blocks.items():
         assert block == vp.readme_block(name, REFDIR), (
