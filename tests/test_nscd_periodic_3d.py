@@ -114,3 +114,24 @@ def test_3d_simple_shear_frames_read_back_with_the_cell_and_give_the_strain(shea
     np.testing.assert_allclose(df["strain_q"].to_numpy(float), gamma - gamma[0], rtol=0.05, atol=1e-4)
     np.testing.assert_allclose(df["strain_test"].to_numpy(float), gamma, rtol=1e-12)
     assert df["q_over_p"].notna().all() and df["q_over_p_predicted"].notna().all()
+
+
+def test_cli_simulate_shear_dim3_and_triaxial_periodic_write_tri_periodic_frames(tmp_path, capsys):
+    from granfabric.cli import main
+    from granfabric.io import iter_frames
+
+    for test, extra, strain in (("shear", ["--dim", "3"], "0.005"), ("triaxial", ["--periodic"], "0.002")):
+        out = tmp_path / test
+        args = ["simulate", test, *extra, "--n", "27", "--route", "loose", "--strain", strain, "--every", "10"]
+        code = main([*args, "--inertial", "1e-2", "-q", "-o", str(out)])
+        o, e = capsys.readouterr()
+        assert code == 0, e
+        frames = list(iter_frames(out))
+        assert len(frames) >= 2
+        assert all(f.cell.periodic == (True, True, True) and f.contacts.dim == 3 for f in frames)
+        meta = frames[-1].metadata
+        if test == "shear":
+            assert meta["test"] == "simple_shear" and "shear strain 0.0050" in o
+            assert meta["shear_strain_test"] >= 0.005 * (1 - 1e-9)
+        else:
+            assert meta["test"] == "periodic_triaxial" and meta["axial_strain"] >= 0.002
