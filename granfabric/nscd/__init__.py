@@ -19,7 +19,7 @@ tests; periodic compaction and simple shear in
 """
 
 from .cell import Cell, cell_stress, servo_mass
-from .frames import frame_from_state, read_frames, write_frame, write_frames
+from .frames import bonded, frame_from_state, read_frames, write_frame, write_frames
 from .protocols import (
     CompactionResult,
     CompactionSettings,
@@ -54,6 +54,7 @@ __all__ = [
     "StepInfo",
     "Wall",
     "biaxial",
+    "bonded",
     "cell_stress",
     "compact",
     "compact_periodic",

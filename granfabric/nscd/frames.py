@@ -12,6 +12,11 @@ law also the tensile ones, ``f . n < 0`` at a contact within the cohesion
 range, down to ``-f_c``), with their geometry in the configuration ``q_m``
 where the contact problem was solved, so that branch vectors, normals and
 forces are mutually consistent.
+
+Under the breakable cohesive law (``cohesion_breakable=True``) frames also
+say which of their contacts hold an intact bond: the metadata ``bonded``
+(one boolean per particle-particle contact, in the contact set's order) and
+``wall_bonded`` (per particle-wall contact), read with :func:`bonded`.
 """
 
 from __future__ import annotations
@@ -23,10 +28,12 @@ import numpy as np
 from granfabric.adapters.nscd import FORMAT, VERSION, read_frame, read_frames, sniff, write_frame, write_frames
 
 from ..contacts import Cell, ContactSet, Frame, Particles, WallContacts, Walls
+from ..errors import ContactDataError, MissingFieldError, OptionError
 
 __all__ = [
     "FORMAT",
     "VERSION",
+    "bonded",
     "frame_from_state",
     "read_frame",
     "read_frames",
@@ -54,6 +61,22 @@ def frame_from_state(sim, *, box=None, metadata: Mapping | None = None) -> Frame
         ``cell_strain`` and ``velocity_gradient``.
     metadata : mapping, optional
         Added to the frame metadata (after the solver's own entries).
+
+    Returns
+    -------
+    Frame
+        With the cohesive law, the metadata also hold ``cohesion``,
+        ``cohesion_rule``, ``wall_cohesion``, ``cohesion_range``,
+        ``cohesion_breakable``, ``n_cohesive`` (contacts carrying a cohesion
+        impulse) and ``n_tensile`` (particle-particle contacts with
+        ``f . n < 0``); with ``cohesion_breakable=True`` also ``bonded``
+        (per particle-particle contact of the frame, in order: True when
+        it holds an intact bond, i.e. carries the cohesion impulse ``h f_c``
+        - within the cohesion range and never broken since the bonds were
+        made; every tensile contact is bonded), ``wall_bonded`` (the same
+        per particle-wall contact; False where ``wall_cohesion`` is 0) and
+        ``n_bonds`` (the solver's intact bonds, :attr:`ContactDynamics.bonds`,
+        including those beyond the frame's force-carrying contacts).
     """
     d = sim.dim
     h = sim.dt
@@ -158,6 +181,15 @@ def frame_from_state(sim, *, box=None, metadata: Mapping | None = None) -> Frame
             n_cohesive=int((pc > 0).sum()) if pc is not None else 0,
             n_tensile=int(((pn < 0) & act & (c2 >= 0)).sum()),
         )
+        if getattr(sim, "cohesion_breakable", False):
+            # an intact bond within the range carries the cohesion impulse; a broken one (or none) carries 0
+            held = pc > 0 if pc is not None else np.zeros(len(c1), dtype=bool)
+            bonds = sim.bonds
+            meta.update(
+                bonded=held[pp].tolist(),
+                wall_bonded=held[pw].tolist() if sim.walls else [],
+                n_bonds=0 if bonds is None else int(bonds.size),
+            )
     if metadata:
         meta.update(metadata)
     return Frame(
@@ -170,3 +202,47 @@ def frame_from_state(sim, *, box=None, metadata: Mapping | None = None) -> Frame
         time=sim.time,
         metadata=meta,
     )
+
+
+def bonded(frame: Frame, *, walls: bool = False) -> np.ndarray:
+    """Which contacts of a frame hold an intact bond (breakable cohesive law).
+
+    Parameters
+    ----------
+    frame : Frame
+        A frame of a simulation with ``cohesion_breakable=True``
+        (:func:`frame_from_state`, or one read back from its file).
+    walls : bool, default False
+        False: one value per particle-particle contact (``frame.contacts``,
+        in order); True: per particle-wall contact (``frame.wall_contacts``).
+
+    Returns
+    -------
+    numpy.ndarray of bool
+        True where the contact carries the cohesion impulse of an intact
+        bond (metadata ``bonded`` / ``wall_bonded``).
+
+    Raises
+    ------
+    OptionError
+        When ``walls`` is not a bool.
+    MissingFieldError
+        When the frame has no bonded column (no breakable cohesion, or not
+        a solver frame).
+    ContactDataError
+        When the column's length differs from the frame's contacts.
+    """
+    if not isinstance(walls, bool):
+        raise OptionError(f"walls must be True or False, got {walls!r}", option="walls")
+    key = "wall_bonded" if walls else "bonded"
+    if key not in frame.metadata:
+        raise MissingFieldError(
+            key,
+            needed_by="bonded",
+            hint="written only for the breakable cohesive law, ContactDynamics(cohesion_breakable=True)",
+        )
+    out = np.asarray(frame.metadata[key], dtype=bool).reshape(-1)
+    n = len(frame.contacts) if not walls else (0 if frame.wall_contacts is None else len(frame.wall_contacts))
+    if out.shape[0] != n:
+        raise ContactDataError(f"'{key}' has {out.shape[0]} values for {n} contacts", field=key)
+    return out
