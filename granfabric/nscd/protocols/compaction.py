@@ -48,8 +48,9 @@ class CompactionSettings:
         On construction, for an unknown ``route``, ``distribution`` or
         ``on_nonconvergence``, a non-positive ``pressure``, ``density``,
         ``d_mean``, ``aspect``, ``dt``, ``wall_mass``, ``approach_dt``,
-        ``tol`` or ``approach_tol``, a ``size_ratio`` below 1, or counts
-        (``max_iter``, ``check_every``, ...) out of range.
+        ``tol`` or ``approach_tol``, a ``size_ratio`` below 1, a negative
+        ``cohesion`` or ``cohesion_range``, or counts (``max_iter``,
+        ``check_every``, ...) out of range.
     """
 
     pressure: float = 1.0
@@ -115,8 +116,20 @@ class CompactionSettings:
     on_nonconvergence: str = "warn"
     """``"warn"``, ``"raise"`` or ``"ignore"``: what to do at the end if a Gauss–Seidel solve stopped at its
     cap."""
+    cohesion: float = 0.0
+    """Cohesion number ``eta = f_c / (pressure <d>^(d-1))`` of a cohesive preparation: the particles adhere with
+    the constant force ``f_c`` (:mod:`granfabric.nscd.laws`; ``<d>`` the sample's mean diameter, ``2 mean(r)``)
+    from the first step of the compaction on, and the prepared sample keeps the law; 0: no adhesion, bit for
+    bit the plain compaction."""
+    cohesion_range: float | None = None
+    """Cohesion range of a cohesive preparation (largest cohesive gap); ``1e-3 <d>`` when None, as in the shear
+    tests."""
 
     def __post_init__(self) -> None:
+        if not (np.isfinite(self.cohesion) and self.cohesion >= 0):
+            raise NSCDError(f"cohesion must be a finite number >= 0, got {self.cohesion!r}")
+        if self.cohesion_range is not None and not (np.isfinite(self.cohesion_range) and self.cohesion_range >= 0):
+            raise NSCDError(f"cohesion_range must be a finite number >= 0, got {self.cohesion_range!r}")
         if self.route not in _ROUTES:
             raise NSCDError(f"route must be 'dense' or 'loose', got {self.route!r}")
         if self.compaction_mu is not None and not (np.isfinite(self.compaction_mu) and self.compaction_mu >= 0):
@@ -379,6 +392,13 @@ def _signorini_law(sim: ContactDynamics, law: str) -> Iterator[None]:
         sim.signorini = saved
 
 
+def _cohesive(sim: ContactDynamics, cfg: CompactionSettings, dim: int) -> None:
+    """Switch the cohesive law on for a cohesive preparation (``cfg.cohesion > 0``)."""
+    d_mean = float(2 * sim.r.mean())
+    g_c = 1e-3 * d_mean if cfg.cohesion_range is None else float(cfg.cohesion_range)
+    sim.set_cohesion(cfg.cohesion * cfg.pressure * d_mean ** (dim - 1), cohesion_range=g_c)
+
+
 def compact(
     n: int = 400,
     dim: int = 2,
@@ -461,6 +481,19 @@ def compact(
     quench).  ``approach=False`` gives the fixed-window relaxation from the
     start.
 
+    Cohesive preparation (``cohesion = eta > 0``).  The particles adhere
+    (the cohesive law of :class:`~granfabric.nscd.ContactDynamics`,
+    reversible, constant ``f_c = eta * pressure * <d>^(d-1)``, cohesion
+    range ``cohesion_range``, no wall adhesion) through the approach and
+    the relaxation, and the returned sample keeps the law
+    (``result.sim.cohesion``); the static criterion is the same.  Adhesion
+    resists the opening of contacts but, with ``mu = 0`` while compacting
+    (the dense route), not their sliding (the shifted Coulomb threshold
+    ``mu (f_n + f_c)`` is 0).  A
+    shear test then replaces the law with its own
+    (:func:`~granfabric.nscd.protocols.biaxial` with ``cohesion > 0``) or
+    keeps the sample's (``cohesion = 0`` there).
+
     Relaxation.  The run is cut into windows of ``check_every`` steps.  With
     ``quench=True`` (default) every particle and wall velocity is set to
     zero at the end of each window (kinetic-energy quenching, a standard way
@@ -504,6 +537,8 @@ def compact(
         max_iter=cfg.max_iter,
         rng=rng,
     )
+    if cfg.cohesion > 0:
+        _cohesive(sim, cfg, dim)
     window = max(10, round(t_ref / sim.dt)) if cfg.check_every is None else cfg.check_every
     box = Box.standard(dim)
     mw = float(sim.m.sum() / n ** (1.0 / dim)) if cfg.wall_mass is None else float(cfg.wall_mass)
