@@ -26,7 +26,7 @@ def test_simulate_then_analyse(tmp_path, capsys):
     assert log["runs"]["eta0.25_s2"]["f_c"] == pytest.approx(0.5 * log["runs"]["eta0.25_s2"]["d_mean"])
     assert S.main(["analyse", "-w", str(work), "--fc", "0.5", "--window", "0.5", "-o", str(out)]) == 0
     printed = capsys.readouterr().out
-    assert "| q/p (Love-Weber) |" in printed and "| f_c | sigma3 | c |" in printed
+    assert "| q/p (Love-Weber) |" in printed and "| f_c | sigma3 (runs) | c |" in printed
     data = json.loads((out / "cohesion_study.json").read_text())
     assert set(data["runs"]) == set(log["runs"])
     assert data["runs"]["eta0_s1"]["tensile_fraction"] == 0.0
