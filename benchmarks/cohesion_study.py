@@ -1,24 +1,33 @@
 """Adhesion study (issue 14): biaxial tests of cohesive disks and a Mohr-Coulomb fit.
 
 Run:  python benchmarks/cohesion_study.py simulate [--n 600] [--strain 0.3] [--inertial 2e-3] [--etas 0,0.1,0.3,1]
-                 [--fc 0.3,0.1] [--pressures 1,2,4] [--only CASE,...] [-w DIR]
-      python benchmarks/cohesion_study.py analyse [-w DIR ...] [--fc 0.3,0.1,0] [-o reference_data/nscd] [--name N]
+                 [--fc 0.3,0.1] [--pressures 1,2,4] [--only CASE,...] [--prep FILE] [--scale-dt] [-w DIR]
+      python benchmarks/cohesion_study.py analyse [-w DIR ...] [--fc 0.3,0.1,0] [--blocks 5] [--label TEXT]
+                 [-o reference_data/nscd] [--name N]
+      python benchmarks/cohesion_study.py scaling [--n 300] [--etas 0.25] [--pressures 2,4] [--prep FILE]
+      python benchmarks/cohesion_study.py readme [--name N]
 
-(the commands that made ``reference_data/nscd/cohesion_study.*`` are in
+(the commands that made ``reference_data/nscd/cohesion_*`` are in
 ``reference_data/nscd/README.md``).
 
 ``simulate`` compacts one sample of ``n`` polydisperse disks (radii uniform
-in [r, 2r], dense route, ``p = 1``, ``mu_s = 0.5``, frictionless walls)
-and shears copies of it biaxially (:func:`granfabric.nscd.protocols.biaxial`)
+in [r, 2r], dense route, ``p = 1``, ``mu_s = 0.5``, frictionless walls;
+pickled to ``--prep`` and read from it when the file exists) and shears
+copies of it biaxially (:func:`granfabric.nscd.protocols.biaxial`)
 with the cohesive law switched on at the start of the shear, at the
 cohesion numbers ``eta = f_c / (sigma3 <d>)`` of ``--etas`` under
 ``sigma3 = 1``, and at each fixed adhesion force ``f_c = fc <d>`` of
 ``--fc`` under the confining stresses of ``--pressures`` (``eta = fc /
 sigma3``, for the Mohr-Coulomb fits); the case names are
-``eta<eta>_s<sigma3>``.  Every
+``eta<eta>_s<sigma3>``.  With ``--scale-dt`` the time step and the
+warm-start impulses of a run at ``sigma3`` are scaled to it
+(:func:`_scale_to`; without it the time step is the prepared sample's
+whatever ``sigma3``, as in :func:`~granfabric.nscd.protocols.biaxial`).  Every
 frame goes to ``DIR/<case>/`` (format ``nscd``), with a log of timings.
 
-``analyse`` reads the frames back and, over the last ``--window`` share of
+``analyse`` reads the frames back (also from runs stopped early, and from
+``granfabric reproduce``'s ``runs/adhesion_2d``, see :func:`_load`) and,
+over the last ``--window`` share of
 each run's frames (the stationary tail; the window is printed), computes:
 q/p (Love-Weber) and its decomposition 1/2(a + a_n + a_t) (signed normal
 forces), z, the share of tensile contacts and the angle between their
@@ -27,13 +36,21 @@ the major tension of their partial stress) and the major principal stress
 direction (averaged over the frames; 90 degrees = the extension
 direction), the partial stresses of the tensile,
 weak compressive and strong networks
-(:func:`granfabric.networks.signed_networks`), and, for the runs at fixed
-``f_c``, a Mohr-Coulomb fit (:func:`granfabric.stress.mohr_coulomb_fit`)
-of the mean wall stresses of the tail (c, phi_c with standard errors; one
-fit per ``--fc``, ``--fc 0`` the cohesionless reference).  It writes
+(:func:`granfabric.networks.signed_networks`), and, for each ``--fc``, a
+Mohr-Coulomb fit (:func:`granfabric.stress.mohr_coulomb_fit`) over
+``--pressures`` of the wall stresses of the tails, each state entering as
+``--blocks`` block means of its window so that the standard errors come
+from the window's fluctuations (:func:`_mohr_coulomb`: the state at
+``sigma3 = s`` is the run at ``eta = fc / s``, scaled when it was sheared
+at another ``sigma3``; ``--fc 0`` the cohesionless reference).  It writes
 ``<name>.csv``/``.json``/``.md`` (``--name``, default ``cohesion_study``)
-to the output directory and prints the markdown table of the README's
-"Adhesion" section.
+to the output directory and prints the markdown tables.
+
+``scaling`` checks the pressure scaling that lets runs at ``sigma3 = 1``
+stand for the others (:func:`scaling`); ``readme`` rewrites the README's
+generated Adhesion block and its two figures from the committed
+``<name>.json`` and ``cohesion_scaling.json`` (:func:`readme_section`,
+:func:`draw_figures`).
 """
 
 from __future__ import annotations
@@ -273,6 +290,12 @@ def main(argv=None):
     )
     ap.add_argument("--window", type=float, default=0.4, help="share of the last frames averaged")
     ap.add_argument("--blocks", type=int, default=5, help="blocks of each window for the Mohr-Coulomb errors")
+    ap.add_argument("--load", default="not recorded", help="the machine load during the runs (for the README)")
+    ap.add_argument(
+        "--label",
+        default="dense preparation at p = 1, friction 0 while compacting, seed 1",
+        help="how the runs' sample was prepared (for the README block)",
+    )
     ap.add_argument("-w", "--workdir", action="append", help="work directory (repeat: analyse reads several)")
     ap.add_argument("-o", "--output", default="reference_data/nscd")
     ap.add_argument("--name", default="cohesion_study", help="stem of the files analyse writes")
@@ -293,13 +316,51 @@ def main(argv=None):
 
 
 def _load(workdirs):
-    """Every run directory under the work directories, with its log entry."""
+    """Every run directory under the work directories, with its log entry.
+
+    A work directory without ``log.json`` (a ``simulate`` stopped before its
+    runs ended: the log is written at the end of each run; or the
+    ``runs/<experiment>`` directory of ``granfabric reproduce``, whose runs
+    keep their frames in ``<run>/frames``) is read from its frames: each
+    run's entry is rebuilt from the metadata of its first and last frames,
+    with ``partial: true`` and ``seconds`` the wall time between the first
+    and the last frame file (one frame interval short); a finished
+    ``reproduce`` run (``result.json`` beside its frames) has ``partial:
+    false`` and its own ``seconds_shear``.
+    """
+    from granfabric.nscd.frames import read_frame
+
     runs = {}
     for w in workdirs:
         w = Path(w)
-        log = json.loads((w / "log.json").read_text())
-        for name, info in log["runs"].items():
-            runs[name] = (w / name, info, log)
+        if (w / "log.json").exists():
+            log = json.loads((w / "log.json").read_text())
+            for name, info in log["runs"].items():
+                runs[name] = (w / name, info, log)
+            continue
+        for d in sorted(x for x in w.iterdir() if x.is_dir()):
+            if (d / "frames").is_dir():  # a granfabric reproduce run directory
+                d = d / "frames"
+            files = sorted(d.glob("frame_*.npz"))
+            if not files:
+                continue
+            first, last = read_frame(files[0]).metadata, read_frame(files[-1]).metadata
+            info = {
+                "eta": first["cohesion_number"],
+                "sigma3": first["sigma3"],
+                "f_c": first["cohesion_force"],
+                "frames": len(files),
+                "seconds": files[-1].stat().st_mtime - files[0].stat().st_mtime,
+                "partial": True,
+                "final_strain": last["axial_strain"],
+                "d_mean": first["d_mean"],
+                "dt": first["dt"],
+            }
+            done = d.parent / "result.json"
+            if d.name == "frames" and done.exists():  # a finished reproduce run: its own shear time
+                info.update(seconds=json.loads(done.read_text())["seconds_shear"], partial=False)
+            name = d.parent.name if d.name == "frames" else d.name
+            runs[name] = (d, info, {"n": len(read_frame(files[0]).particles), "runs": {name: info}})
     return runs
 
 
@@ -388,6 +449,20 @@ def _fmt(res, key, fmt):
     return fmt.format(*vals)
 
 
+def _eta_row(results):
+    """The runs of the tables, by eta: per eta the run at sigma3 closest to 1 (within 5%), sorted by eta.
+
+    ``granfabric reproduce`` shears at the prepared sample's mean wall stress (1 to about 1e-3).
+    """
+    best = {}
+    for r in results.values():
+        if abs(r["sigma3"] - 1.0) < 0.05 and (
+            r["eta"] not in best or abs(r["sigma3"] - 1) < abs(best[r["eta"]]["sigma3"] - 1)
+        ):
+            best[r["eta"]] = r
+    return [best[e] for e in sorted(best)]
+
+
 def _mohr_coulomb(results, fc, pressures):
     """The Mohr-Coulomb fit at ``f_c = fc <d>`` over the confining stresses ``pressures``, or None (< 2 states).
 
@@ -446,11 +521,17 @@ def analyse(args):
         res["case"] = name
         results[name] = res
         print(f"{name}: analysed in {time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
-    at1 = [r for r in results.values() if r["sigma3"] == 1.0]
+    at1 = _eta_row(results)
     fits = [fit for fc in args.fc if (fit := _mohr_coulomb(results, fc, args.pressures)) is not None]
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
-    settings = {"window": args.window, "blocks": args.blocks, "pressures": args.pressures}
+    settings = {
+        "window": args.window,
+        "blocks": args.blocks,
+        "pressures": args.pressures,
+        "label": args.label,
+        "load": args.load,
+    }
     doc = {"settings": settings, "runs": results, "mohr_coulomb": fits}
     (out / f"{args.name}.json").write_text(json.dumps(doc, indent=1) + "\n")
     cols = sorted({k for r in results.values() for k in r})
@@ -469,7 +550,7 @@ def analyse(args):
         md.append("|---|---|---|---|---|---|")
         for mc in fits:
             runs_ = ", ".join(
-                f"{s3:g}" + ("" if k == 1 else f" ({case} x {k:g})")
+                f"{s3:g}" + ("" if k == 1 else f" ({case} x {k:.4g})")
                 for s3, case, k in zip(mc["sigma3"], mc["cases"], mc["stress_scale"], strict=True)
             )
             ratio = (
@@ -493,7 +574,7 @@ README_END = "<!-- cohesion:end -->"
 
 def _verdicts(data):
     """The seed's statements (section 6) beside the measurement: (statement, verdict, evidence) rows."""
-    at1 = sorted((r for r in data["runs"].values() if r["sigma3"] == 1.0), key=lambda r: r["eta"])
+    at1 = _eta_row(data["runs"])
     r0, rmax = at1[0], at1[-1]
     rows = []
     low = rmax["a"] < r0["a"] and rmax["a_n"] + rmax["a_t"] > r0["a_n"] + r0["a_t"]
@@ -521,9 +602,15 @@ def _verdicts(data):
     fits = [f for f in data["mohr_coulomb"] if f["f_c"] > 0]
     zero = [f for f in data["mohr_coulomb"] if f["f_c"] == 0]
     if fits:
-        ok = all(f["c_resolved"] for f in fits)
+        res_ = [f for f in fits if f["c_resolved"]]
+        if len(res_) == len(fits):
+            verdict = "reproduced (c resolved, c/err > 2)"
+        elif res_:
+            verdict = "resolved (c/err > 2) at f_c = " + ", ".join(f"{f['f_c']:.3g}" for f in res_) + " only"
+        else:
+            verdict = "not resolved"
         ev = "; ".join(
-            f"f_c = {f['f_c']:.3g}: c = {f['c']:.3f} +- {f['c_stderr']:.3f} "
+            f"f_c = {f['f_c']:.3g}: c = {f['c']:.3f} +- {f['c_stderr']:.3f}, c/err = {f['c'] / f['c_stderr']:.1f} "
             f"(c <d>/f_c = {f['c_over_fc_per_d']:.3f} +- {f['c_over_fc_per_d_stderr']:.3f})"
             for f in fits
         )
@@ -532,7 +619,7 @@ def _verdicts(data):
         rows.append(
             (
                 "adhesion's contribution to strength shows mainly as the Coulomb cohesion c",
-                "reproduced (c resolved, c/err > 2)" if ok else "not resolved",
+                verdict,
                 ev,
             )
         )
@@ -563,7 +650,7 @@ def _verdicts(data):
 
 def readme_section(data, scaling, rel):
     """The README's generated block (between the markers) from the committed ``analyse`` and ``scaling`` output."""
-    at1 = sorted((r for r in data["runs"].values() if r["sigma3"] == 1.0), key=lambda r: r["eta"])
+    at1 = _eta_row(data["runs"])
     r0 = at1[0]
     secs = ", ".join(f"{r['seconds']:.0f}" for r in at1)
     etas = ", ".join(f"{r['eta']:g}" for r in at1)
@@ -571,11 +658,18 @@ def readme_section(data, scaling, rel):
         f"{README_BEGIN} - generated from {rel}.json and {rel.rsplit('/', 1)[0]}/cohesion_scaling.json "
         "by python benchmarks/cohesion_study.py readme; do not edit -->",
         "",
-        f"{r0['n']:,} disks (radii uniform in [r, 2r], mu_s = 0.5, frictionless walls, dense preparation at p = 1), "
+        f"{r0['n']:,} disks (radii uniform in [r, 2r], mu_s = 0.5, frictionless walls; {data['settings']['label']}; "
+        f"time step {r0['dt']:g} <d> sqrt(rho/sigma3)), "
         f"biaxial to {r0['final_strain']:.0%} axial strain at I = {r0['inertial_nominal']:g}, the adhesion "
         f"switched on at the start of the shear; averages over the last {data['settings']['window']:.0%} of the "
         f"frames (axial strain {r0['window_start_strain']:.2f}-{r0['final_strain']:.2f}); "
-        f"{secs} s of shear per run (eta = {etas}).",
+        f"{secs} s of shear per run at load {data['settings'].get('load', 'not recorded')} (eta = {etas}"
+        + (
+            "; wall time between the first and last frames of runs stopped before their planned strain, which "
+            "ended at axial strain " + ", ".join(f"{r['final_strain']:.3f}" for r in at1) + ")."
+            if any(r.get("partial") for r in at1)
+            else ")."
+        ),
         "",
         "| quantity (sigma3 = 1) | " + " | ".join(f"eta = {r['eta']:g}" for r in at1) + " |",
         "|---|" + "---|" * len(at1),
@@ -593,7 +687,7 @@ def readme_section(data, scaling, rel):
         "|---|---|---|---|---|---|",
     ]
     for f in data["mohr_coulomb"]:
-        runs_ = ", ".join(f"{c} x {k:g}" for c, k in zip(f["cases"], f["stress_scale"], strict=True))
+        runs_ = ", ".join(f"{c} x {k:.4g}" for c, k in zip(f["cases"], f["stress_scale"], strict=True))
         ratio = (
             "-" if f["c_over_fc_per_d"] is None else f"{f['c_over_fc_per_d']:.3f} ± {f['c_over_fc_per_d_stderr']:.3f}"
         )
@@ -670,7 +764,7 @@ def draw_figures(data, stem):
     fig.tight_layout()
     fig.savefig(f"{stem}_mohr_coulomb.png", dpi=100)
 
-    at1 = sorted((r for r in data["runs"].values() if r["sigma3"] == 1.0), key=lambda r: r["eta"])
+    at1 = _eta_row(data["runs"])
     eta = [r["eta"] for r in at1]
     fig = Figure(figsize=(8.4, 3.6))
     ax = fig.add_subplot(121)

@@ -861,7 +861,10 @@ _ADHESION_CLAIMS = (
         "Adhesion's contribution to strength shows mainly as the Coulomb cohesion c",
         "qualitative",
         measure="Mohr-Coulomb fits (granfabric.stress.mohr_coulomb_fit) of the critical states at three confining "
-        "stresses, with a fixed adhesion force f_c and without adhesion.",
+        "stresses sigma_3, with a fixed adhesion force f_c and without adhesion; the state at sigma_3 = s is the run "
+        "at eta = f_c/(s <d>) and sigma_3 = 1 with its stresses times s (rigid particles, time step in units of "
+        "<d> sqrt(rho/sigma_3): the same test), and enters the fit as the block means of its critical window, so "
+        "that the standard errors come from the window's fluctuations.",
         test="c with adhesion exceeds c without by more than twice their combined standard error, and phi_c "
         "differs by less than 3 degrees",
     ),
@@ -879,16 +882,25 @@ def _adhesion_runs(p: Mapping[str, Any]) -> list[RunSpec]:
         "strain": p["strain"],
         "every": _every(p["strain"], p["inertial"], 0.04, p["frames"]),
     }
-    runs = {}
-    for eta in p["etas"]:
-        runs[f"eta{_tag(eta)}_s1"] = RunSpec("adhesion_2d", f"eta{_tag(eta)}_s1", cohesion=eta, pressure=1.0, **base)
-    fc = p["fc"]
-    for s3 in p["pressures"]:
-        for f in (0.0, fc):
-            eta = f / s3
-            name = f"eta{_tag(eta)}_s{_tag(s3)}"
-            runs.setdefault(name, RunSpec("adhesion_2d", name, cohesion=eta, pressure=s3, **base))
-    return list(runs.values())
+    # every run at sigma_3 = 1: the Mohr-Coulomb states at sigma_3 = s are the runs at eta = f_c / s, scaled
+    fcs = (p["fc"], *p.get("fc_more", ()))
+    etas = sorted({*p["etas"], *(f / s3 for f in fcs for s3 in p["pressures"])})
+    return [RunSpec("adhesion_2d", f"eta{_tag(eta)}_s1", cohesion=eta, pressure=1.0, **base) for eta in etas]
+
+
+#: Block means per critical window in the adhesion experiment's Mohr-Coulomb fits.
+_MC_BLOCKS = 5
+
+
+def _mc_states(res: dict[str, Any], series, scale: float) -> np.ndarray:
+    """The (sigma_1, sigma_3) block means of a run's critical window (Love-Weber p +- q), times ``scale``."""
+    start = int(res["window_start"])
+    p_, q_ = (series[c].to_numpy(float)[start:] for c in ("p", "q"))
+    ok = np.isfinite(p_) & np.isfinite(q_)
+    p_, q_ = p_[ok], q_[ok]
+    k = max(1, min(_MC_BLOCKS, p_.size))
+    return np.array([[pb.mean() + qb.mean(), pb.mean() - qb.mean()] for pb, qb in
+                     zip(np.array_split(p_, k), np.array_split(q_, k), strict=True)]) * scale  # fmt: skip
 
 
 def _evaluate_adhesion(p: Mapping[str, Any], results: Results):
@@ -920,21 +932,27 @@ def _evaluate_adhesion(p: Mapping[str, Any], results: Results):
             test=lambda m: m["a"][-1] < m["a"][0] and m["a_n_plus_a_t"][-1] > m["a_n_plus_a_t"][0],
         )
     )
-    fits = {}
-    for label, f in (("without", 0.0), ("with", p["fc"])):
-        states = []
-        for s3 in p["pressures"]:
-            r = results[f"eta{_tag(f / s3)}_s{_tag(s3)}"][0]
-            pp, qq = _crit(r, "p"), _crit(r, "q")
-            states.append([pp + qq, pp - qq])
-        fit = mohr_coulomb_fit(np.array(states))
-        fits[label] = {
+
+    def mc(f):
+        # the state at sigma_3 = s: the run at eta = f/s, its stresses times s
+        fit = mohr_coulomb_fit(
+            np.concatenate([_mc_states(*results[f"eta{_tag(f / s3)}_s1"], s3) for s3 in p["pressures"]])
+        )
+        return {
             "c": fit.c,
             "c_stderr": fit.c_stderr,
             "phi_deg": math.degrees(fit.phi),
             "phi_stderr_deg": math.degrees(fit.phi_stderr),
+            "n_states": fit.n_states,
         }
+
+    fits = {"without": mc(0.0), "with": mc(p["fc"])}
+    more = {f"f_c={f:g}": mc(f) for f in p.get("fc_more", ())}
     w, wo = fits["with"], fits["without"]
+    scaling = "; ".join(
+        f"f_c = {f:g}: c = {r['c']:.3g} +- {r['c_stderr']:.2g}, c <d>/f_c = {r['c'] / f:.2f} +- {r['c_stderr'] / f:.2f}"
+        for f, r in ((p["fc"], w), *((float(k[4:]), v) for k, v in more.items()))
+    )
     m = {
         "f_c": p["fc"],
         "pressures": list(p["pressures"]),
@@ -949,7 +967,10 @@ def _evaluate_adhesion(p: Mapping[str, Any], results: Results):
                 and abs(w["phi_deg"] - wo["phi_deg"]) < 3
             ),
             note=f"c = {w['c']:.3g} +- {w['c_stderr']:.2g} with f_c = {p['fc']:g}, {wo['c']:.3g} +- "
-            f"{wo['c_stderr']:.2g} without; c <d>/f_c = {(w['c'] - wo['c']) / p['fc']:.2f}.",
+            f"{wo['c_stderr']:.2g} without; c <d>/f_c = {(w['c'] - wo['c']) / p['fc']:.2f}; {_MC_BLOCKS} block "
+            "means per state; the states at sigma_3 = 2 and 4 are runs at f_c/sigma_3 scaled (without adhesion "
+            f"all three are the one eta = 0 run, so c = 0 up to its blocks' scatter). Scaling with f_c: {scaling}.",
+            details=more,
         )
     )
     return out, []
@@ -1092,7 +1113,7 @@ EXPERIMENTS: dict[str, Experiment] = {
                     "n": 80,
                     "mu_s": 0.5,
                     "etas": (0.0, 1.0),
-                    "fc": 0.3,
+                    "fc": 1.0,
                     "pressures": (1.0, 2.0, 4.0),
                     "strain": 0.08,
                     "inertial": 1e-2,
@@ -1101,8 +1122,9 @@ EXPERIMENTS: dict[str, Experiment] = {
                 "small": {
                     "n": 400,
                     "mu_s": 0.5,
-                    "etas": (0.0, 0.3, 1.0),
-                    "fc": 0.3,
+                    "etas": (0.0, 0.25, 0.5, 1.0),
+                    "fc": 1.0,
+                    "fc_more": (0.5,),
                     "pressures": (1.0, 2.0, 4.0),
                     "strain": 0.2,
                     "inertial": 4e-3,
@@ -1111,15 +1133,18 @@ EXPERIMENTS: dict[str, Experiment] = {
                 "paper": {
                     "n": 5000,
                     "mu_s": 0.5,
-                    "etas": (0.0, 0.1, 0.3, 1.0),
-                    "fc": 0.3,
+                    "etas": (0.0, 0.125, 0.25, 0.5, 1.0),
+                    "fc": 1.0,
+                    "fc_more": (0.5,),
                     "pressures": (1.0, 2.0, 4.0),
                     "strain": 0.4,
                     "inertial": 1e-3,
                     "frames": 100,
                 },
             },
-            {"smoke": 16, "small": 310, "paper": 35280},
+            # the eta grid of session 6: smoke 104 s and small 4,269 s measured at load 13-18 (the earlier 7-run
+            # design took 16 s and 310 s at load 1-6); paper extrapolated from small (x 12.5 particles, x 8 steps)
+            {"smoke": 104, "small": 4269, "paper": 426900},
             _adhesion_runs,
             _evaluate_adhesion,
         ),
