@@ -630,7 +630,13 @@ def _verdicts(data):
             rows.append(
                 (
                     "c scales with f_c / <d>",
-                    "consistent" if abs(diff) <= 2 * err else "not proportional",
+                    ("consistent" if abs(diff) <= 2 * err else "not proportional")
+                    if a["c_resolved"] and b["c_resolved"]
+                    else (
+                        "not tested: c is unresolved at f_c = "
+                        + ", ".join(f"{f['f_c']:.3g}" for f in (a, b) if not f["c_resolved"])
+                        + (" (the ratios agree within two errors)" if abs(diff) <= 2 * err else "")
+                    ),
                     f"c <d>/f_c differs by {diff:.3f} +- {err:.3f} between f_c = {a['f_c']:.3g} and {b['f_c']:.3g}",
                 )
             )
