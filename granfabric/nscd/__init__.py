@@ -3,7 +3,8 @@
 Rigid disks (2D) and spheres (3D) with Coulomb friction and plane walls,
 solved by non-linear Gauss–Seidel (see :mod:`granfabric.nscd.solver`),
 between plane walls or in a deforming periodic cell
-(:mod:`granfabric.nscd.cell`).
+(:mod:`granfabric.nscd.cell`); and rigid convex polygons in 2D
+(:mod:`granfabric.nscd.polygon_solver`, :mod:`granfabric.nscd.polygons`).
 It generates validation data for the rest of granfabric as core
 :class:`~granfabric.Frame` objects.  Needs ``numba``.
 
@@ -20,6 +21,8 @@ tests; periodic compaction and simple shear in
 
 from .cell import Cell, cell_stress, servo_mass
 from .frames import frame_from_state, read_frames, write_frame, write_frames
+from .polygon_solver import PolygonDynamics
+from .polygons import PolygonShapes, regular_polygon
 from .protocols import (
     CompactionResult,
     CompactionSettings,
@@ -49,6 +52,8 @@ __all__ = [
     "PackingSettings",
     "PeriodicCompaction",
     "PeriodicCompactionSettings",
+    "PolygonDynamics",
+    "PolygonShapes",
     "ShearSettings",
     "SimpleShearSettings",
     "StepInfo",
@@ -62,6 +67,7 @@ __all__ = [
     "periodic_triaxial",
     "random_packing",
     "read_frames",
+    "regular_polygon",
     "servo_mass",
     "simple_shear",
     "triaxial",

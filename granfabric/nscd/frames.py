@@ -41,7 +41,10 @@ def frame_from_state(sim, *, box=None, metadata: Mapping | None = None) -> Frame
 
     Parameters
     ----------
-    sim : ContactDynamics
+    sim : ContactDynamics or PolygonDynamics
+        A :class:`~granfabric.nscd.polygon_solver.PolygonDynamics` is handed to
+        :func:`~granfabric.nscd.polygon_solver.polygon_frame` (contact points,
+        types and groups).
     box : Box, optional
         Gives the control volume (the wall-bounded box in ``q_m``) and the
         bounding :class:`~granfabric.Cell` (non-periodic).  Ignored when the
@@ -55,6 +58,10 @@ def frame_from_state(sim, *, box=None, metadata: Mapping | None = None) -> Frame
     metadata : mapping, optional
         Added to the frame metadata (after the solver's own entries).
     """
+    if getattr(sim, "shapes", None) is not None:
+        from .polygon_solver import polygon_frame
+
+        return polygon_frame(sim, box=box, metadata=metadata)
     d = sim.dim
     h = sim.dt
     xm = sim._xm

@@ -219,5 +219,7 @@ def set_wall_stress(sim: ContactDynamics, box: Box, stresses: np.ndarray, axes: 
 
 
 def solid_fraction(sim: ContactDynamics, box: Box) -> float:
-    """Particle volume (area in 2D) over the volume of the box."""
-    return float(volume(sim.r, sim.dim).sum() / np.prod(box.lengths(sim)))
+    """Particle volume (area in 2D) over the volume of the box (polygons: their own areas)."""
+    area = getattr(sim, "area", None)
+    total = area.sum() if area is not None else volume(sim.r, sim.dim).sum()
+    return float(total / np.prod(box.lengths(sim)))
