@@ -104,11 +104,13 @@ def _simulate(
     max_steps: int | None,
     on_nonconvergence: str,
     cohesion: float = 0.0,
+    shape: str = "disk",
 ) -> Iterator[Frame]:
     rng = np.random.default_rng(seed)
     prep = compact(
         n,
         dim,
+        shape=shape,
         pressure=pressure,
         mu_s=mu_s,
         route=route,
@@ -154,8 +156,9 @@ def simulate_biaxial(
     max_steps: int | None = None,
     on_nonconvergence: str = "warn",
     cohesion: float = 0.0,
+    shape: str = "disk",
 ) -> Iterator[Frame]:
-    """2D biaxial test of ``n`` polydisperse disks: compaction, then shear at constant lateral stress.
+    """2D biaxial test of ``n`` polydisperse disks (or polygons): compaction, then shear at constant lateral stress.
 
     Parameters
     ----------
@@ -193,6 +196,10 @@ def simulate_biaxial(
     cohesion : float
         Cohesion number ``eta = f_c / (p <d>^(d-1))`` of the shear
         (:class:`~granfabric.nscd.protocols.ShearSettings`); 0: no adhesion.
+    shape : {"disk", "pentagon", "triangle", "square", "hexagon"}
+        Particle shape (:class:`~granfabric.nscd.protocols.CompactionSettings`):
+        a polygon is inscribed in the disk of the size distribution, so the
+        sizes are circumscribed diameters.
 
     Yields
     ------
@@ -219,6 +226,7 @@ def simulate_biaxial(
         max_steps=max_steps,
         on_nonconvergence=on_nonconvergence,
         cohesion=cohesion,
+        shape=shape,
     )
 
 

@@ -24,6 +24,7 @@ EPILOG = """examples:
   granfabric simulate biaxial --n 2000 --route loose --mu-s 0.5 --strain 0.3 --every 50 -o run2
   granfabric simulate triaxial --n 500 --inertial 1e-3 -o run3
   granfabric simulate biaxial --n 2000 --mu-s 0.4 --size-distribution seed3 -o s2   # the seed's disks S2
+  granfabric simulate biaxial --shape pentagon --n 2000 --mu-s 0.4 --size-distribution seed3 -o s1   # pentagons S1
   granfabric simulate shear --n 500 --strain 1 -o run4        # periodic cell, sigma_yy constant, to gamma = 1
   granfabric simulate shear --dim 3 --n 300 --strain 0.5 -o run5
   granfabric simulate biaxial --periodic --n 500 -o run6     # no walls: sigma_xx by the cell servo
@@ -77,6 +78,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="particle sizes: uniform in radius over [r, 2r] (default), uniform in area, or seed3 = the seed's "
         "section 6 (diameters 2.5, 3.75, 5 in the ratios 50:34:16 by number)",
     )
+    p.add_argument(
+        "--shape",
+        choices=("disk", "pentagon", "triangle", "square", "hexagon"),
+        default="disk",
+        help="biaxial only: disks (default) or regular polygons inscribed in the disks of the size distribution",
+    )
     p.add_argument("--dt", type=float, help="time step (default 0.02 <d> sqrt(rho/p))")
     p.add_argument("--max-steps", type=int, help="stop shearing after this many steps")
     p.add_argument(
@@ -104,6 +111,10 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"--cohesion must be >= 0, got {args.cohesion}")
     if args.cohesion and (args.test == "shear" or args.periodic):
         raise UsageError("--cohesion is for the walled biaxial and triaxial tests only (not in a periodic cell yet)")
+    if args.shape != "disk" and (args.test != "biaxial" or args.periodic):
+        raise UsageError(f"--shape {args.shape} is for the walled biaxial test only (2D polygons between walls)")
+    if args.shape != "disk" and args.cohesion:
+        raise UsageError("--cohesion is for disks and spheres only (not for polygons yet)")
     _prepare_output(args.output, args.overwrite)  # after every argument check: nothing is deleted for a bad call
     from ._simulation import simulate_biaxial, simulate_shear, simulate_triaxial, tqdm_progress
 
@@ -118,6 +129,8 @@ def run(args: argparse.Namespace) -> int:
     else:
         sim = simulate_biaxial if args.test == "biaxial" else simulate_triaxial
         extra["cohesion"] = args.cohesion
+        if args.shape != "disk":
+            extra["shape"] = args.shape
     last, count = None, 0
     try:
         for fr in sim(

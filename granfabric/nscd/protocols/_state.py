@@ -13,11 +13,18 @@ __all__ = ["mean_coordination", "quench", "rms_velocity"]
 
 
 def mean_coordination(sim: ContactDynamics) -> float:
-    """``2 N_c / P`` over the last step's force-carrying (``P . n > 0``) particle-particle contacts."""
+    """``2 N_c / P`` over the last step's force-carrying (``P . n > 0``) particle-particle contacts.
+
+    For polygons (a simulation with contact ``group`` s) ``N_c`` counts the
+    pairs: the two points of an edge-edge contact are one contact.
+    """
     if sim.c1.size == 0:
         return 0.0
     pn = np.einsum("ij,ij->i", sim.P, sim.normal)
     pp = (pn > 0) & (sim.c2 >= 0)
+    group = getattr(sim, "group", None)
+    if group is not None:
+        return 2.0 * np.unique(group[pp]).size / sim.n_particles
     return 2.0 * pp.sum() / sim.n_particles
 
 

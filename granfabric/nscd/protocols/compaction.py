@@ -25,9 +25,12 @@ from ..walls import Box, Wall, box_walls, set_wall_stress, solid_fraction, wall_
 from ._state import mean_coordination, quench, rms_velocity
 from .packing import PackingSettings, random_packing
 
-__all__ = ["CompactionResult", "CompactionSettings", "compact"]
+__all__ = ["SHAPES", "CompactionResult", "CompactionSettings", "compact"]
 
 _ROUTES = ("dense", "loose")
+
+#: Particle shapes of :func:`compact`: the number of sides of each regular polygon (0 for the disk or sphere).
+SHAPES = {"disk": 0, "triangle": 3, "square": 4, "pentagon": 5, "hexagon": 6}
 
 
 def _positive_or_none(name: str, value: float | None) -> None:
@@ -115,8 +118,16 @@ class CompactionSettings:
     on_nonconvergence: str = "warn"
     """``"warn"``, ``"raise"`` or ``"ignore"``: what to do at the end if a Gauss–Seidel solve stopped at its
     cap."""
+    shape: str = "disk"
+    """Particle shape: ``"disk"`` (a :class:`~granfabric.nscd.solver.ContactDynamics` of disks or spheres) or, in
+    2D only, a regular polygon (``"triangle"``, ``"square"``, ``"pentagon"``, ``"hexagon"``; a
+    :class:`~granfabric.nscd.polygon_solver.PolygonDynamics`) whose circumscribed circle is the disk the packing
+    draws (so ``d_mean`` and the size distribution are those of the circumscribed diameters, the seed's convention
+    for its pentagons), in random orientations drawn from ``rng`` after the packing."""
 
     def __post_init__(self) -> None:
+        if self.shape not in SHAPES:
+            raise NSCDError(f"shape must be one of {', '.join(map(repr, SHAPES))}, got {self.shape!r}")
         if self.route not in _ROUTES:
             raise NSCDError(f"route must be 'dense' or 'loose', got {self.route!r}")
         if self.compaction_mu is not None and not (np.isfinite(self.compaction_mu) and self.compaction_mu >= 0):
@@ -394,7 +405,11 @@ def compact(
     of frictionless walls (:func:`~granfabric.nscd.walls.box_walls`).  The
     lower walls are fixed; each upper wall carries the force
     ``pressure * A`` (``A`` the current face area) and has mass
-    ``wall_mass``.  No gravity.
+    ``wall_mass``.  No gravity.  With ``shape="pentagon"`` (or another
+    regular polygon, :data:`SHAPES`) the particles are polygons inscribed in
+    the packing's disks (:class:`CompactionSettings`), simulated by
+    :class:`~granfabric.nscd.polygon_solver.PolygonDynamics`; the rest of the
+    protocol is the same.
 
     Parameters
     ----------
@@ -424,7 +439,8 @@ def compact(
     Raises
     ------
     NSCDError
-        For a bad setting, ``n < 1`` or a ``dim`` other than 2 or 3; with
+        For a bad setting, ``n < 1``, a ``dim`` other than 2 or 3, or a
+        polygon ``shape`` with ``dim=3``; with
         ``on_nonconvergence="raise"``, if a Gauss–Seidel solve did not converge.
     InputTypeError
         For an unknown keyword, or an ``rng`` that is not a Generator.
@@ -489,21 +505,26 @@ def compact(
     """
     cfg = settings_from(CompactionSettings, settings, overrides, "compact")
     n = as_count("n", n, 1)
+    if cfg.shape != "disk" and dim != 2:
+        raise NSCDError(f"shape={cfg.shape!r} is a 2D shape; compact it with dim=2 (3D polyhedra are not available)")
     rng = check_rng(rng)
     x, r, lo, hi = random_packing(n, dim, rng, settings=cfg.packing)
     walls = box_walls(lo, hi)
     t_ref = cfg.d_mean * np.sqrt(cfg.density / cfg.pressure)
-    sim = ContactDynamics(
-        x,
-        r,
-        dt=0.02 * t_ref if cfg.dt is None else cfg.dt,
-        density=cfg.density,
-        mu=cfg.friction_while_compacting,
-        walls=walls,
-        tol=cfg.tol,
-        max_iter=cfg.max_iter,
-        rng=rng,
-    )
+    common: dict[str, Any] = {
+        "dt": 0.02 * t_ref if cfg.dt is None else cfg.dt,
+        "density": cfg.density,
+        "mu": cfg.friction_while_compacting,
+        "walls": walls,
+        "tol": cfg.tol,
+        "max_iter": cfg.max_iter,
+        "rng": rng,
+    }
+    sim: Any
+    if cfg.shape == "disk":
+        sim = ContactDynamics(x, r, **common)
+    else:
+        sim = _polygon_sample(x, r, SHAPES[cfg.shape], rng, common)
     window = max(10, round(t_ref / sim.dt)) if cfg.check_every is None else cfg.check_every
     box = Box.standard(dim)
     mw = float(sim.m.sum() / n ** (1.0 / dim)) if cfg.wall_mass is None else float(cfg.wall_mass)
@@ -556,3 +577,12 @@ def compact(
         bad,
         approach_steps,
     )
+
+
+def _polygon_sample(x: np.ndarray, r: np.ndarray, n_sides: int, rng: np.random.Generator, common: dict) -> Any:
+    """Regular ``n_sides``-gons inscribed in the packing's disks ``(x, r)``, in random orientations from ``rng``."""
+    from ..polygon_solver import PolygonDynamics
+    from ..polygons import PolygonShapes
+
+    angle = rng.uniform(0.0, 2.0 * np.pi, x.shape[0])
+    return PolygonDynamics(x, PolygonShapes.regular(n_sides, r), angle=angle, **common)

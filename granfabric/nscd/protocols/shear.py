@@ -182,6 +182,8 @@ def _start(prep: object, dim: int, caller: str, settings: ShearSettings | None, 
     if prep.sim.dim != dim:
         other = "use triaxial for spheres" if dim == 2 else "use biaxial for disks"
         raise NSCDError(f"{caller} needs a {dim}D sample; {other}")
+    if cfg.cohesion > 0 and getattr(prep.sim, "shapes", None) is not None:
+        raise NSCDError(f"{caller}: cohesion is not available for polygons yet (only for disks and spheres)")
     if cfg.sigma3 is None and not prep.stress.mean() > 0:
         raise NSCDError(f"{caller}: the prepared sample carries no wall stress; give sigma3")
     return _shear(prep, cfg)
