@@ -105,6 +105,13 @@ def test_square_resting_flat_shares_its_weight_equally():
     assert sim.group[0] == sim.group[1]
     fr = frame_from_state(sim)
     assert fr.wall_contacts is not None and len(fr.wall_contacts.force) == 2
+    assert sim.last.max_overlap < 1e-9
+
+
+def test_max_overlap_is_measured_at_the_current_configuration():
+    sh = PolygonShapes.regular(4, [np.sqrt(0.5)] * 2)
+    sim = PolygonDynamics([[0.0, 0.0], [0.9, 0.0]], sh, angle=[np.pi / 4] * 2, dt=1e-3)
+    assert sim.max_overlap() == pytest.approx(0.1)
 
 
 @pytest.mark.parametrize("tan_a", [0.3, 0.45, 0.55, 0.8])

@@ -331,7 +331,7 @@ class PolygonDynamics:
             quad_dvr=float(stats[K.STAT_QUAD_DVR]),
             maxm_dv=float(stats[K.STAT_MAXM_DV]),
             maxm_dvr=float(stats[K.STAT_MAXM_DVR]),
-            max_overlap=float(max(0.0, -cand.gap.min())) if nc else 0.0,
+            max_overlap=self.max_overlap(),
         )
         self.last = info
         self.history.append(info)
@@ -345,6 +345,12 @@ class PolygonDynamics:
         return out
 
     # ------------------------------------------------------- diagnostics
+    def max_overlap(self) -> float:
+        """Largest interpenetration ``max(0, -g)`` at the current configuration (a fresh detection); 0 when none."""
+        pt = np.array([wl.point for wl in self.walls]).reshape(len(self.walls), 2)
+        gap = self.detect(self.x, self.angle, pt).gap
+        return float(max(0.0, -gap.min())) if gap.size else 0.0
+
     @property
     def contact_forces(self) -> np.ndarray:
         """Contact forces ``f = P / h`` of the last step's candidate points, shape (N, 2), by body 1 on body 2."""
