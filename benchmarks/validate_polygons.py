@@ -200,7 +200,7 @@ def speed_text(b: dict) -> str:
         f"load {b['load_start']:.0f}-{b['load_end']:.0f} on the 2 cores): {b['n']} particles of the seed's sizes, "
         f"compacted (dense route) and sheared for {b['steps']} biaxial steps at I = 1e-3. A step costs "
         f"{b['pentagon_step_s'] * 1e3:.0f} ms with pentagons against {b['disk_step_s'] * 1e3:.0f} ms with disks "
-        f"(**{b['ratio_step']:.2f}x**, goal <= 4x): the pentagons have {b['ratio_points']:.2f}x as many contact "
+        f"(**{b['ratio_step']:.2f}x**, goal ≤ 4x): the pentagons have {b['ratio_points']:.2f}x as many contact "
         f"points ({b['pentagon_points']} against {b['disk_contacts']} contacts) at "
         f"{b['ratio_sweeps_per_step']:.2f}x the sweeps per step ({b['pentagon_mean_sweeps']:.0f} against "
         f"{b['disk_mean_sweeps']:.0f}; {100 * b['pentagon_capped_share']:.0f}% and "
@@ -212,7 +212,26 @@ def speed_text(b: dict) -> str:
         f"kernels and detections alternately, so the step ratio carries the load's changes and the others less. "
         f"Compaction: {b['pentagon_compaction_s']:.0f} s for the "
         f"pentagons (solid fraction {b['pentagon_solid_fraction']:.3f}), {b['disk_compaction_s']:.0f} s for the "
-        f"disks ({b['disk_solid_fraction']:.3f})."
+        f"disks ({b['disk_solid_fraction']:.3f})." + extrapolation_text(b)
+    )
+
+
+def extrapolation_text(b: dict) -> str:
+    """Times of longer runs from the benchmark's per-step times, linear in N (a stated lower bound)."""
+    steps = round(0.3 / (1e-3 * 0.02))  # 30% axial strain at I = 1e-3, dt = 0.02 <d> sqrt(rho/p)
+    per = {k: b[f"{k}_step_s"] / b["n"] for k in ("pentagon", "disk")}
+
+    def hours(kind: str, n: int) -> str:
+        return f"{per[kind] * n * steps / 3600:.1f} h"
+
+    return (
+        f" Extrapolated linearly in N from these per-step times (a lower bound: larger samples take more sweeps "
+        f"per step; at this load, one core per run), a shear to 30% axial strain at I = 1e-3 ({steps:,} steps of "
+        f"0.02 ⟨d⟩ √(ρ/p)) takes {hours('pentagon', 2000)} for 2,000 pentagons (the issue's goal is 1 h: not "
+        f"met at this load and inertial number; at I = 4e-3, a quarter of the steps) and {hours('disk', 2000)} for "
+        f"2,000 disks; the seed's sizes, `granfabric simulate biaxial --shape pentagon --n 14400 --mu-s 0.4 "
+        f"--size-distribution seed3 -o s1` and `--shape disk --n 10000`, {hours('pentagon', 14400)} and "
+        f"{hours('disk', 10000)}."
     )
 
 
@@ -252,7 +271,7 @@ def main(argv=None):
     r.add_argument("--window", type=float, default=0.15)
     r.add_argument("--out-dir", default="reference_data/nscd")
     p = sub.add_parser("report")
-    p.add_argument("--n", type=int, default=400)
+    p.add_argument("--n", type=int, default=200)
     p.add_argument("--out-dir", default="reference_data/nscd")
     p.add_argument("--bench-n", type=int, default=1000)
     p.add_argument("--readme", help="write the text into this README (between its polygons-* markers)")
