@@ -105,7 +105,7 @@ def test_square_resting_flat_shares_its_weight_equally():
     assert sim.group[0] == sim.group[1]
     fr = frame_from_state(sim)
     assert fr.wall_contacts is not None and len(fr.wall_contacts.force) == 2
-    assert sim.last.max_overlap < 1e-9
+    assert sim.last.max_overlap < 1e-9 and sim.last.residual < 1e-9  # the natural-map residual, as for disks
 
 
 def test_max_overlap_is_measured_at_the_current_configuration():
@@ -285,6 +285,7 @@ def test_drop_creates_no_energy():
     assert (np.diff(e) <= 1e-9 * e[0]).all()
     assert e[-1] < e[0] - 1.0  # the impacts dissipated
     assert max(s.n_candidates for s in sim.history) > 10
+    assert all(s.residual < 1e-3 for s in sim.history if s.converged)
 
 
 def test_seeded_runs_are_bit_for_bit():

@@ -37,6 +37,7 @@ from numpy.typing import ArrayLike
 from ..errors import NSCDError
 from . import _kernels as K
 from ._checks import as_float, as_float_array, check_rng
+from .delassus import natural_residual
 from .laws import SIGNORINI_LAWS, contact_friction, signorini_offset
 from .polygons import CandidatePoints, PolygonShapes, delassus_blocks, polygon_candidates
 from .solver import StepInfo, check_on_nonconvergence, report_nonconvergence
@@ -295,10 +296,20 @@ class PolygonDynamics:
         if nc:
             PK.apply_all(c1, c2, a1, a2, v, w, vw, self.im, self.ii, imw, nm, P)
         order = self.rng.permutation(nc).astype(np.int64)
+        v_free, w_free, vw_free = v.copy(), w.copy(), vw.copy()
+        if nc:  # the free velocities are those before the warm start's impulses
+            PK.apply_all(c1, c2, a1, a2, v_free, w_free, vw_free, self.im, self.ii, imw, nm, -P)
         stats = PK.gauss_seidel_polygons(
             order, c1, c2, cand.normal, goff, a1, a2, wnn, wnt, wtt, mu, P, v, w, vw, self.im, self.ii, imw, nm,
             self.relax, self.tol, self.min_iter, self.max_iter, self.check_every, 0 if self.norm == "Quad" else 1,
         )  # fmt: skip
+        residual = 0.0
+        if nc:
+            off = goff[:, None] * cand.normal
+            geo = (c1, c2, a1, a2, nm)
+            q = _point_velocities(*geo, v_free, w_free, vw_free) + off
+            u = _point_velocities(*geo, v, w, vw) + off
+            residual = natural_residual(cand.normal, u, P, mu, float(np.linalg.norm(q)))
         self.x = xm + h * th * v
         self.angle = am + h * th * w[:, 0]
         self.v = v
@@ -332,6 +343,7 @@ class PolygonDynamics:
             maxm_dv=float(stats[K.STAT_MAXM_DV]),
             maxm_dvr=float(stats[K.STAT_MAXM_DVR]),
             max_overlap=self.max_overlap(),
+            residual=residual,
         )
         self.last = info
         self.history.append(info)
@@ -374,6 +386,19 @@ class PolygonDynamics:
         from .polygons import world_vertices
 
         return world_vertices(self.shapes, self.x, self.angle)
+
+
+def _point_velocities(c1, c2, a1, a2, wall_normal, v, w, vw) -> np.ndarray:
+    """Relative velocities ``U = v_2 + w_2 perp(a_2) - v_1 - w_1 perp(a_1)`` at the contact points, shape (N, 2)."""
+    isp = c2 >= 0
+    j = np.maximum(c2, 0)
+    w1 = w[c1, 0][:, None]
+    u = -(v[c1] + w1 * np.column_stack([-a1[:, 1], a1[:, 0]]))
+    w2 = w[j, 0][:, None]
+    body2 = v[j] + w2 * np.column_stack([-a2[:, 1], a2[:, 0]])
+    wl = np.where(isp, 0, -c2 - 1)
+    wall = vw[wl][:, None] * wall_normal[wl]
+    return u + np.where(isp[:, None], body2, wall)
 
 
 def polygon_frame(sim: PolygonDynamics, *, box=None, metadata=None):
