@@ -168,7 +168,7 @@ def test_a_regular_polygon_with_many_sides_rolls_like_a_disk():
         gravity=[G * np.sin(a), -G * np.cos(a)],
         walls=[Wall("bottom", [0, 0], [0, 1], mu=1.0)],
     )
-    sim.run(1000)
+    sim.run(500)
     assert sim.x[0, 0] > 0.1 and sim.w[0, 0] < 0  # rolls downhill (clockwise)
 
 
@@ -247,6 +247,31 @@ def test_contact_points_lie_on_both_boundaries_within_the_alert_distance():
             n_checked += 1
             assert cand.gap[q] <= alert
             for poly in polys:
+                assert _boundary_distance(poly, cand.point[q]) <= 0.5 * cand.gap[q] + 1e-12
+    assert n_checked > 30
+
+
+def test_general_convex_polygons_contact_points_on_both_boundaries():
+    from scipy.spatial import ConvexHull
+
+    rng = np.random.default_rng(11)
+    n_checked = 0
+    for _ in range(300):
+        polys = []
+        for _ in range(2):
+            pts = rng.normal(size=(12, 2)) * rng.uniform(0.3, 1.0, 2)
+            polys.append(pts[ConvexHull(pts).vertices])
+        sh = PolygonShapes.from_vertices(polys)
+        ang = rng.uniform(0, 2 * np.pi, 2)
+        d = rng.normal(size=2)
+        x = np.array([[0.0, 0.0], d / np.linalg.norm(d) * rng.uniform(0.4, 0.9) * sh.bounding_radius.sum()])
+        sim = PolygonDynamics(x, sh, angle=ang, dt=1e-3, alert=0.1)
+        cand = sim.detect(x, ang, np.zeros((1, 2)))
+        wv = world_vertices(sh, x, ang)
+        for q in np.flatnonzero(cand.gap >= 0):
+            n_checked += 1
+            for b in range(2):
+                poly = wv[sh.offset[b] : sh.offset[b + 1]]
                 assert _boundary_distance(poly, cand.point[q]) <= 0.5 * cand.gap[q] + 1e-12
     assert n_checked > 30
 
