@@ -8,13 +8,14 @@ are compacted by :func:`granfabric.nscd.compact` (dense route, ``mu_s`` 0.4,
 seed 0), then each is sheared by :func:`granfabric.nscd.biaxial` for
 ``--steps`` steps at I = 1e-3.  Measured on each, in one process:
 
-* the whole step of the biaxial test: wall time per step over the
+* the whole step of the biaxial test: CPU time (``time.process_time``,
+  the process's own: the machine is shared) and wall time per step over the
   ``--steps`` steps, with the mean Gauss-Seidel sweeps and candidate
   contacts (points for the pentagons) per step;
 * the detection at the configuration reached (disks: ``candidate_contacts``
   + ``contact_geometry``; pentagons: broad and narrow phase,
   :func:`granfabric.nscd.polygons.polygon_candidates`), the best of
-  ``--repeat``, alternated;
+  ``--repeat`` in CPU time, alternated;
 * the Gauss-Seidel kernels at a fixed number of sweeps (``tol`` so small
   that neither stops) on that configuration's contacts, per sweep and per
   contact-sweep.
@@ -30,6 +31,7 @@ need more sweeps); both are reported.
 from __future__ import annotations
 
 import argparse
+import inspect
 import json
 import os
 import time
@@ -38,13 +40,13 @@ import numpy as np
 
 
 def best_pair(fa, fb, repeat):
-    """Best times of ``fa`` and ``fb``, run alternately ``repeat`` times each."""
+    """Best CPU times (``time.process_time``) of ``fa`` and ``fb``, run alternately ``repeat`` times each."""
     ta, tb = [], []
     for _ in range(repeat):
         for fn, out in ((fa, ta), (fb, tb)):
-            t = time.perf_counter()
+            t = time.process_time()
             fn()
-            out.append(time.perf_counter() - t)
+            out.append(time.process_time() - t)
     return min(ta), min(tb)
 
 
@@ -93,21 +95,23 @@ def main(argv=None):
     out = {"n": args.n, "steps": args.steps, "sweeps": args.sweeps, "load_start": os.getloadavg()[0]}
     preps = {}
     for shape in ("disk", "pentagon"):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         prep = compact(args.n, 2, shape=shape, distribution="seed3", mu_s=0.4, rng=np.random.default_rng(0),
                        on_nonconvergence="ignore")  # fmt: skip
         out[f"{shape}_compaction_s"] = time.perf_counter() - t
+        out[f"{shape}_compaction_cpu_s"] = time.process_time() - c
         out[f"{shape}_compaction_steps"] = prep.steps
         out[f"{shape}_solid_fraction"] = prep.solid_fraction
         out[f"{shape}_z0"] = prep.coordination
         sim = prep.sim
         h0 = len(sim.history)
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         for _ in biaxial(prep, max_steps=args.steps, every=args.steps, inertial=1e-3, on_nonconvergence="ignore"):
             pass
-        dt = time.perf_counter() - t
+        dt, dc = time.perf_counter() - t, time.process_time() - c
         hist = sim.history[h0:]
-        out[f"{shape}_step_s"] = dt / len(hist)
+        out[f"{shape}_step_wall_s"] = dt / len(hist)
+        out[f"{shape}_step_s"] = dc / len(hist)
         out[f"{shape}_mean_sweeps"] = float(np.mean([s.iterations for s in hist]))
         out[f"{shape}_mean_candidates"] = float(np.mean([s.n_candidates for s in hist]))
         out[f"{shape}_capped_share"] = float(np.mean([s.capped for s in hist]))
@@ -115,7 +119,7 @@ def main(argv=None):
         print(
             f"{shape}: compaction {out[f'{shape}_compaction_s']:.0f} s ({prep.steps} steps, phi "
             f"{prep.solid_fraction:.3f}, z0 {prep.coordination:.2f}); biaxial {out[f'{shape}_step_s'] * 1e3:.2f} "
-            f"ms/step, {out[f'{shape}_mean_sweeps']:.0f} sweeps, {out[f'{shape}_mean_candidates']:.0f} candidates",
+            f"ms CPU/step, {out[f'{shape}_mean_sweeps']:.0f} sweeps, {out[f'{shape}_mean_candidates']:.0f} candidates",
             flush=True,
         )
     sd, sp = preps["disk"].sim, preps["pentagon"].sim
@@ -130,10 +134,15 @@ def main(argv=None):
     od = np.random.default_rng(1).permutation(nd).astype(np.int64)
     op = np.random.default_rng(1).permutation(npp).astype(np.int64)
 
+    # the disk kernel's arguments beyond the 25 of the walled law: the one-kernel version (cohesion impulses,
+    # cell flag, branch vectors, L and the servo masses), all inactive
+    n_params = len(inspect.signature(K.gauss_seidel.py_func).parameters)
+    extra = () if n_params == 25 else (np.zeros(nd), False, np.zeros((1, 2)), np.zeros((2, 2)), np.zeros((2, 2)))
+
     def disk_gs():
         K.gauss_seidel(
             2, od, cd.c1, cd.c2, cd.normal, goffd, cd.r1, cd.r2, wnn, wtt, mud, np.zeros((nd, 2)), sd.v.copy(),
-            sd.w.copy(), vwd.copy(), sd.im, sd.ii, imwd, nmd, 1.0, 1e-300, 1, args.sweeps, 1, 0,
+            sd.w.copy(), vwd.copy(), sd.im, sd.ii, imwd, nmd, 1.0, 1e-300, 1, args.sweeps, 1, 0, *extra,
         )  # fmt: skip
 
     def polygon_gs():

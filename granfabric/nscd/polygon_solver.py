@@ -505,6 +505,7 @@ def polygon_frame(sim: PolygonDynamics, *, box=None, metadata=None):
             solver_iterations=info.iterations,
             solver_converged=info.converged,
             solver_capped=info.capped,
+            solver_residual=info.residual,
             solver_quad_dv=info.quad_dv,
             solver_quad_dvr=info.quad_dvr,
             solver_mean_dvor=info.mean_dvor,
