@@ -245,7 +245,8 @@ def speed_text(b: dict) -> str:
     )
     return (
         f"Speed (`benchmarks/bench_polygons.py --n {b['n']}`, `reference_data/nscd/bench_polygons_{b['n']}.json`, "
-        f"load {b['load_start']:.0f}-{b['load_end']:.0f} on the 2 cores; {clock}): {b['n']} particles of the "
+        f"load {min(b['load_start'], b['load_end']):.0f}-{max(b['load_start'], b['load_end']):.0f} on the 2 "
+        f"cores; {clock}): {b['n']} particles of the "
         f"seed's sizes, "
         f"compacted (dense route) and sheared for {b['steps']} biaxial steps at I = 1e-3. A step costs "
         f"{b['pentagon_step_s'] * 1e3:.0f} ms with pentagons against {b['disk_step_s'] * 1e3:.0f} ms with disks "
