@@ -2,8 +2,8 @@ r"""Pentagons (the seed's S1) against disks (S2) at a reduced size: a biaxial te
 
 Run one sample:   python benchmarks/validate_polygons.py run --shape pentagon [--n 400] [--strain 0.3]
                   [--inertial 4e-3] [--every 125] [--route loose] [--out-dir reference_data/nscd]
-Then the table:   python benchmarks/validate_polygons.py report [--n 200] [--out-dir reference_data/nscd] [--readme README.md]
-And the figure:   python benchmarks/validate_polygons.py figure [--n 200] [--out examples/figures/polygons_s1_s2.png]
+Then the table:   python benchmarks/validate_polygons.py report [--n 400] [--out-dir reference_data/nscd] [--readme README.md]
+And the figure:   python benchmarks/validate_polygons.py figure [--n 400] [--out examples/figures/polygons_s1_s2.png]
 
 ``run`` compacts ``n`` particles of the seed's three sizes
 (``distribution="seed3"``; pentagons inscribed in the disks, i.e. the
@@ -223,7 +223,8 @@ def readme_table(pent: dict, disk: dict) -> str:
         f"{100 * pent['capped_share']:.0f}% (pentagons) and {100 * disk['capped_share']:.0f}% (disks) of the shear "
         f"steps at the sweep cap. Shear: {pent['shear_steps']:,} steps in {pent['shear_s']:.0f} s (pentagons) and "
         f"{disk['shear_steps']:,} in {disk['shear_s']:.0f} s (disks) of wall time at load "
-        f"{pent['load_start']:.0f}-{pent['load_end']:.0f}. Contacts of the pentagons counted as contacts "
+        f"{min(pent['load_start'], pent['load_end']):.0f}-{max(pent['load_start'], pent['load_end']):.0f} "
+        f"(pentagons). Contacts of the pentagons counted as contacts "
         f"(each edge-edge pair merged at its centre of pressure, `shapes.merge_groups`)."
     )
     return "\n".join(lines)
@@ -359,12 +360,12 @@ def main(argv=None):
     r.add_argument("--window", type=float, default=0.15)
     r.add_argument("--out-dir", default="reference_data/nscd")
     p = sub.add_parser("report")
-    p.add_argument("--n", type=int, default=200)
+    p.add_argument("--n", type=int, default=400)
     p.add_argument("--out-dir", default="reference_data/nscd")
     p.add_argument("--bench-n", type=int, default=1000)
     p.add_argument("--readme", help="write the text into this README (between its polygons-* markers)")
     f = sub.add_parser("figure")
-    f.add_argument("--n", type=int, default=200)
+    f.add_argument("--n", type=int, default=400)
     f.add_argument("--out-dir", default="reference_data/nscd")
     f.add_argument("--out", default="examples/figures/polygons_s1_s2.png")
     args = ap.parse_args(argv)
