@@ -2,8 +2,8 @@ r"""Pentagons (the seed's S1) against disks (S2) at a reduced size: a biaxial te
 
 Run one sample:   python benchmarks/validate_polygons.py run --shape pentagon [--n 400] [--strain 0.3]
                   [--inertial 4e-3] [--every 125] [--route loose] [--out-dir reference_data/nscd]
-Then the table:   python benchmarks/validate_polygons.py report [--n 400] [--out-dir reference_data/nscd] [--readme README.md]
-And the figure:   python benchmarks/validate_polygons.py figure [--n 400] [--out examples/figures/polygons_s1_s2.png]
+Then the table:   python benchmarks/validate_polygons.py report [--n 800] [--out-dir reference_data/nscd] [--readme README.md]
+And the figure:   python benchmarks/validate_polygons.py figure [--n 800] [--out examples/figures/polygons_s1_s2.png]
 
 ``run`` compacts ``n`` particles of the seed's three sizes
 (``distribution="seed3"``; pentagons inscribed in the disks, i.e. the
@@ -360,12 +360,12 @@ def main(argv=None):
     r.add_argument("--window", type=float, default=0.15)
     r.add_argument("--out-dir", default="reference_data/nscd")
     p = sub.add_parser("report")
-    p.add_argument("--n", type=int, default=400)
+    p.add_argument("--n", type=int, default=800)
     p.add_argument("--out-dir", default="reference_data/nscd")
     p.add_argument("--bench-n", type=int, default=1000)
     p.add_argument("--readme", help="write the text into this README (between its polygons-* markers)")
     f = sub.add_parser("figure")
-    f.add_argument("--n", type=int, default=400)
+    f.add_argument("--n", type=int, default=800)
     f.add_argument("--out-dir", default="reference_data/nscd")
     f.add_argument("--out", default="examples/figures/polygons_s1_s2.png")
     args = ap.parse_args(argv)
