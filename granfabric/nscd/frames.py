@@ -43,6 +43,18 @@ __all__ = [
 ]
 
 
+def frame_walls(sim) -> Walls | None:
+    """The walls of a simulation (disks, spheres or polygons) as the frame's :class:`~granfabric.Walls`, or None."""
+    if not sim.walls:
+        return None
+    return Walls(
+        names=tuple(wl.name for wl in sim.walls),
+        point=np.array([wl.point for wl in sim.walls]),
+        normal=np.array([wl.normal for wl in sim.walls]),
+        force=sim.wall_forces(),
+    )
+
+
 def frame_from_state(sim, *, box=None, metadata: Mapping | None = None) -> Frame:
     """Build a :class:`~granfabric.Frame` from the last step of a simulation.
 
@@ -130,15 +142,9 @@ def frame_from_state(sim, *, box=None, metadata: Mapping | None = None) -> Frame
         angular_velocity=sim.w[:, 0] if d == 2 else sim.w,
         mass=sim.m,
     )
-    walls = None
+    walls = frame_walls(sim)
     wcs = None
     if sim.walls:
-        walls = Walls(
-            names=tuple(wl.name for wl in sim.walls),
-            point=np.array([wl.point for wl in sim.walls]),
-            normal=np.array([wl.normal for wl in sim.walls]),
-            force=sim.wall_forces(),
-        )
         pw = act & (c2 < 0)
         wcs = WallContacts(
             particle=sim.ids[c1[pw]],

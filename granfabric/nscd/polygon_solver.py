@@ -412,7 +412,7 @@ def polygon_frame(sim: PolygonDynamics, *, box=None, metadata=None):
     with the branch vector from the centre to the contact point.
     ``box`` and ``metadata`` are as in :func:`granfabric.nscd.frames.frame_from_state`.
     """
-    from ..contacts import Cell, ContactSet, Frame, Particles, WallContacts, Walls
+    from ..contacts import Cell, ContactSet, Frame, Particles, WallContacts
 
     h = sim.dt
     xm = sim._xm
@@ -455,14 +455,11 @@ def polygon_frame(sim: PolygonDynamics, *, box=None, metadata=None):
         angular_velocity=sim.w[:, 0],
         mass=sim.m,
     )
-    walls = wcs = None
+    from .frames import frame_walls
+
+    walls = frame_walls(sim)
+    wcs = None
     if sim.walls:
-        walls = Walls(
-            names=tuple(wl.name for wl in sim.walls),
-            point=np.array([wl.point for wl in sim.walls]),
-            normal=np.array([wl.normal for wl in sim.walls]),
-            force=sim.wall_forces(),
-        )
         pw = act & (c2 < 0)
         wcs = WallContacts(
             particle=sim.ids[c1[pw]],
