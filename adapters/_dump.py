@@ -17,6 +17,8 @@ import numpy as np
 from granfabric.contacts import Cell, ContactSet, Particles
 from granfabric.errors import ContactDataError, FormatError, check_choice
 
+from ._strict import check_magnitude
+
 if TYPE_CHECKING:
     from .lammps import DumpBlock
 
@@ -103,10 +105,12 @@ def atom_particles(block: DumpBlock, cell: Cell, dim: int) -> Particles:
     Raises
     ------
     FormatError
-        Missing ids or positions, invalid values (naming the line).
+        Missing ids or positions, invalid values, a coordinate beyond
+        1e100 (distances would overflow; naming the line).
     """
     cols = set(block.columns)
     pos = positions(block, cell)[:, :dim]
+    check_magnitude(pos, block.path, lambda i: block.first_line + i, "position")
     radius = None
     if "radius" in cols:
         radius = block.column("radius")

@@ -251,8 +251,12 @@ def check_line_lengths(data, path, first_line: int, *, run: int = 0, max_line: i
     return tail
 
 
-def read_lines(path) -> list[str]:
+def read_lines(path, *, final_newline: bool = False) -> list[str]:
     """All lines of a (compressed or plain) UTF-8 text file, without their line ends.
+
+    With ``final_newline``, a non-empty file must end with a line end: for
+    formats whose writers end every line, a file without one was cut inside
+    its last line (the shorter last value would read as a number).
 
     Raises
     ------
@@ -261,7 +265,8 @@ def read_lines(path) -> list[str]:
         (``corrupt or truncated gzip data``, with the line where it breaks);
         bytes that are not UTF-8 (``not a text file``, with the line); a
         line longer than :data:`MAX_LINE_BYTES` (checked while reading, so
-        a file without line ends fails at once).
+        a file without line ends fails at once); with ``final_newline``, no
+        line end at the end.
     """
     path = os.fspath(path)
     with open_binary(path) as fh:
@@ -283,6 +288,13 @@ def read_lines(path) -> list[str]:
     except UnicodeDecodeError as exc:
         line = data[: exc.start].count(b"\n") + 1
         raise FormatError(f"not a text file ({exc.reason})", path=path, line=line) from None
+    if final_newline and data and not data.endswith(b"\n"):
+        raise FormatError(
+            "the file ends inside a line (no line end after the last line): cut short?",
+            path=path,
+            line=nl + 1,
+            expected="a line end after every line, as the writer puts",
+        )
     return text.splitlines()
 
 

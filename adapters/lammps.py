@@ -678,7 +678,8 @@ def _contacts(
     del i1, i2
     branch = _minimum_image(cell, dx)
     del dx
-    check_mapped_columns(block, mapping, branch, f, fn, fn_mag, particles.radius, pair)
+    with np.errstate(over="ignore", invalid="ignore"):  # forces near 1e308: io.check_force_range refuses them
+        check_mapped_columns(block, mapping, branch, f, fn, fn_mag, particles.radius, pair)
     return sphere_contacts(block, id1, id2, branch, f, cp, cell.volume, dim)
 
 

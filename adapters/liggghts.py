@@ -291,8 +291,8 @@ def _pair_contacts(block, layout, particles, cell, dim) -> ContactSet:
         pos = _cols(block, layout["pos"])
         for k, sl in ((0, slice(0, 3)), (1, slice(3, 6))):
             off = np.abs(cell.minimum_image(pos[:, sl][:, :dim] - x[idx[k]])).max(axis=1)
-            if (off > tol).any():
-                i = int(np.flatnonzero(off > tol)[0])
+            if not (off <= tol).all():  # NaN (an overflowing position) fails too
+                i = int(np.flatnonzero(~(off <= tol))[0])
                 raise FormatError(
                     f"pos of particle {k + 1} is {off[i]:.3g} away from the atom dump's position of atom "
                     f"{(id1, id2)[k][i]} (tolerance {tol:.3g})",
@@ -305,14 +305,23 @@ def _pair_contacts(block, layout, particles, cell, dim) -> ContactSet:
         r = particles.radius
         overlap = r[idx[0]] + r[idx[1]] - np.sqrt(np.einsum("ij,ij->i", branch, branch))
         gap = np.abs(delta - overlap)
-        if (gap > tol).any():
-            i = int(np.flatnonzero(gap > tol)[0])
+        if not (gap <= tol).all():
+            i = int(np.flatnonzero(~(gap <= tol))[0])
             raise FormatError(
                 f"delta {delta[i]:.6g} is not r1 + r2 - |l| = {overlap[i]:.6g} of the atom dump (tolerance {tol:.3g})",
                 path=block.path,
                 line=block.first_line + i,
                 column=block.columns[layout["delta"].start],
             )
+    if n and not np.isin(flag, (0.0, 1.0)).all():
+        i = int(np.flatnonzero(~np.isin(flag, (0.0, 1.0)))[0])
+        raise FormatError(
+            f"periodic flag {float(flag[i])!r} is not 0 or 1",
+            path=block.path,
+            line=block.first_line + i,
+            column=block.columns[ids.start + 2],
+            expected="0 or 1",
+        )
     shifted = np.any(np.abs(branch - raw) > 1e-9 * np.max(cell.matrix), axis=1)
     disagree = shifted != (flag > 0.5)
     if n and disagree.any():
@@ -371,8 +380,8 @@ def _wall_contacts(block, layout, particles, cell, dim) -> WallContacts:
         )
     tol = CONSISTENCY_TOLERANCE * float(np.max(np.linalg.norm(cell.matrix, axis=1)))
     off = np.abs(cell.minimum_image(centre[:, : cell.dim] - particles.position[idx])).max(axis=1) if len(idx) else idx
-    if len(idx) and (off > tol).any():
-        i = int(np.flatnonzero(off > tol)[0])
+    if len(idx) and not (off <= tol).all():
+        i = int(np.flatnonzero(~(off <= tol))[0])
         raise FormatError(
             f"pos of the particle is {off[i]:.3g} away from the atom dump's position of atom {pid[i]} "
             f"(tolerance {tol:.3g})",

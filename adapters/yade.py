@@ -140,6 +140,9 @@ def _table(lines: list[str], start: int, columns: list[str], path, *, str_cols=(
         i = next(k for k, r in enumerate(rows) if not r.isascii())  # error path only
         raise FormatError("non-ASCII character in a row", path=path, line=start + i + 1)
     data = text.encode("ascii")
+    nul = data.find(b"\x00")
+    if nul >= 0:  # numpy's fixed-width bytes would end the value there
+        raise FormatError("NUL byte in a row", path=path, line=start + data.count(b"\n", 0, nul) + 1)
     # fields per row, counted without a loop: token starts and the row each falls in
     arr = np.frombuffer(data, np.uint8)
     ws = _WS[arr]
@@ -839,33 +842,112 @@ def read_frame(path, bodies=None, **options) -> Frame:
 
 
 # -------------------------------------------------------- yade.export.text
+def _check_tabs(lines: list[str], start: int, ncol: int, path) -> None:
+    """Rows of ``export.text``/``textExt``: ``ncol`` values with one tab between each, no other blank.
+
+    YADE writes them so; a tab or blank anywhere else (two tabs, a tab at
+    either end, a space) means a damaged row, whose values a
+    whitespace split would still read, shifted or shortened.
+    """
+    rows = lines[start:]
+    while rows and not rows[-1]:
+        rows = rows[:-1]
+    if not rows:
+        return
+    data = "\n".join(rows).encode("utf-8", "surrogateescape")
+    arr = np.frombuffer(data, np.uint8)
+    newlines = np.flatnonzero(arr == 10)
+    tabs = np.bincount(np.searchsorted(newlines, np.flatnonzero(arr == 9)), minlength=len(rows))
+    blank = _WS[arr] & (arr != 9) & (arr != 10)
+    bad = tabs != ncol - 1
+    if blank.any():
+        bad[np.searchsorted(newlines, np.flatnonzero(blank))] = True
+    if not bad.any():
+        lead = np.concatenate(([0], newlines + 1))
+        tail = np.concatenate((newlines - 1, [len(arr) - 1]))
+        double = np.flatnonzero((arr[:-1] == 9) & (arr[1:] == 9))
+        bad = (arr[lead] == 9) | (arr[np.maximum(tail, 0)] == 9) | (lead > tail)
+        if double.size:
+            bad[np.searchsorted(newlines, double)] = True
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise FormatError(
+            f"row {rows[i][:80]!r} is not {ncol} values separated by one tab each",
+            path=path,
+            line=start + i + 1,
+            expected=f"{ncol} tab-separated values (as yade.export writes them)",
+        )
+
+
+#: ``export.textExt`` formats read, -> their columns (``x_y_z_r_attrs`` names its own in a column line).
+TEXT_FORMATS = {
+    "x_y_z_r": ("x", "y", "z", "r"),
+    "x_y_z_r_matId": ("x", "y", "z", "r", "matId"),
+    "id_x_y_z_r_matId": ("id", "x", "y", "z", "r", "matId"),
+    "x_y_z_r_attrs": None,
+}
+
+
 def sniff_text(path: str, head: bytes) -> bool:
-    """True for ``yade.export.text``/``textExt`` output (first line ``#format x_y_z_r...``)."""
-    return unpack_head(head).startswith(b"#format x_y_z_r")
+    """True for ``yade.export.text``/``textExt`` output (``#format x_y_z_r...`` or ``#format id_x_y_z_r_matId``)."""
+    h = unpack_head(head)
+    return h.startswith((b"#format x_y_z_r", b"#format id_x_y_z_r_matId"))
 
 
-def read_text(path, *, first_id: int = 0) -> Frame:
-    """Read ``yade.export.text`` (``#format x_y_z_r``) or ``textExt`` (``x_y_z_r_attrs``) output.
+def read_text(path, *, first_id: int | None = None) -> Frame:
+    """Read ``yade.export.text`` / ``export.textExt`` sphere output (particles only).
 
-    Particles only (``frame.contacts`` is empty and has no forces: the stress
-    raises MissingFieldError).  Positions are ``State.pos``, unwrapped, 6
-    significant digits.  Without ids in the file (``export.text``) the ids
-    are ``first_id + row``; ``textExt`` must carry a column named ``id``
-    (``attrs=['b.id', ...]``); ``vx vy vz`` columns become velocities.
+    Formats (the file's first line ``#format NAME``): ``x_y_z_r`` (what
+    ``export.text`` writes), ``x_y_z_r_matId``, ``id_x_y_z_r_matId`` (the
+    body ids in the first column) and ``x_y_z_r_attrs`` (a column line
+    ``# x y z r attr...`` names the attributes; ``attrs=['b.id', ...]`` gives
+    a column ``id``).  ``# ...`` comment lines after the format line are
+    skipped.  Particles only (``frame.contacts`` is empty and has no
+    forces: the stress raises MissingFieldError).  Positions are
+    ``State.pos``, unwrapped, 6 significant digits; ``vx vy vz`` columns
+    become velocities.
 
-    The format has no row count: a file cut at a row boundary reads as a
-    smaller packing (a row cut in the middle is refused).  Prefer
-    ``export_bodies`` of ``adapters/yade_export.py``, whose ``# rows:``
-    line is checked.
+    Ids: a file with an ``id`` column (``id_x_y_z_r_matId``, or ``attrs``
+    with ``b.id``) says them, and ``first_id`` must then not be given.
+    Without one the file cannot say which bodies the rows are: YADE writes
+    the spheres in body order and skips other bodies, so the ids given are
+    ``first_id + row`` (``first_id`` 0 when not given; in a scene whose 6
+    walls were created first, as ``aabbWalls`` scenes, pass
+    ``first_id=6``, or export with ``format='id_x_y_z_r_matId'``).
+
+    Rows are values separated by one tab each, and every line ends with a
+    line end, as YADE writes them: a row with another separator (two tabs,
+    a tab at an end, a space) and a file without a line end at its end (cut
+    inside its last line, whose shortened last value would still read) are
+    refused.  The format has no row count: a file cut at a row boundary
+    reads as a smaller packing.  Prefer ``export_bodies`` of
+    ``adapters/yade_export.py``, whose ``# rows:`` line is checked.
+
+    Raises
+    ------
+    FormatError
+        Naming the file and line: another ``#format``; a malformed column
+        line; a row that is not its columns' tab-separated ASCII decimals;
+        ids that are not unique integers; a radius that is not positive.
+    OptionError
+        ``first_id`` given for a file that carries the ids.
     """
     path = os.fspath(path)
-    lines = read_lines(path)
-    if not lines or not lines[0].startswith("#format x_y_z_r"):
-        raise FormatError("not a yade.export.text file", path=path, line=1, expected="'#format x_y_z_r'")
-    fmt = lines[0].split()[1] if len(lines[0].split()) > 1 else ""
-    if fmt == "x_y_z_r":
-        cols, start = ["x", "y", "z", "r"], 1
-    elif fmt == "x_y_z_r_attrs":
+    lines = read_lines(path, final_newline=True)
+    head = lines[0].split() if lines else []
+    if len(head) < 1 or head[0] != "#format":
+        raise FormatError(
+            "not a yade.export.text file", path=path, line=1, expected="'#format x_y_z_r' (or another textExt format)"
+        )
+    fmt = head[1] if len(head) > 1 else ""
+    if fmt not in TEXT_FORMATS or len(head) > 2:
+        raise FormatError(
+            f"unsupported export.text format {' '.join(head[1:])!r}",
+            path=path,
+            line=1,
+            expected=" or ".join(TEXT_FORMATS),
+        )
+    if fmt == "x_y_z_r_attrs":
         if len(lines) < 2 or not lines[1].startswith("#"):
             raise FormatError("textExt file without its column line", path=path, line=2, expected="'# x y z r attr...'")
         cols, start = lines[1][1:].split(), 2
@@ -879,14 +961,33 @@ def read_text(path, *, first_id: int = 0) -> Frame:
                 "textExt columns without 'id': export with attrs=['b.id', ...]", path=path, line=2, column="id"
             )
     else:
-        raise FormatError(
-            f"unsupported export.text format {fmt!r}", path=path, line=1, expected="x_y_z_r or x_y_z_r_attrs"
+        cols = list(TEXT_FORMATS[fmt] or ())
+        start = 1
+        while start < len(lines) and lines[start].startswith("#"):  # textExt(comment=...) lines
+            start += 1
+    if "id" in cols and first_id is not None:
+        raise OptionError(
+            f"first_id={first_id!r} given, but this {fmt} file carries the body ids (column 'id'): leave first_id out",
+            option="first_id",
+            value=first_id,
         )
     t = _table(lines, start, cols, path)
+    _check_tabs(lines, start, len(cols), path)
     if "id" in cols:
         ids = _int_col(t["id"], "id", path, start)
+        if (ids < 0).any():
+            i = int(np.flatnonzero(ids < 0)[0])
+            raise FormatError(
+                f"body id {ids[i]} is negative",
+                path=path,
+                line=start + i + 1,
+                column="id",
+                expected="YADE ids 0, 1, ...",
+            )
     else:
-        ids = first_id + np.arange(len(t["x"]), dtype=np.int64)
+        ids = (first_id or 0) + np.arange(len(t["x"]), dtype=np.int64)
+    if "matId" in cols:
+        _int_col(t["matId"], "matId", path, start)
     vel = np.column_stack([t["vx"], t["vy"], t["vz"]]) if {"vx", "vy", "vz"} <= set(cols) else None
     dup = _second_of_duplicate(ids)
     if dup is not None:
@@ -899,9 +1000,10 @@ def read_text(path, *, first_id: int = 0) -> Frame:
         ) from None
     md = {
         "source": f"yade.export.{'text' if fmt == 'x_y_z_r' else 'textExt'}",
+        "format": fmt,
         "path": path,
         "precision": 6,
-        "ids": "from the file" if "id" in cols else f"row number + {first_id} (export.text has no ids)",
+        "ids": "from the file" if "id" in cols else f"row number + {first_id or 0} (the file has no ids)",
         "columns": cols,
     }
     return particles_only(particles=particles, metadata=md)

@@ -35,6 +35,7 @@ Conventions (verified on ``reference_data/yade``, YADE 2023.02a; see its README)
 from __future__ import annotations
 
 import os
+import re
 from collections.abc import Mapping
 
 import numpy as np
@@ -46,8 +47,16 @@ from ._frames import particles_only
 from ._strict import MAX_COORDINATE, check_magnitude, parse_count, parse_floats, read_bounded
 from ._text import unpack_head
 
+_COUNT_RE = re.compile(r"[0-9]+", re.ASCII)
+_INT_RE = re.compile(r"[+-]?[0-9]+", re.ASCII)
+
 #: Longest line of a .vtu file (inline base64 arrays are one line each).
 _VTU_MAX_LINE = 1 << 26
+#: The periodic cell's eight vertices must agree to this fraction of its largest coordinate (6 digits).
+_CELL_TOLERANCE = 1e-5
+#: Sphere positions of a periodic scene must lie in the cell to this fraction of each edge
+#: (VTKExporter writes them wrapped; 6 digits).
+_WRAP_TOLERANCE = 1e-3
 
 __all__ = ["read_periodic_cell", "read_vtk", "read_vtu", "sniff_vtk", "sniff_vtu"]
 
@@ -162,6 +171,7 @@ def _parse_vtk(path) -> dict:
         elif kw == "CELL_TYPES":
             vals, lines = tk.numbers(parse_count(arg, path, ln, kw), kw)
             out["cell_types"] = _ints(vals, lines, path, kw, low=0)
+            out["cell_types_line"] = ln
         elif kw in ("POINT_DATA", "CELL_DATA"):
             section = "point_data" if kw == "POINT_DATA" else "cell_data"
             out[section + "_n"] = parse_count(arg, path, ln, kw)
@@ -247,9 +257,38 @@ def read_periodic_cell(path) -> Cell:
             "not a periodic-cell file: expected one hexahedron of 8 points", path=path, line=v.get("points_line")
         )
     check_magnitude(p, path, lambda i: int(v["points_lines"][i]), "POINTS")
-    # VTKExporter's vertex order: 4 = origin, 7 = a, 5 = b, 0 = c
+    cells = v.get("cells")
+    if cells is None or v.get("cells_n") != 1 or cells.tolist() != [8, *range(8)]:
+        raise FormatError(
+            "not a periodic-cell file: CELLS is not the one hexahedron '8 0 1 2 3 4 5 6 7'",
+            path=path,
+            line=v.get("cells_line"),
+            expected="CELLS 1 9 / 8 0 1 2 3 4 5 6 7",
+        )
+    types = v.get("cell_types")
+    if types is None or types.tolist() != [12]:
+        raise FormatError(
+            "not a periodic-cell file: CELL_TYPES is not one hexahedron (12)",
+            path=path,
+            line=v.get("cell_types_line"),
+            expected="CELL_TYPES 1 / 12",
+        )
+    # VTKExporter's vertex order: 4 = origin, 7 = a, 5 = b, 0 = c; the other four are sums of them
     o = p[4]
     m = np.array([p[7] - o, p[5] - o, p[0] - o])
+    a, b, c = m
+    corner = np.array([c, b + c, a + b + c, a + c, 0 * a, b, a + b, a]) + o
+    off = np.abs(p - corner).max(axis=1)
+    tol = _CELL_TOLERANCE * float(np.abs(p).max())
+    if not (off <= tol).all():
+        k = int(np.flatnonzero(~(off <= tol))[0])
+        raise FormatError(
+            f"vertex {k} of the periodic cell is {off[k]:.3g} from the corner the others give "
+            f"(tolerance {tol:.3g}): the cell's points contradict each other",
+            path=path,
+            line=int(v["points_lines"][k]),
+            column="POINTS",
+        )
     try:
         return Cell(m, origin=o)
     except ContactDataError as exc:
@@ -260,6 +299,22 @@ def _as_cell(cell, dim=3):
     if cell is None or isinstance(cell, Cell):
         return cell
     return read_periodic_cell(cell)
+
+
+def _check_wrapped(x: np.ndarray, c: Cell, spheres) -> None:
+    """Sphere positions of a periodic scene must lie in the cell (VTKExporter wraps them)."""
+    s = np.linalg.solve(c.matrix.T, (x - c.origin).T).T
+    inside = ((s >= -_WRAP_TOLERANCE) & (s <= 1 + _WRAP_TOLERANCE)).all(axis=1)
+    if not inside.all():
+        i = int(np.flatnonzero(~inside)[0])
+        where = spheres if isinstance(spheres, (str, os.PathLike)) else None
+        msg = (
+            f"sphere {i} at {x[i].tolist()} is outside the periodic cell (fractional {s[i].round(4).tolist()}): "
+            "VTKExporter writes positions wrapped into the cell, so the sphere file and the cell disagree"
+        )
+        if where is None:
+            raise OptionError(msg, option="spheres", value=spheres)
+        raise FormatError(msg, path=os.fspath(where), column="POINTS", expected="positions in the cell")
 
 
 def read_vtk(
@@ -435,6 +490,8 @@ def read_vtk(
             value=spheres,
         )
     c = _as_cell(cell)
+    if c is not None and len(sp):
+        _check_wrapped(sp.position, c, spheres)
     scale = float(np.max(np.abs(sp.position))) if len(sp) else 1.0
     tol = tolerance * scale
     wall_ids = np.array(sorted(wall_positions or {}), dtype=np.int64)
@@ -550,6 +607,118 @@ def _xml_error(raw: bytes) -> tuple[int | None, str]:
     return None, ""
 
 
+_VTU_INT_RANGE = {
+    "Int8": (-(2**7), 2**7 - 1),
+    "UInt8": (0, 2**8 - 1),
+    "Int16": (-(2**15), 2**15 - 1),
+    "UInt16": (0, 2**16 - 1),
+    "Int32": (-(2**31), 2**31 - 1),
+    "UInt32": (0, 2**32 - 1),
+    "Int64": (-(2**63), 2**63 - 1),
+    "UInt64": (0, 2**64 - 1),
+}
+_VTU_FLOAT_TYPES = {"Float32": np.float32, "Float64": np.float64}
+
+
+def _check_vtu_ascii(raw: bytes, path: str) -> None:
+    """Check the inline ASCII arrays of a .vtu file before meshio reads it (meshio takes Python's numbers).
+
+    The ``Piece`` counts and ``NumberOfComponents`` must be ASCII integers;
+    every ``format="ascii"`` DataArray must hold exactly its number of
+    tuples (``NumberOfPoints`` for ``PointData`` and ``Points``,
+    ``NumberOfCells`` for ``CellData``, ``offsets`` and ``types``, the last
+    offset for ``connectivity``) times its components, each an ASCII decimal
+    of the declared type, finite in it (a Float32 value beyond float32 is
+    refused); offsets must increase and connectivity name existing points.
+    Binary and appended arrays are left to meshio.
+    """
+    import xml.etree.ElementTree as ET
+
+    try:
+        root = ET.fromstring(raw)
+    except ET.ParseError as exc:
+        raise FormatError(f"malformed XML: {str(exc).split(': line')[0]}", path=path, line=exc.position[0]) from None
+
+    def line_of(el) -> int | None:
+        name = el.get("Name")
+        if name is None and el.tag != "Piece":
+            return None
+        k = raw.find(b"<Piece" if name is None else f'Name="{name}"'.encode())
+        return raw.count(b"\n", 0, k) + 1 if k >= 0 else None
+
+    def count(el, key: str, low: int = 0) -> int:
+        v = el.get(key, "1" if key == "NumberOfComponents" else None)
+        if v is None or not _COUNT_RE.fullmatch(v) or int(v) < low:
+            raise FormatError(
+                f"{el.tag} {key}={v!r} is not an integer of at least {low}",
+                path=path,
+                line=line_of(el),
+                expected=f'{key}="<integer>"',
+            )
+        return int(v)
+
+    def values(el, tuples: int, what: str) -> np.ndarray | None:
+        if el.get("format") != "ascii":
+            return None
+        k = count(el, "NumberOfComponents", 1)
+        toks = (el.text or "").split()
+        if len(toks) != tuples * k:
+            raise FormatError(
+                f"{what} has {len(toks)} values for {tuples} tuples of {k} component(s)",
+                path=path,
+                line=line_of(el),
+                column=el.get("Name"),
+                expected=f"{tuples * k} values",
+            )
+        typ = el.get("type")
+        enc = [t.encode("utf-8") for t in toks]
+        if typ in _VTU_FLOAT_TYPES:
+            vals, bad, reason = parse_floats(enc)
+            if bad is None:
+                with np.errstate(over="ignore"):
+                    cast = vals.astype(_VTU_FLOAT_TYPES[typ])
+                if not np.isfinite(cast).all():
+                    bad, reason = int(np.flatnonzero(~np.isfinite(cast))[0]), f"beyond {typ}"
+        elif typ in _VTU_INT_RANGE:
+            lo, hi = _VTU_INT_RANGE[typ]
+            bad = next((i for i, t in enumerate(toks) if not _INT_RE.fullmatch(t)), None)
+            reason = "non-integer"
+            if bad is None:
+                iv = [int(t) for t in toks]
+                bad = next((i for i, t in enumerate(iv) if not lo <= t <= hi), None)
+                reason = f"beyond {typ}"
+                vals = np.array(iv, dtype=np.float64)
+        else:
+            raise FormatError(f"{what} of type {typ!r}", path=path, line=line_of(el), column=el.get("Name"))
+        if bad is not None:
+            raise FormatError(
+                f"{what}: {reason} value {toks[bad]!r}", path=path, line=line_of(el), column=el.get("Name")
+            )
+        return vals
+
+    for piece in root.iter("Piece"):
+        n, m = count(piece, "NumberOfPoints"), count(piece, "NumberOfCells")
+        for sec, tuples in (("PointData", n), ("CellData", m), ("Points", n)):
+            for part in piece.findall(sec):
+                for el in part.findall("DataArray"):
+                    values(el, tuples, f"{sec} {el.get('Name')!r}")
+        for cells in piece.findall("Cells"):
+            arrs = {el.get("Name"): el for el in cells.findall("DataArray")}
+            off = values(arrs["offsets"], m, "offsets") if "offsets" in arrs else None
+            if "types" in arrs:
+                values(arrs["types"], m, "types")
+            if off is not None and "connectivity" in arrs:
+                if m and not ((np.diff(off) > 0).all() and off[0] > 0):
+                    raise FormatError("offsets do not increase", path=path, line=line_of(arrs["offsets"]))
+                conn = values(arrs["connectivity"], int(off[-1]) if m else 0, "connectivity")
+                if conn is not None and len(conn) and not ((conn >= 0) & (conn < n)).all():
+                    raise FormatError(
+                        f"connectivity names a point that does not exist ({n} points)",
+                        path=path,
+                        line=line_of(arrs["connectivity"]),
+                    )
+
+
 def read_vtu(path, *, cell=None) -> Frame:
     """Read ``VTKRecorder`` sphere output (``.vtu``, gzipped or not) through meshio.
 
@@ -564,7 +733,11 @@ def read_vtu(path, *, cell=None) -> Frame:
     Raises
     ------
     FormatError
-        Naming the file: malformed XML (with its line), anything meshio
+        Naming the file: malformed XML (with its line); an inline ASCII
+        array whose count, numbers or type disagree with the file's own
+        declarations (``NumberOfPoints``, ``NumberOfComponents``, the
+        ``offsets``; ``1_000``, non-ASCII digits, NaN or a Float32 value
+        beyond float32 are refused, with the array's line); anything meshio
         refuses or reports (an array it would drop with "Skipping"), a point
         array of another length than the points, a missing ``radii`` or
         ``id``, an id that is not an exact integer below 2**53, a line longer
@@ -584,6 +757,7 @@ def read_vtu(path, *, cell=None) -> Frame:
     import meshio.vtu
 
     raw = read_bounded(path, _VTU_MAX_LINE)
+    _check_vtu_ascii(raw, path)
     said = io.StringIO()
     with tempfile.TemporaryDirectory() as tmp:
         plain = os.path.join(tmp, "recorder.vtu")

@@ -38,7 +38,9 @@ from .errors import ContactDataError, FormatError, OptionError, check_choice
 
 __all__ = [
     "FORMATS",
+    "MAX_LOVE_WEBER_SUM",
     "FileFormat",
+    "check_force_range",
     "detect_format",
     "iter_frames",
     "read",
@@ -48,6 +50,9 @@ __all__ = [
 ]
 
 MAGIC = "# granfabric-contacts"
+
+#: Bound of the reading rule on force magnitudes (:func:`check_force_range`).
+MAX_LOVE_WEBER_SUM = 1e300
 
 
 def _read_header(fh) -> tuple[dict, int, dict]:
@@ -498,7 +503,7 @@ def read(path, format: str | None = None, **options) -> Frame:
     fmt = _format(format) if format else FORMATS[detect_format(path)]
     fmt.check_options(options)
     reader = cast("Callable[..., Frame]", fmt.function("reader"))
-    return reader(path, **options)
+    return check_force_range(reader(path, **options), **_force_files(path, options))
 
 
 def iter_frames(path, format: str | None = None, **options) -> Iterator[Frame]:
@@ -531,4 +536,95 @@ def iter_frames(path, format: str | None = None, **options) -> Iterator[Frame]:
         yield read(path, fmt.name, **options)
         return
     fmt.check_options(options, iterating=True)
-    yield from it(path, **options)
+    files = _force_files(path, options)
+    for k, frame in enumerate(it(path, **options)):
+        yield check_force_range(frame, **files, frame_index=k)
+
+
+def _force_files(path, options: Mapping) -> dict:
+    """The files that hold the contact and the wall forces (for the error of :func:`check_force_range`)."""
+    contacts = options.get("contacts")
+    walls = options.get("walls")
+    c = contacts if isinstance(contacts, (str, os.PathLike)) else path
+    return {"path": c, "walls_path": walls if isinstance(walls, (str, os.PathLike)) else c}
+
+
+def _love_weber_bound(branch, force) -> float:
+    """``sum_c max|l_c| max|f_c|``: a bound on every entry of ``sum_c l_c (x) f_c``, whatever the order of the sum."""
+    if branch is None or force is None or not len(force):
+        return 0.0
+    with np.errstate(over="ignore", invalid="ignore"):
+        return float(np.sum(np.max(np.abs(branch), axis=1) * np.max(np.abs(force), axis=1)))
+
+
+def check_force_range(frame: Frame, path, *, walls_path=None, frame_index: int | None = None) -> Frame:
+    """The reading rule on force magnitudes: refuse a frame whose stress would overflow.
+
+    With ``S = sum_c max|l_c| max|f_c|`` over the particle contacts (largest
+    branch and force components of each contact), a bound on every entry of
+    ``sum_c l_c (x) f_c`` in any order of summation, a frame is refused when
+    ``S`` or ``S / V`` (``V`` its control volume, when known) exceeds
+    :data:`MAX_LOVE_WEBER_SUM` (1e300), or when the wall forces sum, in the
+    same bound, ``sum_w max|f_w|`` (and ``sum_w max|b_w| max|f_w|`` where
+    the wall contacts have branch vectors), beyond it.  Below the bound the
+    Love-Weber stress (with or without the wall contacts) is finite and, up
+    to round-off, independent of the order of the sum; above it, it would
+    be infinite or depend on that order.  :func:`read` and
+    :func:`iter_frames` apply it to every frame they return.
+
+    Parameters
+    ----------
+    frame : Frame
+    path : path-like
+        The file that holds the contact forces (named by the error).
+    walls_path : path-like, optional
+        The file that holds the wall forces (default ``path``).
+    frame_index : int, optional
+        The frame's index in a multi-frame file (named by the error).
+
+    Returns
+    -------
+    Frame
+        ``frame`` itself.
+
+    Raises
+    ------
+    FormatError
+        Naming the file (and the frame of a multi-frame file): the bound
+        exceeded, with the contact of the largest term.
+    """
+    cs = frame.contacts
+    where = "" if frame_index is None else f"frame {frame_index}: "
+
+    def refuse(what: str, terms, path=path) -> None:
+        with np.errstate(invalid="ignore"):
+            k = int(np.nanargmax(np.where(np.isnan(terms), np.inf, terms))) if len(terms) else 0
+        raise FormatError(
+            f"{where}{what} exceeds {MAX_LOVE_WEBER_SUM:g} (largest term: contact {k} of the frame): the "
+            "forces or branch vectors are too large for a finite stress",
+            path=os.fspath(path),
+            expected=f"sum over contacts of max|l| max|f| (and it over the volume) at most {MAX_LOVE_WEBER_SUM:g}",
+        )
+
+    force = getattr(cs, "force", None)
+    if force is not None and len(force):
+        with np.errstate(over="ignore", invalid="ignore"):
+            terms = np.max(np.abs(cs.branch), axis=1) * np.max(np.abs(force), axis=1)
+        s = _love_weber_bound(cs.branch, force)
+        vol = cs.volume
+        with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+            over_v = s / vol if vol else 0.0
+        if not (s <= MAX_LOVE_WEBER_SUM and over_v <= MAX_LOVE_WEBER_SUM):
+            refuse(
+                "the Love-Weber sum of max|l| max|f| over the contacts" + (" (or it over the volume)" if vol else ""),
+                terms,
+            )
+    wc = frame.wall_contacts
+    if wc is not None and len(wc.force):
+        with np.errstate(over="ignore", invalid="ignore"):
+            fw = np.max(np.abs(wc.force), axis=1)
+            s = float(np.sum(fw))
+            sb = _love_weber_bound(wc.branch, wc.force)
+        if not (s <= MAX_LOVE_WEBER_SUM and sb <= MAX_LOVE_WEBER_SUM):
+            refuse("the sum of the wall forces' max|f| (or of max|b| max|f|)", fw, walls_path or path)
+    return frame

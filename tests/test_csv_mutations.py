@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from granfabric.errors import FormatError, InsufficientDataError
-from granfabric.io import read, write_contacts_csv
+from granfabric.io import read, read_contacts_csv, write_contacts_csv
 from granfabric.stress import love_weber_stress
 
 CSV2D = pathlib.Path(__file__).resolve().parents[1] / "reference_data" / "synthetic" / "contacts_2d.csv"
@@ -63,7 +63,10 @@ def test_csv_huge_forces_raise_instead_of_infinite_stress(tmp_path):
         words = lines[k].split(",")
         words[cols.index("fx")] = "1.7e308"
         lines[k] = ",".join(words)
-    fr = read(_write(tmp_path, lines, "big.csv"))
+    # the reading rule (io.check_force_range): refused when read, whatever the order of the stress sum
+    with pytest.raises(FormatError, match=r"big\.csv: the Love-Weber sum of max\|l\| max\|f\| .* exceeds 1e\+300"):
+        read(_write(tmp_path, lines, "big.csv"))
+    fr = read_contacts_csv(_write(tmp_path, lines, "big.csv"))  # the table reader alone takes the numbers
     with pytest.raises(InsufficientDataError, match=r"the Love-Weber stress overflows"):
         love_weber_stress(fr.contacts)
 

@@ -28,9 +28,7 @@ CASES = 150
 #: rows) pass since the readers were fixed.  What is left cannot be seen in a format granfabric does
 #: not control: YADE's export.text has no row count, so a cut inside its last line that leaves a
 #: shorter number is a valid file (README, "Reading simulator output").
-KNOWN: dict[tuple[str, str], str] = {
-    ("yade-text", "truncate_file"): "issue 17 item 9: an export.text file cut inside its last line is accepted",
-}
+KNOWN: dict[tuple[str, str], str] = {}
 
 
 def _cells():
@@ -77,6 +75,7 @@ def test_oracle_accepts_the_fixtures_and_agrees_with_the_reader(fixture, tmp_pat
 
     paths = [str(runner.DATA / rel) for _, rel in fx.files]
     kw = {role: p for (role, _), p in zip(fx.files[1:], paths[1:], strict=True)}
+    kw.update(fx.options)
     frames = list(granfabric.io.iter_frames(paths[0], fx.format, **kw))
     assert len(frames) == (len(v.frames) if fx.mode == "iter" else 1)
     for fr, a in zip(frames, v.frames, strict=False):

@@ -195,7 +195,11 @@ def test_vtu_extra_value_is_refused_not_dropped(tmp_path, capsys):
     lines = _lines(VTU)
     k = next(i for i, ln in enumerate(lines) if 'Name="linVelVec"' in ln) + 1
     lines[k] = lines[k] + " 0.5"
-    with pytest.raises(FormatError, match=r"extra\.vtu: meshio reports: .*Skipping"):
+    # checked before meshio (which would drop the array with "Skipping"), with the array's line
+    with pytest.raises(
+        FormatError,
+        match=rf"extra\.vtu, line {k}, column 'linVelVec': PointData 'linVelVec' has 1801 values for 600 tuples of 3",
+    ):
         yade.read_vtu(_write(tmp_path, lines, "extra.vtu"))
     out = capsys.readouterr()
     assert out.out == "" and out.err == ""
@@ -219,7 +223,7 @@ def test_vtu_array_of_another_length(tmp_path, capsys):
     lines = _lines(VTU)
     k = next(i for i, ln in enumerate(lines) if 'Name="id"' in ln) + 1
     lines[k] = " ".join(lines[k].split()[:-1])
-    with pytest.raises(FormatError, match=r"short\.vtu: meshio cannot read it \(ValueError: len\(points\) = 600, but"):
+    with pytest.raises(FormatError, match=rf"short\.vtu, line {k}, column 'id': PointData 'id' has 599 values for 600"):
         yade.read_vtu(_write(tmp_path, lines, "short.vtu"))
     assert capsys.readouterr().err == ""
 
@@ -227,9 +231,9 @@ def test_vtu_array_of_another_length(tmp_path, capsys):
 def test_duplicate_sphere_ids_name_the_line(tmp_path):
     lines = _lines("peri3d_shear.export_textExt.txt.gz")
     col = lines[1][1:].split().index("id")
-    words = lines[40].split()
-    words[col] = lines[12].split()[col]
-    lines[40] = " ".join(words)
+    words = lines[40].split("\t")
+    words[col] = lines[12].split("\t")[col]
+    lines[40] = "\t".join(words)  # export.text rows are tab-separated
     with pytest.raises(FormatError, match=r"dup\.txt, line 41, column 'id': id \d+ appears more than once"):
         yade.read_text(_write(tmp_path, lines, "dup.txt"))
     sp = _lines(SPHERES)

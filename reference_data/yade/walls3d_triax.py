@@ -139,6 +139,8 @@ export.textExt(
     attrs=["b.id", "b.state.vel", "O.forces.f(b.id)"],
     comment="id vx vy vz fx fy fz",
 )
+# the one export.text format that carries the body ids (walls come first here: ids start at 6)
+export.textExt(f"{CASE}.export_id.txt", format="id_x_y_z_r_matId")
 vtk = export.VTKExporter(f"{CASE}.vtk")
 vtk.exportSpheres(what={"id": "b.id", "vel": "b.state.vel"}, numLabel=0)
 vtk.exportInteractions(what={"normalForce": "i.phys.normalForce", "shearForce": "i.phys.shearForce"}, numLabel=0)

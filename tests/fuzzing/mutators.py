@@ -124,11 +124,11 @@ def number_to_text(data, rng):
 
 
 def header_count(data, rng):
-    """Change the count after an ``ITEM: NUMBER OF ...`` line (dumps) or a ``# rows:``-like line."""
+    """Change the count after an ``ITEM: NUMBER OF ...`` line (dumps), or a VTK count; a number elsewhere."""
     lines = _lines(data)
     idx = [i + 1 for i, ln in enumerate(lines[:-1]) if ln.startswith(b"ITEM: NUMBER OF")]
     if not idx:
-        return number_to_text(data, rng)
+        return _vtk_count(data, rng)
     i = int(rng.choice(idx))
     try:
         n = int(lines[i])
@@ -137,6 +137,25 @@ def header_count(data, rng):
     name, fn = COUNTS[int(rng.integers(len(COUNTS)))]
     lines[i] = fn(n) + b"\n"
     return b"".join(lines), f"count on line {i + 1}: {n} -> {lines[i].strip().decode()!r} ({name})", False
+
+
+_VTK_COUNT = re.compile(
+    rb"^(?:POINTS|LINES|CELLS|CELL_TYPES|POINT_DATA|CELL_DATA) ([0-9]+)|^(?:LINES|CELLS) [0-9]+ ([0-9]+)"
+    rb"|Number(?:OfPoints|OfCells|OfComponents)=\"([0-9]+)\"|^SCALARS \S+ \S+ ([0-9]+)",
+    re.M,
+)
+
+
+def _vtk_count(data, rng):
+    """Change a count of a VTK file (``POINTS n``, ``LINES n size``, ``POINT_DATA n``, ``NumberOfPoints="n"``, ...)."""
+    spans = [(m.start(g), m.end(g)) for m in _VTK_COUNT.finditer(data) for g in range(1, 5) if m.start(g) >= 0]
+    if not spans:
+        return number_to_text(data, rng)
+    s, e = spans[int(rng.integers(len(spans)))]
+    n = int(data[s:e])
+    name, fn = COUNTS[int(rng.integers(len(COUNTS)))]
+    new = fn(n)
+    return data[:s] + new + data[e:], f"count at byte {s}: {n} -> {new.decode()!r} ({name})", False
 
 
 def box_bounds(data, rng):

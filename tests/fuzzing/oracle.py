@@ -32,6 +32,12 @@ FLOAT_RE = re.compile(FLOAT)
 FLOATS_RE = re.compile(f"{FLOAT}(?:\x00{FLOAT})*")  # NUL-joined tokens (text with NUL is refused)
 INT_RE = re.compile(r"(?:0|[1-9][0-9]*)")
 NONPERIODIC = {a + b for a in "fsm" for b in "fsm"}
+#: The documented reading rules on magnitudes (README, "Reading simulator output"): coordinates beyond
+#: 1e100 are refused, and so is a frame whose sum over contacts of (largest branch component) x (largest
+#: force component), or that sum over the volume, exceeds 1e300 (its stress would overflow or depend on
+#: the order of the sum); wall forces likewise.
+MAX_COORDINATE = 1e100
+MAX_SUM = 1e300
 
 
 class Invalid(Exception):
@@ -228,6 +234,21 @@ def parse_dump(data: bytes, doubtful: list[str]) -> tuple[list[Block], str | Non
 
 
 # ---------------------------------------------------------------- physics of a frame
+def _bound(l: np.ndarray, f: np.ndarray) -> float:
+    if not len(l):
+        return 0.0
+    with np.errstate(over="ignore", invalid="ignore"):
+        return float(np.sum(np.abs(l).max(axis=1) * np.abs(f).max(axis=1)))
+
+
+def _stress(l: np.ndarray, f: np.ndarray, vol: float) -> np.ndarray:
+    """The stress sum l (x) f / V, refused beyond the magnitude rule (an order-independent bound on every entry)."""
+    s = _bound(l, f)
+    if not (s <= MAX_SUM and s / vol <= MAX_SUM):
+        raise Invalid("stress beyond the magnitude rule")
+    return l.T @ f / vol
+
+
 def _min_image(d: np.ndarray, h: np.ndarray, periodic) -> np.ndarray:
     s = np.linalg.solve(h, d.T).T
     for k in range(h.shape[0]):
@@ -248,6 +269,8 @@ def _atoms(blk: Block) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     if len(np.unique(ids)) != len(ids):
         raise Invalid("duplicated atom id")
     x = np.stack([blk.col(c) for c in ("x", "y", "z")], axis=1)
+    if not (np.abs(x) <= MAX_COORDINATE).all():
+        raise Invalid("coordinate beyond 1e100")
     r = blk.col("radius") if "radius" in blk.columns else None
     if r is not None and (r <= 0).any():
         raise Invalid("radius <= 0")
@@ -316,9 +339,7 @@ def lammps_frame(a: Block, c: Block | None, doubtful: list[str]) -> FrameAnswer:
         raise Invalid("contact between atoms that do not touch")
     if (norm == 0).any():
         raise Invalid("zero branch vector")
-    sig = l.T @ f[:, :dim] / vol
-    if not np.isfinite(sig).all():
-        raise Invalid("non-finite stress")
+    sig = _stress(l, f[:, :dim], vol)
     return FrameAnswer(a.step, dim, np.sort(ids), p, vol, sig)
 
 
@@ -355,9 +376,7 @@ def liggghts_frame(a: Block, c: Block, w: Block | None) -> FrameAnswer:
         raise Invalid("contact between atoms that do not touch")
     f = -d[:, 9:12]
     vol = abs(np.linalg.det(h))
-    sig = l.T @ f / vol
-    if not np.isfinite(sig).all():
-        raise Invalid("non-finite stress")
+    sig = _stress(l, f, vol)
     ans = FrameAnswer(a.step, 3, np.sort(ids), p, vol, sig)
     if w is not None:
         if w.kind != "ENTRIES" or len(w.columns) != 22:
@@ -365,7 +384,12 @@ def liggghts_frame(a: Block, c: Block, w: Block | None) -> FrameAnswer:
         _same_cell(a, w)
         wd = w.data
         wp = _ids(wd[:, 8], "wall particle id")
-        _lookup(ids, wp)
+        iw = _lookup(ids, wp)
+        fw = wd[:, 9:12]
+        with np.errstate(over="ignore", invalid="ignore"):
+            g = float(np.sum(np.abs(fw).max(axis=1))) if len(fw) else 0.0
+        if not (g <= MAX_SUM and _bound(wd[:, 0:3] - x[iw], fw) <= MAX_SUM):  # branch: contact point - centre
+            raise Invalid("wall forces beyond the magnitude rule")
         ans.wall_particles = np.sort(wp)
         ans.wall_force = -wd[:, 9:12].sum(axis=0)
     return ans
@@ -467,9 +491,7 @@ def csv_frame(data: bytes, doubtful: list[str]) -> Verdict:
             raise Invalid("no contacts")
         if not np.allclose(np.linalg.norm(nrm, axis=1), 1, rtol=0, atol=1e-6):
             doubtful.append("normal not unit")
-        sig = l.T @ f / vol
-        if not np.isfinite(sig).all():
-            raise Invalid("non-finite stress")
+        sig = _stress(l, f, vol)
         p = _pairs(id1, id2)
         return Verdict([FrameAnswer(None, dim, None, p, vol, sig)], None, doubtful)
     except (Invalid, IndexError, KeyError, ValueError) as exc:
@@ -478,11 +500,23 @@ def csv_frame(data: bytes, doubtful: list[str]) -> Verdict:
 
 # ---------------------------------------------------------------- YADE export.text / textExt
 def yade_text_frame(data: bytes, doubtful: list[str]) -> Verdict:
-    """``yade.export.text``: ``#format x_y_z_r`` (ids 0, 1, ...) or ``x_y_z_r_attrs`` with a column line and ``id``."""
+    """``yade.export.text``/``textExt`` sphere files.
+
+    ``#format x_y_z_r`` (ids 0, 1, ...), ``x_y_z_r_matId``,
+    ``id_x_y_z_r_matId`` (ids in the first column), each perhaps followed by ``# comment`` lines, or
+    ``x_y_z_r_attrs`` with a column line holding ``id``; rows tab-separated (what YADE's ``textExt`` writes).
+    """
+    fixed = {
+        "#format x_y_z_r": ["x", "y", "z", "r"],
+        "#format x_y_z_r_matId": ["x", "y", "z", "r", "matId"],
+        "#format id_x_y_z_r_matId": ["id", "x", "y", "z", "r", "matId"],
+    }
     try:
         lines = _text(data, doubtful)
-        if lines[0] == "#format x_y_z_r":
-            cols, start = ["x", "y", "z", "r"], 1
+        if lines[0] in fixed:
+            cols, start = fixed[lines[0]], 1
+            while start < len(lines) and lines[start].startswith("#"):
+                start += 1
         elif lines[0] == "#format x_y_z_r_attrs":
             if not lines[1].startswith("# "):
                 raise Invalid("line 2: no column line")
@@ -502,15 +536,493 @@ def yade_text_frame(data: bytes, doubtful: list[str]) -> Verdict:
             toks.extend(t)
         a = _floats(toks, "rows").reshape(len(body), len(cols))
         ids = _ids(a[:, cols.index("id")], "id") if "id" in cols else np.arange(len(body), dtype=np.int64)
+        if "matId" in cols:
+            m = a[:, cols.index("matId")]
+            if (m != np.round(m)).any() or (np.abs(m) > 2**53).any():
+                raise Invalid("matId not an integer")
+        xyzr = a[:, [cols.index(c) for c in ("x", "y", "z", "r")]]
         if len(np.unique(ids)) != len(ids):
             raise Invalid("duplicated id")
-        if (a[:, 3] <= 0).any():
+        if (xyzr[:, 3] <= 0).any():
             raise Invalid("radius <= 0")
-        sums = a[:, :4].sum(axis=0)
+        sums = xyzr.sum(axis=0)
         fa = FrameAnswer(None, 3, np.sort(ids), np.zeros((0, 2), np.int64), None, None, particle_sums=sums)
         return Verdict([fa], None, doubtful)
     except (Invalid, IndexError) as exc:
         return Verdict([], f"{type(exc).__name__}: {exc}", doubtful)
 
 
-__all__ = ["FrameAnswer", "Invalid", "Verdict", "csv_frame", "pair_frames", "parse_dump", "yade_text_frame"]
+# ---------------------------------------------------------------- legacy VTK (YADE VTKExporter)
+VTK_TYPES = {
+    "bit",
+    "unsigned_char",
+    "char",
+    "unsigned_short",
+    "short",
+    "unsigned_int",
+    "int",
+    "unsigned_long",
+    "long",
+    "float",
+    "double",
+    "vtkidtype",
+}
+
+
+@dataclasses.dataclass
+class VtkFile:
+    dataset: str
+    points: np.ndarray
+    cells: dict  # keyword (LINES, CELLS) -> (count, flat int values)
+    cell_types: np.ndarray | None
+    point_data: dict  # name -> (n, k) float array
+    cell_data: dict
+
+
+def _vtk_ints(a: np.ndarray, what: str) -> np.ndarray:
+    if (a != np.round(a)).any() or (a < 0).any() or (a > 2**53).any():
+        raise Invalid(f"{what}: not non-negative integers")
+    return a.astype(np.int64)
+
+
+def parse_vtk(data: bytes, doubtful: list[str]) -> VtkFile:
+    """A legacy VTK ASCII file (the subset VTKExporter writes), from the VTK file-format description.
+
+    Three header lines (identifier, title, ``ASCII``), then ``DATASET``,
+    ``POINTS n type``, cell sections (``LINES``/``CELLS``/... ``n size``,
+    ``CELL_TYPES n``), attribute sections (``POINT_DATA n``/``CELL_DATA n``)
+    of ``SCALARS name type [k]`` + ``LOOKUP_TABLE name`` and ``VECTORS name
+    type``.  Keywords are case-insensitive and data free-format (any blank
+    layout): a layout other than the canonical one (keyword lines alone on
+    their line, upper case) is doubtful, not invalid.  Counts must be plain
+    integers and every value a finite ASCII decimal.
+    """
+    lines = _text(data, doubtful)
+    if len(lines) < 4:
+        raise Invalid("fewer than four lines")
+    if not lines[0].startswith("# vtk DataFile"):
+        raise Invalid("line 1: not '# vtk DataFile Version x.x'")
+    if not re.fullmatch(r"# vtk DataFile Version [0-9]+\.[0-9]+\.?", lines[0]):
+        doubtful.append("identifier line")
+    if lines[2].strip() != "ASCII":
+        raise Invalid("line 3: not ASCII")
+    toks: list[str] = []
+    first: list[bool] = []  # token starts its line
+    for ln in lines[3:]:
+        t = _split(ln, doubtful)
+        toks.extend(t)
+        first.extend([True] + [False] * (len(t) - 1) if t else [])
+    if "\t" in "".join(lines[3:]) or any(ln != ln.strip() or "  " in ln for ln in lines[3:] if ln):
+        doubtful.append("blank layout")
+    pos = 0
+
+    def take(n: int, what: str) -> list[str]:
+        nonlocal pos
+        if pos + n > len(toks):
+            raise Invalid(f"{what}: file ends early")
+        out = toks[pos : pos + n]
+        pos += n
+        return out
+
+    def keyword(k: int) -> list[str]:
+        """A keyword and its k arguments; doubtful unless they make a line of their own."""
+        nonlocal pos
+        head = take(1 + k, "keyword")
+        start = pos - 1 - k
+        canon = first[start] and not any(first[start + 1 : pos]) and (pos >= len(toks) or first[pos])
+        if not canon or head[0] != head[0].upper():
+            doubtful.append("keyword layout")
+        return head
+
+    def count(s: str, what: str) -> int:
+        return _int(s, what)
+
+    dataset = None
+    points = None
+    cells: dict = {}
+    cell_types = None
+    pdata: dict = {}
+    cdata: dict = {}
+    section = None
+    n_section = 0
+    while pos < len(toks):
+        kw = toks[pos].upper()
+        if kw == "DATASET":
+            _, dataset = keyword(1)
+            if dataset.upper() != dataset:
+                doubtful.append("dataset case")
+            dataset = dataset.upper()
+        elif kw == "POINTS":
+            _, n, typ = keyword(2)
+            if typ.lower() not in VTK_TYPES:
+                doubtful.append("points type")
+            m = count(n, "POINTS")
+            points = _floats(take(3 * m, "POINTS"), "POINTS").reshape(m, 3)
+        elif kw in ("LINES", "CELLS", "POLYGONS", "VERTICES", "TRIANGLE_STRIPS"):
+            _, n, size = keyword(2)
+            m, sz = count(n, kw), count(size, kw)
+            vals = _vtk_ints(_floats(take(sz, kw), kw), kw)
+            k, j = 0, 0
+            while j < sz:  # each cell: its point count, then the points
+                j += 1 + int(vals[j])
+                k += 1
+            if j != sz or k != m:
+                raise Invalid(f"{kw}: {k} cells in {sz} values for a count of {m}")
+            cells[kw] = (m, vals)
+        elif kw == "CELL_TYPES":
+            _, n = keyword(1)
+            cell_types = _vtk_ints(_floats(take(count(n, kw), kw), kw), kw)
+        elif kw in ("POINT_DATA", "CELL_DATA"):
+            _, n = keyword(1)
+            section, n_section = kw, count(n, kw)
+        elif kw in ("SCALARS", "VECTORS"):
+            if section is None:
+                raise Invalid(f"{kw} outside POINT_DATA/CELL_DATA")
+            if kw == "SCALARS":
+                # the optional component count is on the keyword's line
+                j = pos + 3
+                k = 1
+                if j < len(toks) and not first[j] and INT_RE.fullmatch(toks[j]):
+                    _, name, typ, kk = keyword(3)
+                    k = int(kk)
+                    if not 1 <= k <= 4:
+                        raise Invalid("SCALARS components not 1 to 4")
+                else:
+                    _, name, typ = keyword(2)
+                lut = keyword(1)
+                if lut[0].upper() != "LOOKUP_TABLE":
+                    raise Invalid("SCALARS without LOOKUP_TABLE")
+            else:
+                _, name, typ = keyword(2)
+                k = 3
+            if typ.lower() not in VTK_TYPES:
+                doubtful.append("data type")
+            target = pdata if section == "POINT_DATA" else cdata
+            if name in target:
+                raise Invalid(f"{kw} {name} twice")
+            target[name] = _floats(take(n_section * k, name), name).reshape(n_section, k)
+        else:
+            raise Invalid(f"unknown keyword {toks[pos]!r}")
+    if points is None or dataset is None:
+        raise Invalid("no DATASET or POINTS")
+    if pdata and any(len(v) != len(points) for v in pdata.values()):
+        raise Invalid("POINT_DATA count is not the number of points")
+    ncell = sum(m for m, _ in cells.values())
+    if cdata and any(len(v) != ncell for v in cdata.values()):
+        raise Invalid("CELL_DATA count is not the number of cells")
+    if cell_types is not None and len(cell_types) != ncell:
+        raise Invalid("CELL_TYPES count is not the number of cells")
+    return VtkFile(dataset, points, cells, cell_types, pdata, cdata)
+
+
+@functools.lru_cache(maxsize=8)
+def _vtk_cached(data: bytes) -> tuple[VtkFile | None, str | None, tuple[str, ...]]:
+    doubtful: list[str] = []
+    try:
+        return parse_vtk(data, doubtful), None, tuple(doubtful)
+    except Invalid as exc:
+        return None, str(exc), tuple(doubtful)
+
+
+def _vtk(data: bytes, what: str, doubtful: list[str]) -> VtkFile:
+    v, err, doubts = _vtk_cached(data)
+    doubtful.extend(doubts)
+    if v is None:
+        raise Invalid(f"{what}: {err}")
+    return v
+
+
+def _vtk_cell(v: VtkFile) -> np.ndarray:
+    """exportPeriodicCell: one hexahedron (VTK type 12); vertex 4 is the origin, 7 = o+a, 5 = o+b, 0 = o+c.
+
+    Returns the matrix whose rows are a, b, c; every vertex must be the
+    corner it stands for (6 printed digits).
+    """
+    if v.dataset != "UNSTRUCTURED_GRID" or v.points.shape != (8, 3):
+        raise Invalid("cell file: not one hexahedron of 8 points")
+    if set(v.cells) != {"CELLS"} or v.cells["CELLS"][0] != 1 or list(v.cells["CELLS"][1]) != [8, *range(8)]:
+        raise Invalid("cell file: CELLS is not '8 0 1 2 3 4 5 6 7'")
+    if v.cell_types is None or list(v.cell_types) != [12]:
+        raise Invalid("cell file: CELL_TYPES is not one hexahedron (12)")
+    p = v.points
+    o = p[4]
+    a, b, c = p[7] - o, p[5] - o, p[0] - o
+    corners = {0: c, 1: b + c, 2: a + b + c, 3: a + c, 4: 0 * a, 5: b, 6: a + b, 7: a}
+    scale = np.abs(p).max()
+    for k, d in corners.items():
+        if not np.allclose(p[k], o + d, rtol=0, atol=2e-5 * scale):
+            raise Invalid(f"cell file: vertex {k} is not its corner")
+    h = np.array([a, b, c])
+    if not abs(np.linalg.det(h)) > 0:
+        raise Invalid("cell file: degenerate cell")
+    return h
+
+
+def vtk_frame(files: dict[str, bytes], wall_positions: dict | None, volume: float | None, tolerance: float = 2e-5):
+    """``read_vtk(intrs, spheres=, cell=, wall_positions=, volume=)``: ids by matching the line ends to spheres.
+
+    Each line end must lie within ``tolerance`` (relative to the largest
+    sphere coordinate; the files have 6 digits) of a sphere centre (nearest
+    periodic image in a periodic cell) or of a wall position.  The oracle
+    accepts up to 4 times that distance (a reader refusing a match between
+    1 and 4 tolerances is a documented error, not a wrong answer).  Forces
+    are ``normalForce + shearForce``, on body 2; a wall contact's force is
+    that by the sphere on the wall.  A contact between spheres farther
+    apart than their radii is doubtful (YADE keeps interactions beyond
+    contact with an interaction radius factor).
+    """
+    doubtful: list[str] = []
+    try:
+        it = _vtk(files["path"], "interactions", doubtful)
+        sp = _vtk(files["spheres"], "spheres", doubtful)
+        h = _vtk_cell(_vtk(files["cell"], "cell", doubtful)) if "cell" in files else None
+        if sp.dataset != "POLYDATA" or sp.cells or "radius" not in sp.point_data or "id" not in sp.point_data:
+            raise Invalid("spheres: not an exportSpheres file with radius and id")
+        if sp.point_data["radius"].shape[1] != 1 or sp.point_data["id"].shape[1] != 1:
+            raise Invalid("spheres: radius or id with several components")
+        if "vel" in sp.point_data and sp.point_data["vel"].shape[1] != 3:
+            raise Invalid("spheres: vel not a vector")
+        x = sp.points
+        if not (np.abs(x) <= MAX_COORDINATE).all():
+            raise Invalid("spheres: coordinate beyond 1e100")
+        ids = sp.point_data["id"][:, 0]
+        if (ids != np.round(ids)).any() or (np.abs(ids) > 2**53).any():
+            raise Invalid("spheres: id not an integer")
+        ids = ids.astype(np.int64)
+        if len(np.unique(ids)) != len(ids):
+            raise Invalid("spheres: duplicated id")
+        r = sp.point_data["radius"][:, 0]
+        if not (r > 0).all():
+            raise Invalid("spheres: radius <= 0")
+        if it.dataset != "POLYDATA" or set(it.cells) != {"LINES"}:
+            raise Invalid("interactions: not POLYDATA with LINES")
+        m, conn = it.cells["LINES"]
+        if len(conn) != 3 * m or (conn[0::3] != 2).any():
+            raise Invalid("interactions: LINES not all two-point")
+        ia, ib = conn[1::3], conn[2::3]
+        p = it.points
+        if ((ia >= len(p)) | (ib >= len(p))).any():
+            raise Invalid("interactions: LINES index beyond the points")
+        for need in ("normalForce", "shearForce"):
+            if need not in it.cell_data or it.cell_data[need].shape[1] != 3:
+                raise Invalid(f"interactions: no vector {need}")
+        if not (np.abs(p) <= MAX_COORDINATE).all():
+            raise Invalid("interactions: coordinate beyond 1e100")
+        f = it.cell_data["normalForce"] + it.cell_data["shearForce"]
+        p1, p2 = p[ia], p[ib]
+        tol = tolerance * (np.abs(x).max() if len(x) else 1.0)
+        wid = np.array(sorted(wall_positions or {}), dtype=np.int64)
+        wxyz = np.array([wall_positions[k] for k in wid], float).reshape(-1, 3) if len(wid) else np.zeros((0, 3))
+
+        def nearest(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            best = np.full(len(q), np.inf)
+            who = np.full(len(q), -1, np.int64)
+            for k0 in range(0, len(x), 100):
+                d = q[:, None, :] - x[None, k0 : k0 + 100, :]
+                if h is not None:  # nearest periodic image: fractional differences to [-1/2, 1/2]
+                    s = d @ np.linalg.inv(h)
+                    s -= np.round(s)
+                    d = s @ h
+                dist = np.sqrt((d * d).sum(axis=2))
+                j = dist.argmin(axis=1)
+                dj = dist[np.arange(len(q)), j]
+                better = dj < best
+                best[better] = dj[better]
+                who[better] = k0 + j[better]
+            return best, who
+
+        def match(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            d, k = nearest(q)
+            sid = np.where(d <= 4 * tol, ids[np.maximum(k, 0)], -1)
+            wall = np.full(len(q), -1, np.int64)
+            if len(wid):
+                dw = np.sqrt(((q[:, None, :] - wxyz[None]) ** 2).sum(axis=2))
+                kw = dw.argmin(axis=1)
+                wall = np.where(dw[np.arange(len(q)), kw] <= 4 * tol, wid[kw], -1)
+            if ((sid >= 0) & (wall >= 0)).any():
+                raise Invalid("line end matches both a sphere and a wall")
+            if ((sid < 0) & (wall < 0)).any():
+                raise Invalid("line end matches no sphere and no wall")
+            return sid, wall
+
+        s1, w1 = match(p1)
+        s2, w2 = match(p2)
+        isw = (w1 >= 0) | (w2 >= 0)
+        if ((w1 >= 0) & (w2 >= 0)).any():
+            raise Invalid("wall-wall interaction")
+        ss = ~isw
+        id1, id2 = s1[ss], s2[ss]
+        if (id1 == id2).any():
+            raise Invalid("self contact")
+        pairs = _pairs(id1, id2)
+        if len(pairs) > 1 and (np.diff(pairs, axis=0) == 0).all(axis=1).any():
+            raise Invalid("duplicated contact")
+        l = (p2 - p1)[ss]
+        if (np.linalg.norm(l, axis=1) == 0).any():
+            raise Invalid("zero branch vector")
+        rid = dict(zip(ids.tolist(), r.tolist(), strict=True))
+        rr = np.array([rid[a] + rid[b] for a, b in zip(id1.tolist(), id2.tolist(), strict=True)])
+        if len(rr) and (np.linalg.norm(l, axis=1) > rr * (1 + 1e-3)).any():
+            doubtful.append("contact between spheres that do not touch")
+        vol = abs(float(np.linalg.det(h))) if h is not None else volume
+        ans = FrameAnswer(None, 3, np.sort(ids), pairs, vol, None)
+        ans.particle_sums = np.concatenate([x.sum(axis=0), [r.sum()]])
+        if vol is not None:
+            ans.stress = _stress(l, f[ss], vol)
+        if isw.any():
+            wall_is_1 = w1[isw] >= 0
+            sign = np.where(wall_is_1, -1.0, 1.0)[:, None]
+            fw = sign * f[isw]
+            with np.errstate(over="ignore", invalid="ignore"):
+                g = float(np.sum(np.abs(fw).max(axis=1)))
+            if not g <= MAX_SUM:
+                raise Invalid("wall forces beyond the magnitude rule")
+            ans.wall_particles = np.sort(np.where(wall_is_1, s2[isw], s1[isw]))
+            ans.wall_force = fw.sum(axis=0)
+        return Verdict([ans], None, doubtful)
+    except (Invalid, IndexError, KeyError) as exc:
+        return Verdict([], f"{type(exc).__name__}: {exc}", doubtful)
+
+
+# ---------------------------------------------------------------- XML VTK .vtu (YADE VTKRecorder spheres)
+VTU_FLOAT = {"Float32": np.float32, "Float64": np.float64}
+VTU_INT = {
+    "Int8": (-(2**7), 2**7 - 1),
+    "UInt8": (0, 2**8 - 1),
+    "Int16": (-(2**15), 2**15 - 1),
+    "UInt16": (0, 2**16 - 1),
+    "Int32": (-(2**31), 2**31 - 1),
+    "UInt32": (0, 2**32 - 1),
+    "Int64": (-(2**63), 2**63 - 1),
+    "UInt64": (0, 2**64 - 1),
+}
+
+
+def _vtu_array(el, n_tuples: int, what: str) -> np.ndarray:
+    """An inline ASCII DataArray of ``n_tuples`` tuples, as its declared type."""
+    typ = el.get("type")
+    if el.get("format") != "ascii":
+        raise Invalid(f"{what}: not an ascii DataArray")
+    k = el.get("NumberOfComponents", "1")
+    if not INT_RE.fullmatch(k) or int(k) < 1:
+        raise Invalid(f"{what}: NumberOfComponents {k!r}")
+    k = int(k)
+    toks = (el.text or "").split()
+    if len(toks) != n_tuples * k:
+        raise Invalid(f"{what}: {len(toks)} values for {n_tuples} tuples of {k}")
+    if typ in VTU_FLOAT:
+        a = _floats(toks, what).astype(VTU_FLOAT[typ]).astype(np.float64)
+        if not np.isfinite(a).all():
+            raise Invalid(f"{what}: value beyond {typ}")
+    elif typ in VTU_INT:
+        if not all(re.fullmatch(r"[+-]?[0-9]+", t) for t in toks):
+            raise Invalid(f"{what}: not integers")
+        lo, hi = VTU_INT[typ]
+        iv = [int(t) for t in toks]
+        if iv and (min(iv) < lo or max(iv) > hi):
+            raise Invalid(f"{what}: beyond {typ}")
+        a = np.array(iv, dtype=np.float64)
+    else:
+        raise Invalid(f"{what}: type {typ!r}")
+    return a.reshape(n_tuples, k)
+
+
+def vtu_frame(data: bytes) -> Verdict:
+    """``read_vtu``: a VTKRecorder ``spheres`` UnstructuredGrid, from the VTK XML format description.
+
+    One ``Piece`` with ``NumberOfPoints`` and ``NumberOfCells``; every
+    DataArray inline ASCII with the declared number of tuples and
+    components, values of its declared type (Float32 values are float32);
+    ``Points`` of 3 components; ``Cells`` with ``connectivity`` (indices of
+    existing points), ``offsets`` (increasing, the last one the length of
+    connectivity) and ``types``; ``radii`` (> 0) and ``id`` (integers,
+    unique) in ``PointData``.  The answer: the ids and the sums of the
+    positions and radii.
+    """
+    import xml.etree.ElementTree as ET
+
+    doubtful: list[str] = []
+    try:
+        try:  # XML is UTF-8 text (attribute values such as RangeMin are free text; the arrays are checked below)
+            data.decode("utf-8")
+        except UnicodeDecodeError:
+            raise Invalid("not UTF-8") from None
+        try:
+            root = ET.fromstring(data)
+        except ET.ParseError as exc:
+            raise Invalid(f"XML: {exc}") from None
+        if root.tag != "VTKFile" or root.get("type") != "UnstructuredGrid":
+            raise Invalid("not a VTKFile of type UnstructuredGrid")
+        grids = root.findall("UnstructuredGrid")
+        if len(grids) != 1 or len(grids[0].findall("Piece")) != 1:
+            raise Invalid("not one UnstructuredGrid with one Piece")
+        piece = grids[0].find("Piece")
+        assert piece is not None
+        np_, nc = piece.get("NumberOfPoints", ""), piece.get("NumberOfCells", "")
+        if not (INT_RE.fullmatch(np_) and INT_RE.fullmatch(nc)):
+            raise Invalid("NumberOfPoints/NumberOfCells not counts")
+        n, m = int(np_), int(nc)
+        pd = {}
+        for sec in piece.findall("PointData"):
+            for el in sec.findall("DataArray"):
+                name = el.get("Name")
+                if name in pd or name is None:
+                    raise Invalid(f"PointData {name!r} twice or unnamed")
+                pd[name] = _vtu_array(el, n, f"PointData {name}")
+        for sec in piece.findall("CellData"):
+            for el in sec.findall("DataArray"):
+                _vtu_array(el, m, f"CellData {el.get('Name')}")
+        pts = piece.findall("Points")
+        if len(pts) != 1 or len(pts[0].findall("DataArray")) != 1:
+            raise Invalid("not one Points DataArray")
+        x = _vtu_array(pts[0].find("DataArray"), n, "Points")
+        if x.shape[1] != 3:
+            raise Invalid("Points not of 3 components")
+        cells = piece.findall("Cells")
+        if len(cells) != 1:
+            raise Invalid("not one Cells")
+        arrs = {el.get("Name"): el for el in cells[0].findall("DataArray")}
+        if set(arrs) != {"connectivity", "offsets", "types"}:
+            raise Invalid("Cells arrays are not connectivity, offsets, types")
+        off = _vtu_array(arrs["offsets"], m, "offsets")[:, 0]
+        if (np.diff(off) <= 0).any() or (m and off[0] <= 0):
+            raise Invalid("offsets not increasing")
+        conn_len = int(off[-1]) if m else 0
+        conn = _vtu_array(arrs["connectivity"], conn_len, "connectivity")[:, 0]
+        if len(conn) and (conn.min() < 0 or conn.max() >= n):
+            raise Invalid("connectivity names a point that does not exist")
+        _vtu_array(arrs["types"], m, "types")
+        for need in ("radii", "id"):
+            if need not in pd or pd[need].shape[1] != 1:
+                raise Invalid(f"no one-component PointData {need}")
+        ids = pd["id"][:, 0]
+        if (ids != np.round(ids)).any() or (np.abs(ids) > 2**53).any():
+            raise Invalid("id not an integer")
+        if len(np.unique(ids)) != len(ids):
+            raise Invalid("duplicated id")
+        r = pd["radii"][:, 0]
+        if not (r > 0).all():
+            raise Invalid("radius <= 0")
+        for name in ("linVelVec", "angVelVec"):
+            if name in pd and pd[name].shape[1] != 3:
+                raise Invalid(f"{name} not of 3 components")
+        sums = np.concatenate([x.sum(axis=0), [r.sum()]])
+        fa = FrameAnswer(None, 3, np.sort(ids.astype(np.int64)), np.zeros((0, 2), np.int64), None, None)
+        fa.particle_sums = sums
+        return Verdict([fa], None, doubtful)
+    except (Invalid, IndexError) as exc:
+        return Verdict([], f"{type(exc).__name__}: {exc}", doubtful)
+
+
+__all__ = [
+    "FrameAnswer",
+    "Invalid",
+    "Verdict",
+    "csv_frame",
+    "pair_frames",
+    "parse_dump",
+    "parse_vtk",
+    "vtk_frame",
+    "vtu_frame",
+    "yade_text_frame",
+]

@@ -53,10 +53,20 @@ class Fixture:
     """Real files of one format and how granfabric reads them."""
 
     format: str  # granfabric format name
-    oracle: str  # "lammps", "liggghts" or "csv"
+    oracle: str  # "lammps", "liggghts", "csv", "yade-text", "vtk" or "vtu"
     files: tuple[tuple[str, str], ...]  # (role, path under reference_data/); role "atoms"/"path" first
     mode: str = "read"  # "read" (first frame) or "iter" (all frames)
     controlled: bool = False  # the format is granfabric's own: a cut at a row boundary must be detected
+    options: tuple[tuple[str, object], ...] = ()  # reader options that are not files
+
+
+def _walls3d_options() -> tuple[tuple[str, object], ...]:
+    """The walled YADE scene's wall positions and box volume (from its expected.json), for read_vtk."""
+    import json
+
+    e = json.loads((DATA / "yade" / "walls3d_triax.expected.json").read_text())
+    walls = {int(k): tuple(float(c) for c in p) for k, p in zip(e["wall_ids"], e["wall_pos"], strict=True)}
+    return (("wall_positions", walls), ("volume", float(e["box_volume"])))
 
 
 FIXTURES: dict[str, Fixture] = {
@@ -92,6 +102,27 @@ FIXTURES: dict[str, Fixture] = {
     "csv-3d": Fixture("csv", "csv", (("path", "synthetic/contacts_3d.csv"),), controlled=True),
     "yade-text": Fixture("yade-text", "yade-text", (("path", "yade/walls3d_triax.export_text.txt.gz"),)),
     "yade-textext": Fixture("yade-text", "yade-text", (("path", "yade/peri3d_shear.export_textExt.txt.gz"),)),
+    "yade-textid": Fixture("yade-text", "yade-text", (("path", "yade/walls3d_triax.export_id.txt.gz"),)),
+    "vtk-peri": Fixture(
+        "yade-vtk",
+        "vtk",
+        (
+            ("path", "yade/peri3d_shear.vtk-intrs-00000000.vtk.gz"),
+            ("spheres", "yade/peri3d_shear.vtk-spheres-00000000.vtk.gz"),
+            ("cell", "yade/peri3d_shear.vtk-periCell-00000001.vtk.gz"),
+        ),
+    ),
+    "vtk-walls": Fixture(
+        "yade-vtk",
+        "vtk",
+        (
+            ("path", "yade/walls3d_triax.vtk-intrs-00000000.vtk.gz"),
+            ("spheres", "yade/walls3d_triax.vtk-spheres-00000000.vtk.gz"),
+        ),
+        options=_walls3d_options(),
+    ),
+    "vtu-walls": Fixture("yade-vtu", "vtu", (("path", "yade/walls3d_triax.vtkrec-spheres.10000.vtu.gz"),)),
+    "vtu-peri": Fixture("yade-vtu", "vtu", (("path", "yade/peri3d_shear.vtkrec-spheres.95281.vtu.gz"),)),
 }
 
 #: fixture groups reported as one "format" in the outcome table
@@ -99,7 +130,9 @@ GROUPS = {
     "lammps-dump": ("lammps-biax2d", "lammps-shear3d", "lammps-frames"),
     "liggghts-dump": ("liggghts-oedo3d",),
     "csv": ("csv-2d", "csv-3d"),
-    "yade-text": ("yade-text", "yade-textext"),
+    "yade-text": ("yade-text", "yade-textext", "yade-textid"),
+    "yade-vtk": ("vtk-peri", "vtk-walls"),
+    "yade-vtu": ("vtu-walls", "vtu-peri"),
 }
 
 
@@ -209,6 +242,11 @@ def verdict(fixture: str, texts: dict[str, bytes], incomplete_role: str | None =
         v = oracle.csv_frame(texts["path"], doubtful)
     elif fx.oracle == "yade-text":
         v = oracle.yade_text_frame(texts["path"], doubtful)
+    elif fx.oracle == "vtk":
+        opts = dict(fx.options)
+        v = oracle.vtk_frame(texts, opts.get("wall_positions"), opts.get("volume"))  # type: ignore[arg-type]
+    elif fx.oracle == "vtu":
+        v = oracle.vtu_frame(texts["path"])
     else:
         v = oracle.pair_frames(fx.oracle, texts, doubtful)
     if incomplete_role is not None:
@@ -335,6 +373,7 @@ def _run_case(fixture: str, kind: str, seed: int, workdir: str) -> Result:
         base = _base(fixture)
     first = next(iter(paths))
     kw = {r: p for r, p in paths.items() if r != first}
+    kw.update(fx.options)
     got: list = []
     exc: BaseException | None = None
     with warnings.catch_warnings():
