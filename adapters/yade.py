@@ -390,6 +390,13 @@ def _header(lines: list[str], path) -> tuple[dict, int]:
             )
     if columns is None:
         raise FormatError("header has no '# columns:' line", path=path, line=k, expected="'# columns: ...' last")
+    if meta["columns_line"] != k:
+        raise FormatError(
+            "the '# columns:' line is not the last header line",
+            path=path,
+            line=meta["columns_line"],
+            expected="'# columns: ...' last (adapters/yade_export.py)",
+        )
     meta["columns"] = columns
     if meta["periodic"]:
         if np.isnan(h).any():
@@ -484,6 +491,7 @@ def read_bodies(path) -> Frame:
         "all_ids": ids,
         "all_positions": xyz,
         "iter_line": meta["key_lines"]["iter"],
+        "periodic_line": meta["key_lines"]["periodic"],
     }
     cell = Cell(meta["hSize"].T) if meta["periodic"] else None
     return particles_only(
@@ -674,6 +682,13 @@ def read_interactions(
                 path=bpath,
                 line=bfr.metadata["iter_line"],
                 expected="files written at the same step",
+            )
+        if (bfr.cell is not None) != periodic:
+            raise FormatError(
+                f"bodies file says periodic: {int(bfr.cell is not None)}, the interactions periodic: {int(periodic)}",
+                path=bpath,
+                line=bfr.metadata["periodic_line"],
+                expected="files of the same scene",
             )
         all_ids, all_pos = bfr.metadata["all_ids"], bfr.metadata["all_positions"]
         order = np.argsort(all_ids)

@@ -156,6 +156,13 @@ def _parse_vtk(path) -> dict:
             out["dataset_line"] = ln
         elif kw == "POINTS":
             np_ = parse_count(arg, path, ln, "POINTS")
+            if len(head) != 3:
+                raise FormatError(
+                    "POINTS line without its data type" if len(head) < 3 else "POINTS line with more than a type",
+                    path=path,
+                    line=ln,
+                    expected="POINTS n double",
+                )
             vals, lines = tk.numbers(3 * np_, "POINTS")
             out["points"] = vals.reshape(np_, 3)
             out["points_lines"] = lines[0::3]
@@ -523,6 +530,15 @@ def read_vtk(
             kw = np.argmin(dw, axis=1)
             isw = dw[np.arange(len(x)), kw] <= tol
             wall[isw] = wall_ids[kw[isw]]
+        both = (ids >= 0) & (wall >= 0)
+        if both.any():
+            i = int(np.flatnonzero(both)[0])
+            raise FormatError(
+                f"line end {x[i].tolist()} matches both sphere {ids[i]} and wall {wall[i]} (tolerance {tol:g}, "
+                "from the largest sphere coordinate): the positions do not tell them apart",
+                path=path,
+                line=int(v["points_lines"][2 * i + which]),
+            )
         bad = (ids < 0) & (wall < 0)
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
@@ -538,6 +554,15 @@ def read_vtk(
 
     i1, w1 = match(p1, 0)
     i2, w2 = match(p2, 1)
+    ww = (w1 >= 0) & (w2 >= 0)
+    if ww.any():
+        i = int(np.flatnonzero(ww)[0])
+        raise FormatError(
+            f"interaction between two walls ({w1[i]} and {w2[i]})",
+            path=path,
+            line=int(v["points_lines"][2 * i]),
+            expected="sphere-sphere or sphere-wall interactions",
+        )
     f = fn + fs if fs is not None else None
     isw = (w1 >= 0) | (w2 >= 0)
     ss = ~isw

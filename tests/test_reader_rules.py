@@ -279,3 +279,36 @@ def test_vtu_cells_must_agree_with_the_points(tmp_path):
     dec = _put(tmp_path, "off.vtu", t[:body] + t[body:].replace("1 ", "3 ", 1))
     with pytest.raises(FormatError, match=r"off\.vtu, line \d+: offsets do not increase"):
         yade.read_vtu(dec)
+
+
+WALL_INTRS = str(Y / "walls3d_triax.vtk-intrs-00000000.vtk.gz")
+WALL_SPHERES = Y / "walls3d_triax.vtk-spheres-00000000.vtk.gz"
+
+
+def _walls_kw():
+    import json
+
+    e = json.loads((Y / "walls3d_triax.expected.json").read_text())
+    return {"wall_positions": dict(zip(e["wall_ids"], e["wall_pos"], strict=True)), "volume": e["box_volume"]}
+
+
+def test_vtk_wall_wall_interaction_and_ambiguous_ends(tmp_path):
+    lines = _text(pathlib.Path(WALL_INTRS)).split("\n")
+    assert lines[6] == "0.01 0.01 0.0187172" and lines[7] != lines[6]  # wall 5, then a sphere
+    lines[7] = lines[6]
+    with pytest.raises(FormatError, match=r"ww\.vtk, line 7: interaction between two walls \(5 and 5\)"):
+        read(_put(tmp_path, "ww.vtk", "\n".join(lines)), spheres=str(WALL_SPHERES), **_walls_kw())
+    sp = _text(WALL_SPHERES).split("\n")
+    sp[6 + 100] = "1e20 " + " ".join(sp[6 + 100].split()[1:])  # the tolerance, relative to the largest coordinate
+    with pytest.raises(
+        FormatError, match=r"intrs-00000000\.vtk\.gz, line 7: line end .* matches both sphere \d+ and wall 5"
+    ):
+        read(WALL_INTRS, spheres=_put(tmp_path, "sp.vtk", "\n".join(sp)), **_walls_kw())
+
+
+def test_vtk_points_line_needs_its_type(tmp_path):
+    lines = _text(CELL).split("\n")
+    assert lines[5] == "POINTS 8 double"
+    lines[5] = "POINTS 8"
+    with pytest.raises(FormatError, match=r"cell\.vtk, line 6: POINTS line without its data type"):
+        read(INTRS, spheres=SPHERES, cell=_put(tmp_path, "cell.vtk", "\n".join(lines)))
