@@ -312,3 +312,19 @@ def test_vtk_points_line_needs_its_type(tmp_path):
     lines[5] = "POINTS 8"
     with pytest.raises(FormatError, match=r"cell\.vtk, line 6: POINTS line without its data type"):
         read(INTRS, spheres=SPHERES, cell=_put(tmp_path, "cell.vtk", "\n".join(lines)))
+
+
+# ------------------------------------------------------------ YADE tables of adapters/yade_export.py
+def test_yade_table_columns_line_last_and_bodies_of_the_same_periodicity(tmp_path):
+    b = _text(Y / "walls3d_triax.bodies.txt.gz").split("\n")
+    assert b[7].startswith("# columns:") and b[6].startswith("# volume:")
+    b[6], b[7] = b[7], b[6]
+    with pytest.raises(FormatError, match=r"bodies\.txt, line 7: the '# columns:' line is not the last header line"):
+        read(str(Y / "walls3d_triax.interactions.txt.gz"), bodies=_put(tmp_path, "bodies.txt", "\n".join(b)))
+    pb = _text(Y / "peri3d_shear.bodies.txt.gz").split("\n")
+    assert pb[5] == "# periodic: 1"
+    pb[5] = "# periodic: 0"
+    with pytest.raises(
+        FormatError, match=r"pb\.txt, line 6: bodies file says periodic: 0, the interactions periodic: 1"
+    ):
+        read(str(Y / "peri3d_shear.interactions.txt.gz"), bodies=_put(tmp_path, "pb.txt", "\n".join(pb)))
