@@ -369,8 +369,8 @@ def _header(lines: list[str], path) -> tuple[dict, int]:
             # body <id> <Shape> pos x y z
             if len(parts) != 7 or parts[3] != "pos":
                 raise FormatError("bad body line", path=path, line=ln, expected="'# body <id> <Shape> pos x y z'")
-            if not _INT_RE.fullmatch(parts[1]):
-                raise FormatError(f"body id {parts[1]!r} is not an integer", path=path, line=ln)
+            if not _COUNT_RE.fullmatch(parts[1]):
+                raise FormatError(f"body id {parts[1]!r} is not a non-negative integer", path=path, line=ln)
             bid = int(parts[1])
             if bid in meta["bodies_header"]:
                 raise FormatError(f"'# body {bid}' appears twice", path=path, line=ln)

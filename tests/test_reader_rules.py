@@ -328,3 +328,11 @@ def test_yade_table_columns_line_last_and_bodies_of_the_same_periodicity(tmp_pat
         FormatError, match=r"pb\.txt, line 6: bodies file says periodic: 0, the interactions periodic: 1"
     ):
         read(str(Y / "peri3d_shear.interactions.txt.gz"), bodies=_put(tmp_path, "pb.txt", "\n".join(pb)))
+
+
+def test_yade_table_body_line_id_is_a_plain_count(tmp_path):
+    t = _text(Y / "walls3d_triax.interactions.txt.gz").split("\n")
+    assert t[7].startswith("# body 0 Box pos")
+    t[7] = t[7].replace("# body 0 ", "# body -0 ")
+    with pytest.raises(FormatError, match=r"minus\.txt, line 8: body id '-0' is not a non-negative integer"):
+        read(_put(tmp_path, "minus.txt", "\n".join(t)), bodies=str(Y / "walls3d_triax.bodies.txt.gz"))
