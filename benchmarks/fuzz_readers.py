@@ -21,13 +21,16 @@ Options: ``--cases N`` per format, ``--formats`` (default all),
 ``--workers`` (default 2), ``--timeout`` seconds per case (default 20),
 ``--memory-mb`` address-space limit of a worker (default 3072),
 ``--compiled`` (every dump block through the compiled row parser, which the
-small fixtures do not reach otherwise), ``--examples K`` examples of each bad class per format and kind (default 2), ``--seed0``.
+small fixtures do not reach otherwise), ``--examples K`` examples of each bad class per format and kind (default 2), ``--seed0``,
+``--output FILE`` (the whole output also to a file, its command line first: the committed runs under
+``reference_data/fuzz/`` make the README's table, ``benchmarks/update_readme_fuzz.py``).
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import re
 import sys
 import tempfile
 import time
@@ -49,7 +52,16 @@ def main(argv=None) -> int:
     ap.add_argument("--seed0", type=int, default=0)
     ap.add_argument("--compiled", action="store_true", help="every dump block through the compiled row parser")
     ap.add_argument("--case", nargs=3, metavar=("FIXTURE", "KIND", "SEED"), help="run one case in-process and show it")
+    ap.add_argument("--output", help="also write the whole output to this file (reference_data/fuzz/ for the README)")
     args = ap.parse_args(argv)
+    out: list[str] = []
+    if args.output:
+        shown = " ".join(a for a in (argv if argv is not None else sys.argv[1:]) if a != args.output)
+        out.append("$ python benchmarks/fuzz_readers.py " + shown.replace("--output", "").strip())
+
+    def emit(line: str = "") -> None:
+        print(line)
+        out.append(line)
 
     if args.case:
         import resource
@@ -69,39 +81,44 @@ def main(argv=None) -> int:
     )
     dt = time.perf_counter() - t0
     load = os.getloadavg()
-    print(
+    emit(
         f"{len(results)} cases in {dt:.0f} s ({len(results) / dt:.1f} cases/s, {args.workers} workers, "
-        f"load {load[0]:.1f} {load[1]:.1f} {load[2]:.1f})\n"
+        f"load {load[0]:.1f} {load[1]:.1f} {load[2]:.1f})"
     )
+    emit()
     tab = runner.table(results)
     cols = runner.OUTCOMES
-    print("| format | cases | " + " | ".join(cols) + " | printed |")
-    print("|---|---|" + "---|" * len(cols) + "---|")
+    emit("| format | cases | " + " | ".join(cols) + " | printed |")
+    emit("|---|---|" + "---|" * len(cols) + "---|")
     group_of = {f: g for g, fs in runner.GROUPS.items() for f in fs}
     for g in args.formats:
         c = tab.get(g, Counter())
         printed = sum(r.printed for r in results if group_of[r.fixture] == g)
-        print(f"| {g} | {sum(c.values())} | " + " | ".join(str(c.get(k, 0)) for k in cols) + f" | {printed} |")
-    print("\nbad outcomes by mutation kind:")
+        emit(f"| {g} | {sum(c.values())} | " + " | ".join(str(c.get(k, 0)) for k in cols) + f" | {printed} |")
+    emit("\nbad outcomes by mutation kind:")
     by = Counter((group_of[r.fixture], r.kind, r.outcome) for r in results if r.outcome in runner.BAD)
     for (g, k, o), n in sorted(by.items()):
-        print(f"  {g:14s} {k:15s} {o:24s} {n}")
+        emit(f"  {g:14s} {k:15s} {o:24s} {n}")
     printed = [r for r in results if r.printed]
     if printed:
-        print(f"\ncases where the reader printed ({len(printed)}):")
+        emit(f"\ncases where the reader printed ({len(printed)}):")
         for r in printed[: args.examples * 5]:
-            print(f"  --case {r.fixture} {r.kind} {r.seed}: {r.role}: {r.note} -> {r.outcome}")
+            emit(f"  --case {r.fixture} {r.kind} {r.seed}: {r.role}: {r.note} -> {r.outcome}")
     for o in runner.BAD:
         ex = [r for r in results if r.outcome == o]
         if not ex:
             continue
-        print(f"\nfirst examples of {o!r} ({len(ex)}), at most {args.examples} per format and kind:")
+        emit(f"\nfirst examples of {o!r} ({len(ex)}), at most {args.examples} per format and kind:")
         seen: Counter = Counter()
         for r in ex:
             key = (group_of[r.fixture], r.kind)
             if seen[key] < args.examples:
                 seen[key] += 1
-                print(f"  --case {r.fixture} {r.kind} {r.seed}: {r.role}: {r.note} -> {r.detail[:220]}")
+                detail = re.sub(r"\S*gf-fuzz-[^/\s]*/[^/\s]*/", "", r.detail)  # the workers' temporary folders
+                emit(f"  --case {r.fixture} {r.kind} {r.seed}: {r.role}: {r.note} -> {detail[:220]}")
+    if args.output:
+        with open(args.output, "w", encoding="utf-8") as fh:
+            fh.write("\n".join(out) + "\n")
     return 0
 
 

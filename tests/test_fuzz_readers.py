@@ -121,3 +121,18 @@ def test_oracle_number_grammar():
     for bad in ("1_000", "inf", "nan", "0x10", "\u0661", "1e", ""):
         assert not oracle.FLOAT_RE.fullmatch(bad)
     assert set(mutators.KINDS) >= {"crlf", "gzip_cut", "header_count", "periodic_flags"}
+
+
+def test_readme_reliability_table_is_generated_from_the_committed_runs():
+    from fuzzing import report
+
+    readme = (runner.ROOT / "README.md").read_text(encoding="utf-8")
+    i = readme.index("<!-- fuzz:begin")
+    j = readme.index(report.END) + len(report.END)
+    assert readme[i:j] == report.readme_section(runner.ROOT), (
+        "README.md's reliability table is stale: run python benchmarks/update_readme_fuzz.py"
+    )
+    rows = report.table(runner.ROOT)  # the last committed run of each format: no bad outcome
+    for g, (row, name) in rows.items():
+        bad = {o: int(row[o]) for o in (*runner.BAD, "printed")}
+        assert not any(bad.values()), (name, g, bad)

@@ -1014,6 +1014,221 @@ def vtu_frame(data: bytes) -> Verdict:
         return Verdict([], f"{type(exc).__name__}: {exc}", doubtful)
 
 
+# ---------------------------------------------------------------- YADE tables of adapters/yade_export.py
+YI_COLUMNS = "id1 id2 x1 y1 z1 x2 y2 z2 cdx cdy cdz nx ny nz fnx fny fnz fsx fsy fsz cpx cpy cpz pen r1 r2".split()
+YB_COLUMNS = "id shape x y z r vx vy vz wx wy wz fx fy fz".split()
+
+
+def _yade_table(data: bytes, kind: str, columns: list[str], doubtful: list[str]) -> tuple[dict, list[list[str]]]:
+    """Header and rows of an ``export_interactions``/``export_bodies`` table (the module docstring's layout).
+
+    Line 1 ``# format: granfabric-yade-interactions 1 (KIND)``; ``# key: value`` lines (``rows``,
+    ``iter``, ``time``, ``dt``, ``periodic``, ``hSize row k``, ``velGrad row k``, ``volume``),
+    ``# body ID SHAPE pos x y z`` lines, ``# columns: ...`` last; then the rows, blank-separated.
+    """
+    lines = _text(data, doubtful)
+    if lines[0] != f"# format: granfabric-yade-interactions 1 ({kind})":
+        raise Invalid(f"{kind}: line 1")
+    head: dict = {"bodies": {}}
+    k = 1
+    while k < len(lines) and lines[k].startswith("#"):
+        body = lines[k][1:].strip()
+        key, sep, val = body.partition(":")
+        key, val = key.strip(), val.strip()
+        if body.startswith("body ") and not sep:
+            w = body.split()
+            if len(w) != 7 or w[3] != "pos" or not re.fullmatch(r"[0-9]+", w[1]) or int(w[1]) in head["bodies"]:
+                raise Invalid(f"{kind}: line {k + 1}: bad body line")
+            head["bodies"][int(w[1])] = (w[2], _floats(w[4:], f"line {k + 1}"))
+        elif not sep or key in head:
+            raise Invalid(f"{kind}: line {k + 1}: not a new 'key: value'")
+        elif key == "columns":
+            head[key] = val.split(" ")
+        elif key in ("rows", "iter"):
+            head[key] = _int(val, f"line {k + 1}")
+        elif key == "periodic":
+            if val not in ("0", "1"):
+                raise Invalid(f"{kind}: periodic not 0 or 1")
+            head[key] = val == "1"
+        elif key in ("time", "dt"):
+            head[key] = float(_floats([val], f"line {k + 1}")[0])
+        elif key == "volume":
+            v = val.split(" ")[0]
+            head[key] = float("nan") if v == "nan" else float(_floats([v], f"line {k + 1}")[0])
+        elif re.fullmatch(r"(hSize|velGrad) row [012]", key):
+            head[key] = _floats(val.split(" "), f"line {k + 1}")
+            if len(head[key]) != 3:
+                raise Invalid(f"{kind}: line {k + 1}: three numbers")
+        else:
+            doubtful.append(f"unknown header key {key!r}")
+        k += 1
+    for need in ("rows", "iter", "periodic", "columns"):
+        if need not in head:
+            raise Invalid(f"{kind}: no '# {need}:'")
+    if head["columns"] != columns or not lines[k - 1].startswith("# columns:"):
+        raise Invalid(f"{kind}: columns not last or not {' '.join(columns)}")
+    rows = [_split(ln, doubtful) for ln in lines[k:]]
+    if len(rows) != head["rows"]:
+        raise Invalid(f"{kind}: {len(rows)} rows for '# rows: {head['rows']}'")
+    if any(len(r) != len(columns) for r in rows):
+        raise Invalid(f"{kind}: a row without {len(columns)} values")
+    if head["periodic"]:
+        h = np.array([head.get(f"hSize row {r}", np.full(3, np.nan)) for r in range(3)])
+        if np.isnan(h).any() or any(f"velGrad row {r}" not in head for r in range(3)):
+            raise Invalid(f"{kind}: periodic without hSize/velGrad rows")
+        det = abs(float(np.linalg.det(h)))
+        vol = head.get("volume", np.nan)
+        if not (det > 0 and np.isfinite(det) and abs(vol - det) <= 1e-9 * det):
+            raise Invalid(f"{kind}: volume is not |det hSize|")
+        head["h"] = h
+    return head, rows
+
+
+def _nan_floats(tokens: list[str], where: str, doubtful: list[str]) -> np.ndarray:
+    """Finite decimals, or ``nan`` (a radius of a body that is not a sphere)."""
+    out = np.empty(len(tokens))
+    isnan = np.array([t == "nan" for t in tokens], bool)
+    other = [t for t in tokens if t.lower().lstrip("+-") == "nan" and t != "nan"]
+    if other:
+        doubtful.append("nan spelled otherwise")
+        isnan |= np.array([t.lower().lstrip("+-") == "nan" for t in tokens], bool)
+    out[isnan] = np.nan
+    out[~isnan] = _floats([t for t, n in zip(tokens, isnan, strict=True) if not n], where)
+    return out
+
+
+def yade_interactions_frame(files: dict[str, bytes], volume) -> Verdict:
+    """``read(interactions, bodies=, volume=)`` of the tables written by ``adapters/yade_export.py``.
+
+    Branch ``l = x2 + hSize . cellDist - x1`` (``hSize`` rows as written; cellDist 0 in an aperiodic
+    scene), force ``fn + fs`` on body 2; a body with radius ``nan`` is a wall (with a ``# body`` line),
+    and its interaction a wall contact whose force by the sphere on the wall is ``-f`` when the wall is
+    body 1; the bodies file of the same iteration holds every body, at the very same positions (and
+    cell); ``volume="walls"``: the box of six walls paired by the one coordinate their positions
+    differ in, the product of the three separations.
+    """
+    doubtful: list[str] = []
+    try:
+        head, rows = _yade_table(files["path"], "interactions", YI_COLUMNS, doubtful)
+        bh, brows = _yade_table(files["bodies"], "bodies", YB_COLUMNS, doubtful)
+        n = len(rows)
+        num = [c for c in YI_COLUMNS if c not in ("r1", "r2")]
+        a = {}
+        for j, c in enumerate(YI_COLUMNS):
+            col = [r[j] for r in rows]
+            a[c] = _nan_floats(col, c, doubtful) if c in ("r1", "r2") else (_floats(col, c) if col else np.zeros(0))
+        del num
+        ints = {}
+        for c in ("id1", "id2", "cdx", "cdy", "cdz"):
+            v = a[c]
+            if (v != np.round(v)).any() or (np.abs(v) > 2**53).any():
+                raise Invalid(f"{c}: not integers")
+            ints[c] = v.astype(np.int64)
+        id1, id2 = ints["id1"], ints["id2"]
+        if (id1 < 0).any() or (id2 < 0).any():
+            doubtful.append("negative body id")
+        if (id1 == id2).any():
+            raise Invalid("interaction of a body with itself")
+        pairs = _pairs(id1, id2)
+        if n > 1 and (np.diff(pairs, axis=0) == 0).all(axis=1).any():
+            raise Invalid("interaction twice")
+        v3 = lambda p: np.stack([a[p + q] for q in "xyz"], axis=1) if n else np.zeros((0, 3))  # noqa: E731
+        x1 = np.stack([a["x1"], a["y1"], a["z1"]], axis=1) if n else np.zeros((0, 3))
+        x2 = np.stack([a["x2"], a["y2"], a["z2"]], axis=1) if n else np.zeros((0, 3))
+        cd = np.stack([ints["cdx"], ints["cdy"], ints["cdz"]], axis=1).astype(float) if n else np.zeros((0, 3))
+        f = v3("fn") + v3("fs")
+        cp = v3("cp")
+        r1, r2 = a["r1"], a["r2"]
+        if ((np.isfinite(r1) & (r1 <= 0)) | (np.isfinite(r2) & (r2 <= 0))).any():
+            raise Invalid("radius <= 0")
+        w1, w2 = np.isnan(r1), np.isnan(r2)
+        if (w1 & w2).any():
+            raise Invalid("wall-wall interaction")
+        walls_in_head = set(head["bodies"])
+        if any(int(i) not in walls_in_head for i in np.concatenate([id1[w1], id2[w2]])):
+            raise Invalid("a nan radius without a '# body' line")
+        # bodies
+        if bh["iter"] != head["iter"] or bh["periodic"] != head["periodic"]:
+            raise Invalid("bodies of another iteration or scene")
+        if head["periodic"] and not np.array_equal(bh["h"], head["h"]):
+            raise Invalid("bodies with another cell")
+        bid = _floats([r[0] for r in brows], "id") if brows else np.zeros(0)
+        if (bid != np.round(bid)).any() or (np.abs(bid) > 2**53).any():
+            raise Invalid("body id not an integer")
+        bid = bid.astype(np.int64)
+        if len(np.unique(bid)) != len(bid):
+            raise Invalid("body id twice")
+        shape = [r[1] for r in brows]
+        bnum = np.array([[*r[:1], *r[2:]] for r in brows]) if brows else np.zeros((0, 14))
+        br = _nan_floats(list(bnum[:, 4]), "r", doubtful) if len(bnum) else np.zeros(0)
+        other = np.delete(bnum, [0, 4], axis=1)
+        _floats(list(other.ravel()), "bodies values")
+        bx = _floats(list(bnum[:, 1:4].ravel()), "bodies x").reshape(-1, 3)
+        sphere = np.isfinite(br)
+        if any((s == "Sphere") != bool(k) for s, k in zip(shape, sphere, strict=True)):
+            raise Invalid("shape and radius disagree")
+        if (br[sphere] <= 0).any():
+            raise Invalid("body radius <= 0")
+        where = {int(i): k for k, i in enumerate(bid)}
+        for ids, x in ((id1, x1), (id2, x2)):
+            if any(int(i) not in where for i in ids):
+                raise Invalid("interaction names a body the bodies file lacks")
+            rows_of = np.array([where[int(i)] for i in ids], np.int64)
+            if len(rows_of) and not np.array_equal(bx[rows_of], x):
+                raise Invalid("positions differ from the bodies file")
+        wall_ids = [int(i) for i, s in zip(bid, sphere, strict=True) if not s]
+        # the answer
+        if head["periodic"]:
+            l = x2 + cd @ head["h"].T - x1  # hSize . cellDist: the columns of hSize are the cell vectors
+            vol = head["volume"]
+            if volume is not None:
+                raise Invalid("volume given in a periodic scene")
+        else:
+            if (cd != 0).any():
+                raise Invalid("cellDist in an aperiodic scene")
+            l = x2 - x1
+            vol = None
+            if volume == "walls":
+                pos = {i: bx[where[i]] for i in wall_ids}
+                if len(pos) != 6:
+                    raise Invalid("volume='walls' without six walls")
+                seps = {}
+                for i in pos:
+                    faces = []
+                    for j in pos:
+                        d = pos[j] - pos[i]
+                        big = np.abs(d) > 1e-12 * max(1e-300, float(np.max(np.abs(pos[i]) + np.abs(pos[j]))))
+                        if i != j and big.sum() == 1:
+                            faces.append((j, int(np.flatnonzero(big)[0]), abs(float(d[big][0]))))
+                    if len(faces) != 1:
+                        raise Invalid("walls not an axis-aligned box")
+                    seps[faces[0][1]] = faces[0][2]
+                if set(seps) != {0, 1, 2}:
+                    raise Invalid("wall pairs do not span three axes")
+                vol = seps[0] * seps[1] * seps[2]
+            elif volume is not None:
+                vol = float(volume)
+        ss = ~(w1 | w2)
+        ans = FrameAnswer(head["iter"], 3, np.sort(bid[sphere]), _pairs(id1[ss], id2[ss]), vol, None)
+        ans.particle_sums = np.concatenate([bx[sphere].sum(axis=0), [br[sphere].sum()]])
+        if vol is not None:
+            ans.stress = _stress(l[ss], f[ss], vol)
+        w = w1 | w2
+        if w.any():
+            sign = np.where(w1[w], -1.0, 1.0)[:, None]
+            fw = sign * f[w]
+            xs = np.where(w1[w][:, None], x2[w], x1[w])
+            with np.errstate(over="ignore", invalid="ignore"):
+                g = float(np.sum(np.abs(fw).max(axis=1)))
+            if not (g <= MAX_SUM and _bound(cp[w] - xs, fw) <= MAX_SUM):
+                raise Invalid("wall forces beyond the magnitude rule")
+            ans.wall_particles = np.sort(np.where(w1[w], id2[w], id1[w]))
+            ans.wall_force = fw.sum(axis=0)
+        return Verdict([ans], None, doubtful)
+    except (Invalid, IndexError, KeyError) as exc:
+        return Verdict([], f"{type(exc).__name__}: {exc}", doubtful)
+
+
 __all__ = [
     "FrameAnswer",
     "Invalid",
@@ -1024,5 +1239,6 @@ __all__ = [
     "parse_vtk",
     "vtk_frame",
     "vtu_frame",
+    "yade_interactions_frame",
     "yade_text_frame",
 ]

@@ -121,6 +121,19 @@ FIXTURES: dict[str, Fixture] = {
         ),
         options=_walls3d_options(),
     ),
+    "yadeint-peri": Fixture(
+        "yade-interactions",
+        "yade-interactions",
+        (("path", "yade/peri3d_shear.interactions.txt.gz"), ("bodies", "yade/peri3d_shear.bodies.txt.gz")),
+        controlled=True,
+    ),
+    "yadeint-walls": Fixture(
+        "yade-interactions",
+        "yade-interactions",
+        (("path", "yade/walls3d_triax.interactions.txt.gz"), ("bodies", "yade/walls3d_triax.bodies.txt.gz")),
+        controlled=True,
+        options=(("volume", "walls"),),
+    ),
     "vtu-walls": Fixture("yade-vtu", "vtu", (("path", "yade/walls3d_triax.vtkrec-spheres.10000.vtu.gz"),)),
     "vtu-peri": Fixture("yade-vtu", "vtu", (("path", "yade/peri3d_shear.vtkrec-spheres.95281.vtu.gz"),)),
 }
@@ -131,6 +144,7 @@ GROUPS = {
     "liggghts-dump": ("liggghts-oedo3d",),
     "csv": ("csv-2d", "csv-3d"),
     "yade-text": ("yade-text", "yade-textext", "yade-textid"),
+    "yade-interactions": ("yadeint-peri", "yadeint-walls"),
     "yade-vtk": ("vtk-peri", "vtk-walls"),
     "yade-vtu": ("vtu-walls", "vtu-peri"),
 }
@@ -245,6 +259,8 @@ def verdict(fixture: str, texts: dict[str, bytes], incomplete_role: str | None =
     elif fx.oracle == "vtk":
         opts = dict(fx.options)
         v = oracle.vtk_frame(texts, opts.get("wall_positions"), opts.get("volume"))  # type: ignore[arg-type]
+    elif fx.oracle == "yade-interactions":
+        v = oracle.yade_interactions_frame(texts, dict(fx.options).get("volume"))
     elif fx.oracle == "vtu":
         v = oracle.vtu_frame(texts["path"])
     else:
