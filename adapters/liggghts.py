@@ -286,11 +286,16 @@ def _pair_contacts(block, layout, particles, cell, dim) -> ContactSet:
     x = particles.position
     raw = x[idx[1]] - x[idx[0]]
     branch = cell.minimum_image(raw)
-    tol = CONSISTENCY_TOLERANCE * float(np.max(np.linalg.norm(cell.matrix, axis=1)))
+    span = float(np.max(np.linalg.norm(cell.matrix, axis=1)))
+    tol = CONSISTENCY_TOLERANCE * span
     if n and "pos" in layout:
         pos = _cols(block, layout["pos"])
         for k, sl in ((0, slice(0, 3)), (1, slice(3, 6))):
-            off = np.abs(cell.minimum_image(pos[:, sl][:, :dim] - x[idx[k]])).max(axis=1)
+            raw_k = pos[:, sl][:, :dim] - x[idx[k]]
+            off = np.abs(cell.minimum_image(raw_k)).max(axis=1)
+            # at most one periodic image away: a huge value is a multiple of the edges in floating point
+            far = ~(np.abs(raw_k).max(axis=1) <= 1.5 * span)
+            off[far] = np.abs(raw_k[far]).max(axis=1)
             if not (off <= tol).all():  # NaN (an overflowing position) fails too
                 i = int(np.flatnonzero(~(off <= tol))[0])
                 raise FormatError(
@@ -378,8 +383,13 @@ def _wall_contacts(block, layout, particles, cell, dim) -> WallContacts:
             path=block.path,
             line=block.first_line + i,
         )
-    tol = CONSISTENCY_TOLERANCE * float(np.max(np.linalg.norm(cell.matrix, axis=1)))
-    off = np.abs(cell.minimum_image(centre[:, : cell.dim] - particles.position[idx])).max(axis=1) if len(idx) else idx
+    span = float(np.max(np.linalg.norm(cell.matrix, axis=1)))
+    tol = CONSISTENCY_TOLERANCE * span
+    raw_c = centre[:, : cell.dim] - particles.position[idx]
+    off = np.abs(cell.minimum_image(raw_c)).max(axis=1) if len(idx) else idx
+    if len(idx):
+        far = ~(np.abs(raw_c).max(axis=1) <= 1.5 * span)  # at most one periodic image away
+        off[far] = np.abs(raw_c[far]).max(axis=1)
     if len(idx) and not (off <= tol).all():
         i = int(np.flatnonzero(~(off <= tol))[0])
         raise FormatError(

@@ -336,3 +336,12 @@ def test_yade_table_body_line_id_is_a_plain_count(tmp_path):
     t[7] = t[7].replace("# body 0 ", "# body -0 ")
     with pytest.raises(FormatError, match=r"minus\.txt, line 8: body id '-0' is not a non-negative integer"):
         read(_put(tmp_path, "minus.txt", "\n".join(t)), bodies=str(Y / "walls3d_triax.bodies.txt.gz"))
+
+
+def test_liggghts_pos_far_beyond_one_periodic_image(tmp_path):
+    """A pos of 1e20 is a multiple of the box edges in floating point: its minimum image alone would pass."""
+    L = REF / "liggghts"
+    c = _text(L / "oedo3d_walls.contacts_6digit.dump.gz")
+    bad = _put(tmp_path, "pos.dump", _replace_token(c, 9, 0, "1e20"))
+    with pytest.raises(FormatError, match=r"pos\.dump, line 10, column 'c_pgl\[1\]': pos of particle 1 is 1e\+20 away"):
+        read(str(L / "oedo3d_walls.atoms_6digit.dump.gz"), "liggghts-dump", contacts=bad)
