@@ -89,7 +89,11 @@ def readme_section(root: pathlib.Path) -> str:
             f"- `{FUZZ_DIR}/{name}`: `{r['command']}`, {r['cases']} cases in {r['seconds']} s on "
             f"{r['workers']} workers, load {min(r['load']):g}-{max(r['load']):g} (2-core machine shared with other "
             f"jobs); the rows of {', '.join(used) or 'none'}"
-            + (f" (its {', '.join(later)} rows were replaced by a later run, after a fix)" if later else "")
+            + (
+                f" (its {', '.join(later)} rows were replaced by a later run: a rerun after a fix, or a larger one)"
+                if later
+                else ""
+            )
             + "."
         )
     if missing:
