@@ -286,13 +286,18 @@ def _pair_contacts(block, layout, particles, cell, dim) -> ContactSet:
     x = particles.position
     raw = x[idx[1]] - x[idx[0]]
     branch = cell.minimum_image(raw)
-    tol = CONSISTENCY_TOLERANCE * float(np.max(np.linalg.norm(cell.matrix, axis=1)))
+    span = float(np.max(np.linalg.norm(cell.matrix, axis=1)))
+    tol = CONSISTENCY_TOLERANCE * span
     if n and "pos" in layout:
         pos = _cols(block, layout["pos"])
         for k, sl in ((0, slice(0, 3)), (1, slice(3, 6))):
-            off = np.abs(cell.minimum_image(pos[:, sl][:, :dim] - x[idx[k]])).max(axis=1)
-            if (off > tol).any():
-                i = int(np.flatnonzero(off > tol)[0])
+            raw_k = pos[:, sl][:, :dim] - x[idx[k]]
+            off = np.abs(cell.minimum_image(raw_k)).max(axis=1)
+            # at most one periodic image away: a huge value is a multiple of the edges in floating point
+            far = ~(np.abs(raw_k).max(axis=1) <= 1.5 * span)
+            off[far] = np.abs(raw_k[far]).max(axis=1)
+            if not (off <= tol).all():  # NaN (an overflowing position) fails too
+                i = int(np.flatnonzero(~(off <= tol))[0])
                 raise FormatError(
                     f"pos of particle {k + 1} is {off[i]:.3g} away from the atom dump's position of atom "
                     f"{(id1, id2)[k][i]} (tolerance {tol:.3g})",
@@ -305,14 +310,23 @@ def _pair_contacts(block, layout, particles, cell, dim) -> ContactSet:
         r = particles.radius
         overlap = r[idx[0]] + r[idx[1]] - np.sqrt(np.einsum("ij,ij->i", branch, branch))
         gap = np.abs(delta - overlap)
-        if (gap > tol).any():
-            i = int(np.flatnonzero(gap > tol)[0])
+        if not (gap <= tol).all():
+            i = int(np.flatnonzero(~(gap <= tol))[0])
             raise FormatError(
                 f"delta {delta[i]:.6g} is not r1 + r2 - |l| = {overlap[i]:.6g} of the atom dump (tolerance {tol:.3g})",
                 path=block.path,
                 line=block.first_line + i,
                 column=block.columns[layout["delta"].start],
             )
+    if n and not np.isin(flag, (0.0, 1.0)).all():
+        i = int(np.flatnonzero(~np.isin(flag, (0.0, 1.0)))[0])
+        raise FormatError(
+            f"periodic flag {float(flag[i])!r} is not 0 or 1",
+            path=block.path,
+            line=block.first_line + i,
+            column=block.columns[ids.start + 2],
+            expected="0 or 1",
+        )
     shifted = np.any(np.abs(branch - raw) > 1e-9 * np.max(cell.matrix), axis=1)
     disagree = shifted != (flag > 0.5)
     if n and disagree.any():
@@ -369,10 +383,15 @@ def _wall_contacts(block, layout, particles, cell, dim) -> WallContacts:
             path=block.path,
             line=block.first_line + i,
         )
-    tol = CONSISTENCY_TOLERANCE * float(np.max(np.linalg.norm(cell.matrix, axis=1)))
-    off = np.abs(cell.minimum_image(centre[:, : cell.dim] - particles.position[idx])).max(axis=1) if len(idx) else idx
-    if len(idx) and (off > tol).any():
-        i = int(np.flatnonzero(off > tol)[0])
+    span = float(np.max(np.linalg.norm(cell.matrix, axis=1)))
+    tol = CONSISTENCY_TOLERANCE * span
+    raw_c = centre[:, : cell.dim] - particles.position[idx]
+    off = np.abs(cell.minimum_image(raw_c)).max(axis=1) if len(idx) else idx
+    if len(idx):
+        far = ~(np.abs(raw_c).max(axis=1) <= 1.5 * span)  # at most one periodic image away
+        off[far] = np.abs(raw_c[far]).max(axis=1)
+    if len(idx) and not (off <= tol).all():
+        i = int(np.flatnonzero(~(off <= tol))[0])
         raise FormatError(
             f"pos of the particle is {off[i]:.3g} away from the atom dump's position of atom {pid[i]} "
             f"(tolerance {tol:.3g})",
