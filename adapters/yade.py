@@ -341,6 +341,18 @@ def _header(lines: list[str], path) -> tuple[dict, int]:
         ln = k + 1
         key, _, val = body.partition(":")
         key = key.strip()
+        if not body.startswith("body "):
+            if (":" not in body or not key) and not key.startswith(("hSize row", "velGrad row")):
+                raise FormatError(
+                    "not a '# key: value' header line",
+                    path=path,
+                    line=ln,
+                    expected="the header of adapters/yade_export.py",
+                )
+            if key in meta["key_lines"]:
+                raise FormatError(
+                    f"'# {key}:' appears twice (first on line {meta['key_lines'][key]})", path=path, line=ln
+                )
         meta["key_lines"].setdefault(key, ln)
         if key.startswith(("hSize row", "velGrad row")):
             words = key.split()

@@ -93,12 +93,7 @@ class _Tokens:
 
     def __init__(self, body: bytes, first_line: int, path: str) -> None:
         self.path = path
-        arr = np.frombuffer(body, np.uint8)
-        if not body.isascii():
-            k = int(np.flatnonzero(arr >= 128)[0])
-            raise FormatError(
-                "non-ASCII byte in a legacy VTK file", path=path, line=first_line + body.count(b"\n", 0, k)
-            )
+        arr = np.frombuffer(body, np.uint8)  # ASCII: checked over the whole file by _parse_vtk
         ws = _WS[arr]
         starts = np.flatnonzero(~ws & np.concatenate(([True], ws[:-1])))
         self.tokens = body.split()
@@ -151,8 +146,42 @@ def _ints(vals: np.ndarray, lines: np.ndarray, path: str, what: str, *, low: int
     return vals.astype(np.int64)
 
 
+def _refuse_duplicate_pairs(b1: np.ndarray, b2: np.ndarray, path: str, line_of) -> None:
+    """Refuse an interaction listed twice (the same two body ids, in either order), naming its second line."""
+    if len(b1) < 2:
+        return
+    key = np.stack([np.minimum(b1, b2), np.maximum(b1, b2)], axis=1)
+    _, first, counts = np.unique(key, axis=0, return_index=True, return_counts=True)
+    if (counts == 1).all():
+        return
+    seen = np.zeros(len(b1), bool)
+    seen[first] = True
+    i = int(np.flatnonzero(~seen)[0])
+    raise FormatError(
+        f"duplicated interaction between bodies {key[i, 0]} and {key[i, 1]}",
+        path=path,
+        line=int(line_of(i)),
+        expected="each interaction once",
+    )
+
+
 def _parse_vtk(path) -> dict:
     data = read_bounded(path)
+    if not data.isascii():
+        i = next(k for k, byte in enumerate(data) if byte > 127)
+        raise FormatError(
+            f"non-ASCII byte in a legacy VTK file (0x{data[i]:02x} at byte {i})",
+            path=path,
+            line=data[:i].count(b"\n") + 1,
+            expected="an ASCII legacy VTK file",
+        )
+    if data and not data.endswith(b"\n"):
+        raise FormatError(
+            "the file ends inside a line (no line end after the last line): cut short?",
+            path=path,
+            line=data.count(b"\n") + 1,
+            expected="a line end after every line, as VTKExporter writes",
+        )
     parts = data.split(b"\n", 3)
     if not parts[0].lstrip().startswith(b"# vtk DataFile"):
         raise FormatError("not a legacy VTK file", path=path, line=1, expected="'# vtk DataFile Version ...'")
@@ -590,6 +619,9 @@ def read_vtk(
 
     i1, w1 = match(p1, 0)
     i2, w2 = match(p2, 1)
+    _refuse_duplicate_pairs(
+        np.where(w1 >= 0, w1, i1), np.where(w2 >= 0, w2, i2), path, lambda i: v["points_lines"][2 * i]
+    )
     ww = (w1 >= 0) & (w2 >= 0)
     if ww.any():
         i = int(np.flatnonzero(ww)[0])
@@ -694,6 +726,7 @@ def _read_with_ids(v, path, p1, p2, fn, fs, spheres, cell, wall_positions, wall_
                 column=k,
             )
     id1, id2 = ids["id1"], ids["id2"]
+    _refuse_duplicate_pairs(id1, id2, path, lambda i: rows[i])
     branch = p2 - p1
     nf = _field(v, "cell_data", "normal", path, 3) if "normal" in cdat else None
     cpf = _field(v, "cell_data", "contactPoint", path, 3) if "contactPoint" in cdat else None

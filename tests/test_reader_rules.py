@@ -345,3 +345,43 @@ def test_liggghts_pos_far_beyond_one_periodic_image(tmp_path):
     bad = _put(tmp_path, "pos.dump", _replace_token(c, 9, 0, "1e20"))
     with pytest.raises(FormatError, match=r"pos\.dump, line 10, column 'c_pgl\[1\]': pos of particle 1 is 1e\+20 away"):
         read(str(L / "oedo3d_walls.atoms_6digit.dump.gz"), "liggghts-dump", contacts=bad)
+
+
+# ------------------------------------------------------------ found by the 10,000-case runs of session 6
+def test_vtk_file_cut_inside_its_last_line_and_non_ascii_bytes(tmp_path):
+    text = _text(CELL)
+    assert text.endswith("\n")
+    cut = _put(tmp_path, "cut.vtk", text[:-1])
+    with pytest.raises(FormatError, match=r"cut\.vtk, line \d+: the file ends inside a line"):
+        read(INTRS, spheres=SPHERES, cell=cut)
+    lines = text.split("\n")
+    assert lines[1] and lines[1].isascii()  # the title line: free text, but ASCII as VTKExporter writes it
+    lines[1] = lines[1][:3] + "\u00e6" + lines[1][4:]
+    with pytest.raises(FormatError, match=r"title\.vtk, line 2: non-ASCII byte in a legacy VTK file"):
+        read(INTRS, spheres=SPHERES, cell=_put(tmp_path, "title.vtk", "\n".join(lines)))
+
+
+def test_vtk_interaction_listed_twice_is_refused(tmp_path):
+    lines = _text(pathlib.Path(INTRS)).split("\n")
+    k = next(i for i, ln in enumerate(lines) if ln.startswith("LINES "))
+    n = int(lines[k].split()[1])
+    assert n > 3 and lines[k + 2].split()[0] == "2"
+    first, second = lines[k + 1].split(), lines[k + 2].split()
+    lines[k + 2] = " ".join([second[0], first[1], first[2]])  # interaction 2 now joins the points of interaction 1
+    with pytest.raises(FormatError, match=r"dup\.vtk, line \d+: duplicated interaction between bodies \d+ and \d+"):
+        read(_put(tmp_path, "dup.vtk", "\n".join(lines)), spheres=SPHERES, cell=str(CELL))
+
+
+@pytest.mark.parametrize(
+    "edit, why",
+    [
+        (lambda b: [*b[:2], b[1], *b[2:]], r"line 3: '# rows:' appears twice \(first on line 2\)"),
+        (lambda b: [*b[:1], "# ", *b[2:]], r"line 2: not a '# key: value' header line"),
+    ],
+)
+def test_yade_table_header_lines_are_key_value_and_unique(tmp_path, edit, why):
+    b = _text(Y / "walls3d_triax.bodies.txt.gz").split("\n")
+    assert b[1].startswith("# rows:")
+    bad = _put(tmp_path, "bodies.txt", "\n".join(edit(b)))
+    with pytest.raises(FormatError, match=r"bodies\.txt, " + why):
+        read(str(Y / "walls3d_triax.interactions.txt.gz"), bodies=bad)
