@@ -47,12 +47,65 @@ from pathlib import Path
 import numpy as np
 
 
-def run_route(route, args):
+def window_statistics(df, frames, route, mu_s, cs_tol):
+    """The critical window of a run's series and the figures every validation script reports over it.
+
+    Returns ``(cs, sel, mean, entries)``: the critical state (None when the
+    series has no stationary window; the last 30% of the frames are used
+    then, and the reason is printed), the frames of the window, the window
+    mean of a series column, and the common result entries (z, anisotropies,
+    solid fraction, weak network, sliding, solver statistics).
+    """
     from granfabric.errors import InsufficientDataError
-    from granfabric.networks import coordination, sliding, weak_strong
+    from granfabric.networks import sliding, weak_strong
+    from granfabric.series import critical_state
+
+    cs = None
+    try:
+        cs = critical_state(df, columns=("q_over_p", "z_nonrattler", "a"), tol=cs_tol)
+    except InsufficientDataError as exc:  # no stationary tail: reported, not hidden
+        print(f"[{route}] no critical-state window: {exc}", flush=True)
+    # network statistics averaged over the critical window (or the last 30%)
+    start = cs.start if cs is not None else int(0.7 * len(frames))
+    sel = frames[start:]
+    qw, sl_frac, sl_weak = [], [], []
+    for fr in sel:
+        qw.append(weak_strong(fr).q_weak_over_p)
+        s = sliding(fr, mu_s=mu_s, tol=1e-3)
+        sl_frac.append(s.fraction)
+        if s.weak_share is not None:
+            sl_weak.append(s.weak_share)
+    tail = df.iloc[start:]
+
+    def mean(col):
+        return float(np.nanmean(tail[col].to_numpy(float)))
+
+    entries = {
+        "critical_window_found": cs is not None,
+        "frames": len(frames),
+        "frames_in_window": len(sel),
+        "z_c": mean("z_nonrattler"),
+        "a_c": mean("a"),
+        "a_nc": mean("a_n"),
+        "a_tc": mean("a_t"),
+        "solid_fraction_c": mean("solid_fraction"),
+        "weak_fraction": mean("weak_fraction"),
+        "weak_p_share": mean("weak_p_share"),
+        "q_weak_over_p": float(np.mean(qw)),
+        "sliding_fraction": float(np.mean(sl_frac)),
+        "sliding_weak_share": float(np.mean(sl_weak)) if sl_weak else None,
+        "q_t_over_q": mean("q_t_over_q"),
+        "mean_gs_iterations": float(np.mean([f.metadata["solver_mean_iterations"] for f in frames])),
+        "unconverged_steps": int(sum(f.metadata["solver_unconverged_steps"] for f in frames)),
+    }
+    return cs, sel, mean, entries
+
+
+def run_route(route, args):
+    from granfabric.networks import coordination
     from granfabric.nscd.frames import frame_from_state
     from granfabric.nscd.protocols import biaxial, compact, triaxial
-    from granfabric.series import analyze_series, critical_state
+    from granfabric.series import analyze_series
 
     rng = np.random.default_rng(args.seed)
     t0 = time.perf_counter()
@@ -110,28 +163,7 @@ def run_route(route, args):
 
     df = analyze_series(gen(), mu_s=args.mu_s, errors="nan", progress=False)
     t_shear = time.perf_counter() - t1
-    cols = ("q_over_p", "z_nonrattler", "a")
-    cs = None
-    try:
-        cs = critical_state(df, columns=cols, tol=args.cs_tol)
-    except InsufficientDataError as exc:  # no stationary tail: reported, not hidden
-        print(f"[{route}] no critical-state window: {exc}", flush=True)
-    # network statistics averaged over the critical window (or the last 30%)
-    start = cs.start if cs is not None else int(0.7 * len(frames))
-    sel = frames[start:]
-    qw, sl_frac, sl_weak = [], [], []
-    for fr in sel:
-        ws = weak_strong(fr)
-        qw.append(ws.q_weak_over_p)
-        s = sliding(fr, mu_s=args.mu_s, tol=1e-3)
-        sl_frac.append(s.fraction)
-        if s.weak_share is not None:
-            sl_weak.append(s.weak_share)
-    tail = df.iloc[start:]
-
-    def mean(col):
-        return float(np.nanmean(tail[col].to_numpy(float)))
-
+    cs, _sel, mean, common = window_statistics(df, frames, route, args.mu_s, args.cs_tol)
     qp = mean("q_over_p")
     pred = (0.5 if args.dim == 2 else 0.4) * (mean("a") + mean("a_n") + mean("a_t"))
     qax = mean("q_over_p_axisymmetric")
@@ -144,10 +176,7 @@ def run_route(route, args):
         "approach_steps": int(getattr(prep, "approach_steps", 0)),
         "solid_fraction_0": float(prep.solid_fraction),
         "z0_nonrattler": float(c0.z_nonrattler),
-        "critical_window_found": cs is not None,
         "critical_window_start_strain": None if cs is None else cs.start_strain,
-        "frames": len(frames),
-        "frames_in_window": len(sel),
         "final_axial_strain": float(frames[-1].metadata["axial_strain"]),
         "q_over_p_c": qp,
         "half_sum_anisotropies_c": pred,
@@ -156,20 +185,8 @@ def run_route(route, args):
         "rel_err_half_sum": abs(pred - qp) / abs(qp),
         "q_over_p_axisymmetric_c": qax,
         "rel_err_axisymmetric": abs(pred - qax) / abs(qax),
-        "z_c": mean("z_nonrattler"),
-        "a_c": mean("a"),
-        "a_nc": mean("a_n"),
-        "a_tc": mean("a_t"),
-        "solid_fraction_c": mean("solid_fraction"),
-        "weak_fraction": mean("weak_fraction"),
-        "weak_p_share": mean("weak_p_share"),
-        "q_weak_over_p": float(np.mean(qw)),
-        "q_weak_over_q": float(np.mean(qw)) / qp,
-        "sliding_fraction": float(np.mean(sl_frac)),
-        "sliding_weak_share": float(np.mean(sl_weak)) if sl_weak else None,
-        "q_t_over_q": mean("q_t_over_q"),
-        "mean_gs_iterations": float(np.mean([f.metadata["solver_mean_iterations"] for f in frames])),
-        "unconverged_steps": int(sum(f.metadata["solver_unconverged_steps"] for f in frames)),
+        **common,
+        "q_weak_over_q": common["q_weak_over_p"] / qp,
         "signorini": prep.sim.signorini,
         "inertial": args.inertial,
         "dt": args.dt,

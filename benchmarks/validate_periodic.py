@@ -49,6 +49,9 @@ from pathlib import Path
 
 import numpy as np
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # the sibling script validate_nscd.py
+from validate_nscd import window_statistics
+
 
 def _law_entries(dim, qp, pred, mean):
     """The q/p law's entries of the result: 2D against 1/2(a + a_n + a_t), 3D against 2/5(a + a_n + a_t)."""
@@ -65,11 +68,10 @@ def _law_entries(dim, qp, pred, mean):
 
 
 def run_route(route, args):
-    from granfabric.errors import InsufficientDataError
-    from granfabric.networks import coordination, sliding, weak_strong
+    from granfabric.networks import coordination
     from granfabric.nscd.frames import frame_from_state
     from granfabric.nscd.protocols.periodic import compact_periodic, simple_shear
-    from granfabric.series import analyze_series, critical_state
+    from granfabric.series import analyze_series
 
     rng = np.random.default_rng(args.seed)
     t0 = time.perf_counter()
@@ -115,26 +117,7 @@ def run_route(route, args):
 
     df = analyze_series(gen(), mu_s=args.mu_s, errors="nan", progress=False)
     t_shear = time.perf_counter() - t1
-    cols = ("q_over_p", "z_nonrattler", "a")
-    cs = None
-    try:
-        cs = critical_state(df, columns=cols, tol=args.cs_tol)
-    except InsufficientDataError as exc:  # no stationary tail: reported, not hidden
-        print(f"[{route}] no critical-state window: {exc}", flush=True)
-    start = cs.start if cs is not None else int(0.7 * len(frames))
-    sel = frames[start:]
-    qw, sl_frac, sl_weak = [], [], []
-    for fr in sel:
-        ws = weak_strong(fr)
-        qw.append(ws.q_weak_over_p)
-        s = sliding(fr, mu_s=args.mu_s, tol=1e-3)
-        sl_frac.append(s.fraction)
-        if s.weak_share is not None:
-            sl_weak.append(s.weak_share)
-    tail = df.iloc[start:]
-
-    def mean(col):
-        return float(np.nanmean(tail[col].to_numpy(float)))
+    _cs, sel, mean, common = window_statistics(df, frames, route, args.mu_s, args.cs_tol)
 
     def meta_mean(key):
         return float(np.mean([f.metadata[key] for f in sel]))
@@ -155,33 +138,18 @@ def run_route(route, args):
         "solid_fraction_0": float(prep.solid_fraction),
         "z0_nonrattler": float(c0.z_nonrattler),
         "prep_stress_error": float(np.abs(np.diag(prep.stress) - 1.0).max()),
-        "critical_window_found": cs is not None,
         "critical_window_start_shear_strain": float(sel[0].metadata["shear_strain_test"]) if sel else None,
-        "frames": len(frames),
-        "frames_in_window": len(sel),
         "final_shear_strain": float(frames[-1].metadata["shear_strain_test"]),
         "q_over_p_c": qp,
         "q_over_p_peak": float(np.nanmax(qps[:half])),
         "q_over_p_peak_shear_strain": float(frames[int(np.nanargmax(qps[:half]))].metadata["shear_strain_test"]),
         **_law_entries(args.dim, qp, pred, mean),
         "tau_over_sigma_n_c": -meta_mean("shear_over_normal"),
-        "z_c": mean("z_nonrattler"),
-        "a_c": mean("a"),
-        "a_nc": mean("a_n"),
-        "a_tc": mean("a_t"),
-        "solid_fraction_c": mean("solid_fraction"),
-        "weak_fraction": mean("weak_fraction"),
-        "weak_p_share": mean("weak_p_share"),
-        "q_weak_over_p": float(np.mean(qw)),
-        "q_weak_over_q": float(np.mean(qw)) / qp,
-        "sliding_fraction": float(np.mean(sl_frac)),
-        "sliding_weak_share": float(np.mean(sl_weak)) if sl_weak else None,
-        "q_t_over_q": mean("q_t_over_q"),
+        **common,
+        "q_weak_over_q": common["q_weak_over_p"] / qp,
         "sigma_yy_mean": float(syy.mean()),
         "sigma_yy_rms_error": float(np.sqrt(np.mean((syy - 1.0) ** 2))),
         "cell_inertial_number_mean": float(np.mean([f.metadata["cell_inertial_number"] for f in frames])),
-        "mean_gs_iterations": float(np.mean([f.metadata["solver_mean_iterations"] for f in frames])),
-        "unconverged_steps": int(sum(f.metadata["solver_unconverged_steps"] for f in frames)),
         "shear_steps": int(sum(f.metadata["solver_steps_in_window"] for f in frames)),
         "unconverged_share": sum(f.metadata["solver_unconverged_steps"] for f in frames)
         / max(1, sum(f.metadata["solver_steps_in_window"] for f in frames)),
