@@ -105,10 +105,16 @@ def run(args) -> None:
     rows = []
     h0 = len(prep.sim.history)
     t1 = time.perf_counter()
+    # the CSV grows frame by frame, so that a run stopped early leaves its rows
+    fh = open(f"{stem}.csv", "w", newline="")
+    w = csv.writer(fh)
+    w.writerow(COLUMNS)
     for fr in biaxial(prep, max_strain=args.strain, every=args.every, inertial=args.inertial,
                       on_nonconvergence="ignore"):  # fmt: skip
         row = frame_row(fr)
         rows.append(row)
+        w.writerow([f"{row[k]:.6g}" for k in COLUMNS])
+        fh.flush()
         print(
             f"  eps {row['axial_strain']:.4f} q/p {row['q_over_p']:.3f} phi {row['solid_fraction']:.4f} "
             f"z {row['z']:.2f} a_c {row['a_c']:.3f} a_n {row['a_n']:.3f} a_t {row['a_t']:.3f} "
@@ -116,12 +122,8 @@ def run(args) -> None:
             flush=True,
         )
     t_shear = time.perf_counter() - t1
+    fh.close()
     hist = prep.sim.history[h0:]
-    with open(f"{stem}.csv", "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(COLUMNS)
-        for r in rows:
-            w.writerow([f"{r[k]:.6g}" for k in COLUMNS])
     window = [r for r in rows if r["axial_strain"] >= args.window]
     summary = {
         "shape": args.shape,
