@@ -25,10 +25,13 @@ if TYPE_CHECKING:
 __all__ = [
     "BOX_TOLERANCE",
     "MAX_ID",
+    "ROUNDING_TOLERANCE",
+    "TOUCH_TOLERANCE",
     "atom_particles",
     "cell_of_dim",
     "check_inside",
     "check_same_box",
+    "check_touching",
     "check_unique_pairs",
     "detect_dim",
     "integer_ids",
@@ -43,6 +46,15 @@ MAX_ID = 2**53
 #: the box along a non-periodic axis: LAMMPS moves shrink-wrapped boundaries and drops lost atoms
 #: only when it rebuilds its neighbour lists, so between rebuilds atoms stray by up to half the skin.
 BOX_TOLERANCE = 0.05
+
+#: A contact's two atoms touch when ``|l| <= (r1 + r2) (1 + TOUCH_TOLERANCE) + ROUNDING_TOLERANCE B``,
+#: ``B`` the largest absolute coordinate of the box: LAMMPS' ``compute pair/local ... cutoff radius``
+#: (the README recipe) and LIGGGHTS' ``pair/gran/local`` list only pairs with ``|l| < r1 + r2``.
+TOUCH_TOLERANCE = 1e-3
+
+#: Round-off of coordinates printed with 6 significant digits is at most 5e-6 of their magnitude;
+#: a branch vector's length is off by at most about 2e-5 of the largest coordinate of the box.
+ROUNDING_TOLERANCE = 2e-5
 
 
 def integer_ids(block: DumpBlock, name: str) -> np.ndarray:
@@ -235,6 +247,52 @@ def check_unique_pairs(block: DumpBlock, id1: np.ndarray, id2: np.ndarray) -> No
     s = key[order]
     i = int(order[1:][s[1:] == s[:-1]].min())
     raise FormatError(f"duplicated contact between atoms {a[i]} and {b[i]}", path=block.path, line=block.first_line + i)
+
+
+def box_scale(cell: Cell) -> float:
+    """The largest absolute coordinate of the box's corners (the scale of the coordinates' round-off)."""
+    H, o = cell.matrix, cell.origin
+    d = len(H)
+    corners = o + np.array([[(k >> j) & 1 for j in range(d)] for k in range(1 << d)], float) @ H
+    return float(np.abs(corners).max())
+
+
+def check_touching(
+    block: DumpBlock,
+    branch: np.ndarray,
+    radius: np.ndarray | None,
+    pair: tuple[np.ndarray, np.ndarray],
+    cell: Cell,
+    hint: str,
+) -> None:
+    """Refuse a contact between atoms that do not touch (see :data:`TOUCH_TOLERANCE`).
+
+    Nothing is checked when the atom dump has no radii.  ``hint`` ends the
+    message (what may have gone wrong with this format).
+
+    Raises
+    ------
+    FormatError
+        ``the atoms of N of n contacts do not touch``, naming the first row's line, its atom ids'
+        distance and ``r1 + r2``.
+    """
+    if radius is None or not len(branch):
+        return
+    ll = np.einsum("ij,ij->i", branch, branch)
+    reach = radius[pair[0]] + radius[pair[1]]
+    reach *= 1.0 + TOUCH_TOLERANCE
+    reach += ROUNDING_TOLERANCE * box_scale(cell)
+    bad = ~(ll <= reach * reach)  # NaN fails too
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        rr = radius[pair[0][i]] + radius[pair[1][i]]
+        raise FormatError(
+            f"the atoms of {int(bad.sum())} of {len(ll)} contacts do not touch: |l| = {np.sqrt(ll[i]):.6g} > "
+            f"r1 + r2 = {rr:.6g} at the first (tolerance {TOUCH_TOLERANCE:g} (r1 + r2) + "
+            f"{ROUNDING_TOLERANCE:g} of the box's largest coordinate); {hint}",
+            path=block.path,
+            line=block.first_line + i,
+        )
 
 
 def detect_dim(block: DumpBlock, cell: Cell, dim: int | None) -> int:

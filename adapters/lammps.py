@@ -87,10 +87,13 @@ from granfabric.errors import ContactDataError, FormatError, OptionError
 
 from ._dump import (
     MAX_ID,
+    ROUNDING_TOLERANCE,
+    TOUCH_TOLERANCE,
     atom_particles,
     cell_of_dim,
     check_inside,
     check_same_box,
+    check_touching,
     check_unique_pairs,
     detect_dim,
     integer_ids,
@@ -102,13 +105,14 @@ from ._text import open_binary, strict_float, strict_int, unpack_head
 
 __all__ = [
     "BOUNDARY_FLAGS",
-    "BRANCH_RADII_FACTOR",
     "GRANULAR_PAIR_LOCAL",
     "GRANULAR_STYLES",
     "MAPPING_TOLERANCE",
     "MAX_ID",
     "NUMBA_MIN_VALUES",
     "PARSE_THREADS",
+    "ROUNDING_TOLERANCE",
+    "TOUCH_TOLERANCE",
     "DumpBlock",
     "box_flags",
     "box_matrix",
@@ -155,10 +159,11 @@ MAP_HINT = (
 #: shifted by one (``dist force fx fy fz ...`` read with the recipe's map) gives angles of order 1.
 MAPPING_TOLERANCE = 0.02
 
-#: A contact whose branch vector is longer than this multiple of ``r1 + r2`` (radii in the atom
-#: dump) is taken for a misread id column: granular contacts touch (adhesive pull-off distances
-#: are a small fraction of the radii).
-BRANCH_RADII_FACTOR = 1.25
+#: What a contact between atoms that do not touch may mean (the end of the error's message).
+NOT_TOUCHING_HINT = (
+    "compute pair/local without 'cutoff radius' also lists neighbours that do not touch "
+    "(add 'cutoff radius', as the README recipe does), or the id columns are misread"
+)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -696,7 +701,8 @@ def _contacts(
     branch = _minimum_image(cell, dx)
     del dx
     with np.errstate(over="ignore", invalid="ignore"):  # forces near 1e308: io.check_force_range refuses them
-        check_mapped_columns(block, mapping, branch, f, fn, fn_mag, particles.radius, pair)
+        check_mapped_columns(block, mapping, branch, f, fn, fn_mag)
+    check_touching(block, branch, particles.radius, pair, cell, NOT_TOUCHING_HINT)
     return sphere_contacts(block, id1, id2, branch, f, cp, cell.volume, dim)
 
 
@@ -707,14 +713,12 @@ def check_mapped_columns(
     f: np.ndarray,
     fn: np.ndarray | None,
     fn_mag: np.ndarray | None,
-    radius: np.ndarray | None,
-    pair: tuple[np.ndarray, np.ndarray],
 ) -> None:
     """Refuse a column map that does not fit the dump: a silent misread becomes a FormatError.
 
     ``dump local`` columns have generic names (``c_pl[2]``), so a dump laid
     out like the README recipe but written with other ``compute pair/local``
-    keywords would be read with the wrong meaning.  Three checks of the
+    keywords would be read with the wrong meaning.  Two checks of the
     mapped columns against the geometry, where the data allow them:
 
     * ``force_normal`` (three columns) parallel to the branch vector: the
@@ -722,9 +726,10 @@ def check_mapped_columns(
       zero normal force are skipped);
     * a scalar ``normal_force`` column equal to ``|f.n|`` of the total force,
       ``n = l/|l|``, within :data:`MAPPING_TOLERANCE` of the row's largest
-      force;
-    * the branch length at most :data:`BRANCH_RADII_FACTOR` ``(r1 + r2)``
-      when the atom dump gives radii.
+      force.
+
+    (The reader also refuses a contact whose atoms do not touch, within
+    :data:`TOUCH_TOLERANCE` and :data:`ROUNDING_TOLERANCE`.)
 
     Parameters
     ----------
@@ -740,10 +745,6 @@ def check_mapped_columns(
         The mapped ``force_normal`` columns.
     fn_mag : ndarray (n,) or None
         The mapped ``normal_force`` column.
-    radius : ndarray (P,) or None
-        Particle radii.
-    pair : (ndarray, ndarray)
-        Row indices of particles 1 and 2 in ``radius``.
 
     Raises
     ------
@@ -793,18 +794,6 @@ def check_mapped_columns(
                 "|f.n| of the mapped force differs from the normal_force column",
                 bad,
                 f"normal_force={mapping['normal_force']} against the force columns",
-            )
-    if radius is not None:
-        reach = radius[pair[0]] + radius[pair[1]]
-        reach *= BRANCH_RADII_FACTOR
-        bad = ll > reach * reach
-        if bad.any():
-            i = int(np.flatnonzero(bad)[0])
-            refuse(
-                f"the branch vector is longer than {BRANCH_RADII_FACTOR} (r1 + r2) (|l| = {np.sqrt(ll[i]):.6g}, "
-                f"r1 + r2 = {reach[i] / BRANCH_RADII_FACTOR:.6g} at the first)",
-                bad,
-                f"id1={mapping['id1']}, id2={mapping['id2']}",
             )
 
 

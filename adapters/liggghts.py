@@ -59,6 +59,7 @@ from ._dump import (
     cell_of_dim,
     check_inside,
     check_same_box,
+    check_touching,
     check_unique_pairs,
     detect_dim,
     integer_ids,
@@ -78,6 +79,9 @@ __all__ = [
 #: ``pos`` and ``delta`` may differ from what the atom dump gives by this fraction of the largest
 #: box edge: about 10 times the round-off of positions printed with 6 significant digits.
 CONSISTENCY_TOLERANCE = 2e-5
+
+#: What a contact between atoms that do not touch may mean (the end of the error's message).
+NOT_TOUCHING_HINT = "pair/gran/local lists touching pairs only: the atom dump is not this one's, or the ids are misread"
 
 #: The keywords of the contact recipe in the README, and the only ones whose
 #: placement was verified against LIGGGHTS 3.8.0 output.
@@ -338,6 +342,7 @@ def _pair_contacts(block, layout, particles, cell, dim) -> ContactSet:
             line=block.first_line + i,
             column=block.columns[ids.start + 2],
         )
+    check_touching(block, branch, particles.radius, (idx[0], idx[1]), cell, NOT_TOUCHING_HINT)
     f = -f_on_1  # force by particle 1 on particle 2
     cp = _cols(block, layout["contactPoint"])[:, :dim] if "contactPoint" in layout else None
     if dim == 2:

@@ -240,23 +240,31 @@ def test_lammps_recipe_map_on_other_keywords_is_refused(tmp_path, cli):
         read(atoms, contacts=shifted, normal_force="c_pl[1]", **good)
 
 
-def test_lammps_branch_longer_than_the_radii_is_refused():
-    from granfabric.adapters.lammps import check_mapped_columns
+def test_lammps_contact_between_atoms_that_do_not_touch_is_refused():
+    from granfabric.adapters._dump import ROUNDING_TOLERANCE, TOUCH_TOLERANCE, check_touching
 
     from granfabric import FormatError
+    from granfabric.contacts import Cell
 
     block = types.SimpleNamespace(path="c.dump", first_line=10)
+    cell = Cell(np.diag([10.0, 10.0, 10.0]), origin=np.array([-5.0, 0.0, 0.0]))  # largest coordinate 10
     branch = np.array([[1.0, 0.0, 0.0], [0.0, 3.0, 0.0]])  # the second pair is 3 apart, r1 + r2 = 1
-    f = -branch.copy()
     radius = np.array([0.5, 0.5, 0.5])
     pair = (np.array([0, 1]), np.array([1, 2]))
-    mapping = {"id1": "c_pp[1]", "id2": "c_pl[9]"}
-    with pytest.raises(FormatError, match=r"c\.dump, line 11: the branch vector is longer than 1\.25 \(r1 \+ r2\) "
-                       r"\(\|l\| = 3, r1 \+ r2 = 1 at the first\) in 1 of 2 contacts \(columns id1=c_pp\[1\], "
-                       r"id2=c_pl\[9\]\)"):  # fmt: skip
-        check_mapped_columns(block, mapping, branch, f, None, None, radius, pair)
-    branch[1, 1] = 1.2  # within the factor: accepted
-    check_mapped_columns(block, mapping, branch, f, f, np.abs(f[:, 0] + f[:, 1]), radius, pair)
+    with pytest.raises(FormatError, match=r"c\.dump, line 11: the atoms of 1 of 2 contacts do not touch: \|l\| = 3 > "
+                       r"r1 \+ r2 = 1 at the first \(tolerance 0\.001 \(r1 \+ r2\) \+ 2e-05 of the box's largest "
+                       r"coordinate\); the hint"):  # fmt: skip
+        check_touching(block, branch, radius, pair, cell, "the hint")
+    reach = 1.0 * (1 + TOUCH_TOLERANCE) + ROUNDING_TOLERANCE * 10.0
+    branch[1, 1] = reach  # on the bound: accepted
+    check_touching(block, branch, radius, pair, cell, "the hint")
+    branch[1, 1] = np.nextafter(reach, 2) * (1 + 1e-12)
+    with pytest.raises(FormatError, match="do not touch"):
+        check_touching(block, branch, radius, pair, cell, "the hint")
+    branch[1, 1] = np.nan
+    with pytest.raises(FormatError, match="do not touch"):
+        check_touching(block, branch, radius, pair, cell, "the hint")
+    check_touching(block, branch, None, pair, cell, "no radii: nothing to check")
 
 
 def test_lammps_2d_misread_names_the_map(tmp_path):

@@ -90,6 +90,23 @@ def test_cases_are_reproducible():
     assert a.written != c.written
 
 
+@pytest.mark.parametrize(
+    ("fixture", "kind", "seed", "outcome"),
+    [
+        # a contact row moved into the next frame, between atoms 1.06 (r1 + r2) apart: they do not touch
+        ("lammps-frames", "swap_lines", 87, "documented error"),
+        # the unused c_pl[1] (dist) header renamed: the frame is still what the file says
+        ("lammps-frames", "number", 92, "right answer"),
+        # a tab for an atom coordinate's last digit: within the pos tolerance, no reader tells it from round-off
+        ("liggghts-oedo3d", "flip_byte", 635, "legitimate change"),
+    ],
+)
+def test_cases_of_the_10000_case_run(fixture, kind, seed, outcome, tmp_path):
+    """The three silent wrong answers of session 6's 10,000-case LAMMPS/LIGGGHTS run, after the fix."""
+    r = runner.run_case(fixture, kind, seed, str(tmp_path))
+    assert r.outcome == outcome, (r.outcome, r.detail)
+
+
 def test_every_kind_changes_the_file():
     for fixture in runner.FIXTURES:
         orig = runner._originals(fixture)

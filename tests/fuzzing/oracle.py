@@ -305,6 +305,17 @@ def _geometry(a: Block, x, i1, i2, dim):
     return l, abs(np.linalg.det(h)), h
 
 
+def _touching(a: Block, norm: np.ndarray, r: np.ndarray | None, i1, i2, dim: int) -> None:
+    """The README's rule: |l| <= (r1 + r2)(1 + 1e-3) + 2e-5 of the largest absolute box corner coordinate."""
+    if r is None:
+        return
+    h, o = a.matrix()
+    corners = np.array([o + h @ np.array([i, j, k]) for i in (0, 1) for j in (0, 1) for k in (0, 1)])
+    big = np.abs(corners[:, :dim]).max()
+    if not (norm <= (r[i1] + r[i2]) * (1 + 1e-3) + 2e-5 * big).all():
+        raise Invalid("contact between atoms that do not touch")
+
+
 def lammps_frame(a: Block, c: Block | None, doubtful: list[str]) -> FrameAnswer:
     """The frame granfabric must build from a LAMMPS atom block and its contact block (README recipe mapping)."""
     ids, x, r = _atoms(a)
@@ -331,12 +342,10 @@ def lammps_frame(a: Block, c: Block | None, doubtful: list[str]) -> FrameAnswer:
     if len(p) > 1 and (np.diff(p, axis=0) == 0).all(axis=1).any():
         raise Invalid("duplicated contact")
     l, vol, _ = _geometry(a, x, i1, i2, dim)
-    dist = c.col("c_pl[1]")
     norm = np.linalg.norm(l, axis=1)
-    if not np.allclose(norm, dist, rtol=2e-3, atol=0):
+    if "c_pl[1]" in c.columns and not np.allclose(norm, c.col("c_pl[1]"), rtol=2e-3, atol=0):
         doubtful.append("dist column disagrees with the atoms' minimum-image distance")
-    if r is not None and (norm > (r[i1] + r[i2]) * (1 + 1e-3)).any():
-        raise Invalid("contact between atoms that do not touch")
+    _touching(a, norm, r, i1, i2, dim)
     if (norm == 0).any():
         raise Invalid("zero branch vector")
     sig = _stress(l, f[:, :dim], vol)
@@ -362,18 +371,20 @@ def liggghts_frame(a: Block, c: Block, w: Block | None) -> FrameAnswer:
         raise Invalid("duplicated contact")
     h, _ = a.matrix()
     scale = np.abs(h).max()
-    if not (
-        np.allclose(d[:, 0:3], x[i1], rtol=2e-5, atol=1e-6 * scale)
-        and np.allclose(d[:, 3:6], x[i2], rtol=2e-5, atol=1e-6 * scale)
-    ):
-        raise Invalid("pos columns disagree with the atom dump")
+    # the README's rule: pos within 2e-5 of the longest box edge of the atoms' position (or an image)
+    edge = np.linalg.norm(h, axis=0).max()
+    for cols, xi in ((d[:, 0:3], x[i1]), (d[:, 3:6], x[i2])):
+        off = cols - xi
+        if not (np.abs(off) <= 1.5 * edge).all():
+            raise Invalid("pos columns disagree with the atom dump")
+        if not (np.abs(_min_image(off, h, a.periodic)) <= 2e-5 * edge).all():
+            raise Invalid("pos columns disagree with the atom dump")
     raw = x[i2] - x[i1]
     l = _min_image(raw, h, a.periodic)
     crossed = ~np.isclose(l, raw, rtol=0, atol=1e-9 * scale).all(axis=1)
     if (crossed != (flag == 1)).any():
         raise Invalid("periodic flag disagrees with the minimum image")
-    if r is not None and (np.linalg.norm(l, axis=1) > (r[i1] + r[i2]) * (1 + 1e-3)).any():
-        raise Invalid("contact between atoms that do not touch")
+    _touching(a, np.linalg.norm(l, axis=1), r, i1, i2, 3)
     f = -d[:, 9:12]
     vol = abs(np.linalg.det(h))
     sig = _stress(l, f, vol)
