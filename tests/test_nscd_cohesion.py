@@ -356,7 +356,31 @@ def test_simulate_cohesion_option(tmp_path, capsys):
     frames = list(iter_frames(out))
     assert frames[-1].metadata["cohesion_number"] == 1.5
     assert main(["simulate", "biaxial", "--cohesion", "-1", "-o", str(out)]) == 2
-    assert "--cohesion must be >= 0, got -1.0" in capsys.readouterr().err
+    assert "--cohesion must be a finite number >= 0, got -1.0" in capsys.readouterr().err
+    assert main(["simulate", "biaxial", "--compaction-cohesion", "inf", "-o", str(out)]) == 2
+    assert "--compaction-cohesion must be a finite number >= 0, got inf" in capsys.readouterr().err
+    assert main(["simulate", "shear", "--compaction-cohesion", "0.5", "-o", str(out)]) == 2
+    assert "--compaction-cohesion is for the walled biaxial and triaxial tests" in capsys.readouterr().err
+
+
+def test_simulate_compaction_cohesion_and_cohesion_in_a_periodic_cell(tmp_path):
+    from granfabric.cli import main
+    from granfabric.io import iter_frames
+
+    out = tmp_path / "prep"
+    code = main(["simulate", "biaxial", "--n", "30", "--strain", "0.004", "--every", "20", "--inertial", "1e-2",
+                 "--compaction-cohesion", "0.5", "-q", "-o", str(out)])  # fmt: skip
+    assert code == 0
+    last = list(iter_frames(out))[-1]
+    # the preparation's law is kept in the shear (cohesion 0 there): tensile contacts, none below -f_c
+    assert last.metadata["cohesion_number"] == 0.0 and (last.contacts.f_n < 0).any()
+    out = tmp_path / "cell"
+    code = main(["simulate", "shear", "--n", "30", "--strain", "0.004", "--every", "20", "--inertial", "1e-2",
+                 "--cohesion", "1", "-q", "-o", str(out)])  # fmt: skip
+    assert code == 0
+    frames = list(iter_frames(out))
+    assert frames[-1].metadata["cohesion_number"] == 1.0 and frames[-1].cell.periodic == (True, True)
+    assert any((fr.contacts.f_n < 0).any() for fr in frames)
 
 
 @pytest.mark.parametrize("breakable", [False, True])

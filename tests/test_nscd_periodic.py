@@ -356,3 +356,35 @@ def test_cli_simulate_biaxial_periodic(tmp_path, capsys):
     assert "axial strain 0.00" in o
     frames = list(iter_frames(out))
     assert frames[-1].metadata["test"] == "periodic_biaxial" and frames[-1].cell.periodic == (True, True)
+
+
+@pytest.mark.parametrize("test", ["simple_shear", "periodic_biaxial"])
+def test_cohesion_in_the_periodic_protocols(prep2d, test):
+    """cohesion= switches the cohesive law on (periodic_biaxial ignored it before).
+
+    Tensile contacts appear, none below -f_c; cohesion=0 is the plain law bit for bit.
+    """
+    from granfabric.nscd.protocols.periodic import periodic_biaxial
+
+    run = simple_shear if test == "simple_shear" else periodic_biaxial
+    src = prep2d
+
+    def frames(**kw):
+        sim = _fresh(src, seed=7)
+        sim.mu = 0.5
+        prep = PeriodicCompaction(sim, src.static, src.steps, src.stress, src.solid_fraction, src.settings)
+        return sim, list(run(prep, inertial=1e-2, max_strain=0.006, every=20, on_nonconvergence="ignore", **kw))
+
+    sim0, plain = frames()
+    _, plain_again = frames(cohesion=0.0)
+    for a, b in zip(plain, plain_again, strict=True):
+        np.testing.assert_array_equal(a.contacts.force, b.contacts.force)
+    assert sim0.cohesion is None and plain[-1].metadata["cohesion_force"] == 0.0
+    sim1, sticky = frames(cohesion=1.0)
+    assert sim1.cohesion is not None
+    f_c = sticky[-1].metadata["cohesion_force"]
+    assert sticky[-1].metadata["cohesion_number"] == 1.0 and f_c == pytest.approx(1.0, rel=0.05)  # <d> ~ 1
+    fn = np.concatenate([fr.contacts.f_n for fr in sticky])
+    assert (fn < 0).sum() > 0 and fn.min() >= -f_c * (1 + 1e-9)
+    with pytest.raises(NSCDError, match=r"cohesion must be a finite number >= 0, got -1"):
+        frames(cohesion=-1.0)

@@ -175,12 +175,14 @@ def _simulate(
     on_nonconvergence: str,
     cohesion: float = 0.0,
     shape: str = "disk",
+    compaction_cohesion: float = 0.0,
 ) -> Iterator[Frame]:
     rng = np.random.default_rng(seed)
     prep = compact(
         n,
         dim,
         shape=shape,
+        cohesion=compaction_cohesion,
         pressure=pressure,
         mu_s=mu_s,
         route=route,
@@ -228,6 +230,7 @@ def simulate_biaxial(
     on_nonconvergence: str = "warn",
     cohesion: float = 0.0,
     shape: str = "disk",
+    compaction_cohesion: float = 0.0,
 ) -> Iterator[Frame]:
     """2D biaxial test of ``n`` polydisperse disks (or polygons): compaction, then shear at constant lateral stress.
 
@@ -266,7 +269,13 @@ def simulate_biaxial(
         What the solver does when a Gauss-Seidel solve stops unconverged.
     cohesion : float
         Cohesion number ``eta = f_c / (p <d>^(d-1))`` of the shear
-        (:class:`~granfabric.nscd.protocols.ShearSettings`); 0: no adhesion.
+        (:class:`~granfabric.nscd.protocols.ShearSettings`); 0: no adhesion
+        (or the preparation's, with ``compaction_cohesion``).
+    compaction_cohesion : float
+        Cohesion number of a cohesive preparation
+        (:class:`~granfabric.nscd.protocols.CompactionSettings` ``cohesion``:
+        the particles adhere while compacting and keep their law into the
+        shear unless ``cohesion`` sets another); 0: none.
     shape : {"disk", "pentagon", "triangle", "square", "hexagon"}
         Particle shape (:class:`~granfabric.nscd.protocols.CompactionSettings`):
         a polygon is inscribed in the disk of the size distribution, so the
@@ -298,6 +307,7 @@ def simulate_biaxial(
         on_nonconvergence=on_nonconvergence,
         cohesion=cohesion,
         shape=shape,
+        compaction_cohesion=compaction_cohesion,
     )
 
 
@@ -319,6 +329,7 @@ def simulate_triaxial(
     max_steps: int | None = None,
     on_nonconvergence: str = "warn",
     cohesion: float = 0.0,
+    compaction_cohesion: float = 0.0,
 ) -> Iterator[Frame]:
     """3D triaxial test of ``n`` polydisperse spheres: compaction, then shear at constant lateral stress.
 
@@ -343,6 +354,7 @@ def simulate_triaxial(
         max_steps=max_steps,
         on_nonconvergence=on_nonconvergence,
         cohesion=cohesion,
+        compaction_cohesion=compaction_cohesion,
     )
 
 
@@ -365,6 +377,7 @@ def simulate_shear(
     on_nonconvergence: str = "warn",
     test: str = "shear",
     distribution: str = "uniform",
+    cohesion: float = 0.0,
 ) -> Iterator[Frame]:
     """Simple shear of ``n`` disks (``dim=2``) or spheres (``dim=3``) in a periodic cell at constant normal stress.
 
@@ -379,6 +392,9 @@ def simulate_shear(
     compressed axially instead (:func:`~granfabric.nscd.protocols.periodic_biaxial`,
     ``periodic_triaxial``: ``sigma3 = pressure``, ``max_strain`` axial), with
     the metadata of the walled tests (``axial_strain``, ``q_over_p_walls``, ...).
+    ``cohesion`` is the cohesion number ``eta = f_c / (p <d>^(d-1))`` of the
+    test (the cohesive law switched on at its start, across the periodic
+    faces too); 0: no adhesion.
     """
     rng = np.random.default_rng(seed)
     prep = compact_periodic(
@@ -404,6 +420,7 @@ def simulate_shear(
             every=every,
             on_nonconvergence=on_nonconvergence,
             max_steps=max_steps,
+            cohesion=cohesion,
         )
     else:
         frames = simple_shear(
@@ -414,6 +431,7 @@ def simulate_shear(
             every=every,
             on_nonconvergence=on_nonconvergence,
             max_steps=max_steps,
+            cohesion=cohesion,
         )
     if output is not None:
         frames = write_frames(frames, output)

@@ -30,6 +30,7 @@ EPILOG = """examples:
   granfabric simulate shear --dim 3 --n 300 --strain 0.5 -o run5
   granfabric simulate biaxial --periodic --n 500 -o run6     # no walls: sigma_xx by the cell servo
   granfabric simulate biaxial --cohesion 0.5 -o run7        # adhesion f_c = 0.5 p <d>^(d-1) while shearing
+  granfabric simulate shear --cohesion 0.5 --n 300 --strain 0.2 -o run8   # adhesion in a periodic cell
   granfabric analyze run1 --series --critical-state       # the frames are format "nscd"
 """
 
@@ -92,7 +93,16 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         type=float,
         default=0.0,
         metavar="ETA",
-        help="cohesion number eta = f_c / (p <d>^(d-1)) of the shear (adhesion; default 0: none)",
+        help="cohesion number eta = f_c / (p <d>^(d-1)) of the test, switched on when the shear starts (adhesion; "
+        "default 0: none)",
+    )
+    p.add_argument(
+        "--compaction-cohesion",
+        type=float,
+        default=0.0,
+        metavar="ETA",
+        help="walled tests of disks and spheres: a cohesive preparation, the particles adhering with this cohesion "
+        "number while compacting (and in the shear, unless --cohesion sets another; default 0: none)",
     )
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
 
@@ -108,19 +118,23 @@ def run(args: argparse.Namespace) -> int:
     if args.strain is None:
         args.strain = 1.0 if args.test == "shear" else 0.3
     check_simulation_args(args)
-    if not args.cohesion >= 0:
-        raise UsageError(f"--cohesion must be >= 0, got {args.cohesion}")
-    if args.cohesion and (args.test == "shear" or args.periodic):
-        raise UsageError("--cohesion is for the walled biaxial and triaxial tests only (not in a periodic cell yet)")
+    for flag, value in (("--cohesion", args.cohesion), ("--compaction-cohesion", args.compaction_cohesion)):
+        if not (value >= 0 and value < float("inf")):
+            raise UsageError(f"{flag} must be a finite number >= 0, got {value}")
+    if args.compaction_cohesion and (args.test == "shear" or args.periodic):
+        raise UsageError(
+            "--compaction-cohesion is for the walled biaxial and triaxial tests (the periodic compaction has no "
+            "cohesive preparation); --cohesion switches adhesion on in a periodic cell"
+        )
     if args.shape != "disk" and (args.test != "biaxial" or args.periodic):
         raise UsageError(f"--shape {args.shape} is for the walled biaxial test only (2D polygons between walls)")
-    if args.shape != "disk" and args.cohesion:
-        raise UsageError("--cohesion is for disks and spheres only (not for polygons yet)")
+    if args.shape != "disk" and (args.cohesion or args.compaction_cohesion):
+        raise UsageError("--cohesion and --compaction-cohesion are for disks and spheres only (not for polygons yet)")
     _prepare_output(args.output, args.overwrite)  # after every argument check: nothing is deleted for a bad call
     from ._simulation import simulate_biaxial, simulate_shear, simulate_triaxial, tqdm_stages
 
     progress = None if args.quiet else tqdm_stages(args.strain, args.test, file=sys.stderr)
-    extra = {}
+    extra: dict = {"cohesion": args.cohesion}
     if args.test == "shear":
         sim = simulate_shear
         extra["dim"] = args.dim
@@ -129,7 +143,7 @@ def run(args: argparse.Namespace) -> int:
         extra.update(dim=2 if args.test == "biaxial" else 3, test=args.test)
     else:
         sim = simulate_biaxial if args.test == "biaxial" else simulate_triaxial
-        extra["cohesion"] = args.cohesion
+        extra["compaction_cohesion"] = args.compaction_cohesion
         if args.shape != "disk":
             extra["shape"] = args.shape
     last, count = None, 0

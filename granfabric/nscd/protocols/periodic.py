@@ -38,7 +38,7 @@ from ..frames import frame_from_state
 from ..solver import ContactDynamics, StepInfo, capped_share, check_on_nonconvergence, report_nonconvergence
 from ._state import mean_coordination, quench, rms_velocity
 from .packing import _check_size_distribution, random_packing
-from .shear import ShearSettings
+from .shear import ShearSettings, switch_on_cohesion
 
 __all__ = [
     "PeriodicCompaction",
@@ -337,8 +337,18 @@ class SimpleShearSettings:
     """``"warn"``, ``"raise"`` or ``"ignore"``."""
     max_steps: int | None = None
     """Cap on the steps of the test."""
+    cohesion: float = 0.0
+    """Cohesion number ``eta = f_c / (sigma_n <d>^(d-1))``: the adhesion force ``f_c`` of the cohesive law
+    (:mod:`granfabric.nscd.laws`, constant rule), switched on at the start of the shear; 0: the plain law (or the
+    preparation's), bit for bit."""
+    cohesion_range: float | None = None
+    """Cohesion range (largest cohesive gap); ``1e-3 <d>`` when None."""
 
     def __post_init__(self) -> None:
+        if not (np.isfinite(self.cohesion) and self.cohesion >= 0):
+            raise NSCDError(f"cohesion must be a finite number >= 0, got {self.cohesion!r}")
+        if self.cohesion_range is not None and not self.cohesion_range >= 0:
+            raise NSCDError(f"cohesion_range must be >= 0, got {self.cohesion_range!r}")
         for name in ("sigma_n", "inertial", "servo_inertial", "d_mean", "density"):
             value = getattr(self, name)
             if value is not None and not value > 0:
@@ -373,7 +383,11 @@ def simple_shear(
     test stops at the first step whose shear strain reaches ``max_strain``
     (to a relative ``1e-9``, so that the round-off of the summed strain
     adds no step when ``max_strain`` is a whole number of steps
-    ``gamma_dot dt``), or after ``max_steps``.
+    ``gamma_dot dt``), or after ``max_steps``.  With ``cohesion = eta > 0``
+    the particles adhere from the first step on with the constant force
+    ``f_c = eta sigma_n <d>^(d-1)`` (:func:`~granfabric.nscd.protocols.biaxial`'s
+    law; across the periodic faces too); the frames keep their tensile
+    contacts and the metadata ``cohesion_number`` and ``cohesion_force``.
 
     Parameters
     ----------
@@ -416,6 +430,7 @@ def _simple_shear(prep: PeriodicCompaction, cfg: SimpleShearSettings) -> Iterato
     t_p = d_mean * np.sqrt(density / sigma_n)
     rate = cfg.inertial / t_p
     i_c = cfg.inertial if cfg.servo_inertial is None else cfg.servo_inertial
+    f_c = switch_on_cohesion(sim, cfg.cohesion, sigma_n, d_mean, cfg.cohesion_range)
     L = np.zeros((d, d))
     L[0, 1] = rate
     cell.velocity_gradient = L
@@ -466,6 +481,8 @@ def _simple_shear(prep: PeriodicCompaction, cfg: SimpleShearSettings) -> Iterato
             "density": density,
             "d_mean": d_mean,
             "mu_s": float(sim.mu),
+            "cohesion_number": cfg.cohesion,
+            "cohesion_force": f_c,
         }
         window.clear()
         return frame_from_state(sim, metadata=meta)
@@ -500,6 +517,7 @@ def _axial(prep: PeriodicCompaction, cfg: ShearSettings, caller: str) -> Iterato
     density = cfg.density
     t_p = d_mean * np.sqrt(density / sigma3)
     rate = cfg.inertial / t_p
+    f_c = switch_on_cohesion(sim, cfg.cohesion, sigma3, d_mean, cfg.cohesion_range)
     L = np.full(d, rate / (d - 1))  # the lateral servo starts from the isochoric rate (it need not accelerate to it)
     L[ax] = -rate
     cell.velocity_gradient = np.diag(L)
@@ -548,6 +566,8 @@ def _axial(prep: PeriodicCompaction, cfg: ShearSettings, caller: str) -> Iterato
             "density": density,
             "d_mean": d_mean,
             "mu_s": float(sim.mu),
+            "cohesion_number": cfg.cohesion,
+            "cohesion_force": f_c,
         }
         window.clear()
         return frame_from_state(sim, metadata=meta)
@@ -590,7 +610,8 @@ def periodic_biaxial(
     (:class:`~granfabric.nscd.protocols.ShearSettings`: ``sigma3`` (the
     preparation's pressure when None), ``inertial``, ``max_strain`` (axial,
     engineering: ``1 - h_yy / h_yy0``), ``every``, ``d_mean``, ``density``,
-    ``on_nonconvergence``, ``max_steps``); the strain rate is constant (the
+    ``on_nonconvergence``, ``max_steps``, ``cohesion``, ``cohesion_range``:
+    the cohesive law switched on at the start as in the walled test); the strain rate is constant (the
     walled test moves its wall at a constant velocity), the servo's
     inertial number is ``inertial`` and the lateral rates start at the
     isochoric ``I / t_p / (d - 1)``.  The frames carry the cell; their

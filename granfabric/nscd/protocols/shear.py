@@ -82,6 +82,20 @@ class ShearSettings:
         check_on_nonconvergence(self.on_nonconvergence)
 
 
+def switch_on_cohesion(sim, eta: float, stress: float, d_mean: float, cohesion_range: float | None) -> float:
+    """Switch the cohesive law on at the start of a test; returns ``f_c = eta * stress * <d>^(d-1)``.
+
+    ``eta = 0`` leaves the simulation as it is (a cohesive preparation keeps
+    its law); otherwise every particle pair adheres with the constant
+    force ``f_c`` within the cohesion range (``1e-3 <d>`` when None).
+    """
+    f_c = eta * stress * d_mean ** (sim.dim - 1)
+    if eta > 0:
+        g_c = 1e-3 * d_mean if cohesion_range is None else cohesion_range
+        sim.set_cohesion(f_c, cohesion_range=g_c)
+    return f_c
+
+
 def _shear(prep: CompactionResult, cfg: ShearSettings) -> Iterator[Frame]:
     sim, box = prep.sim, prep.box
     d = sim.dim
@@ -90,10 +104,7 @@ def _shear(prep: CompactionResult, cfg: ShearSettings) -> Iterator[Frame]:
     d_mean = float(2 * sim.r.mean()) if cfg.d_mean is None else cfg.d_mean
     inertial, density, every = cfg.inertial, cfg.density, cfg.every
     rate = inertial / (d_mean * np.sqrt(density / sigma3))
-    f_c = cfg.cohesion * sigma3 * d_mean ** (d - 1)
-    if cfg.cohesion > 0:
-        g_c = 1e-3 * d_mean if cfg.cohesion_range is None else cfg.cohesion_range
-        sim.set_cohesion(f_c, cohesion_range=g_c)
+    f_c = switch_on_cohesion(sim, cfg.cohesion, sigma3, d_mean, cfg.cohesion_range)
     L0 = box.lengths(sim).copy()
     V0 = float(np.prod(L0))
     top = sim.walls[box.pairs[ax][1]]
