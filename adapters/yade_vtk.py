@@ -637,40 +637,14 @@ def read_vtk(
     vol = c.volume if c is not None else volume
     lb = np.linalg.norm(branch, axis=1)
     n = branch / np.where(lb > 0, lb, 1.0)[:, None]
-    try:
-        cs = ContactSet(
-            i1[ss],
-            i2[ss],
-            branch[ss],
-            n[ss],
-            force=None if f is None else f[ss],
-            normal_force=None if f is not None else np.einsum("ij,ij->i", fn[ss], n[ss]),
-            volume=vol,
-            dim=3,
-            normalize=True,
-        )
-    except ContactDataError as exc:
-        raise FormatError(
-            str(exc),
-            path=path,
-            line=None if exc.index is None else int(v["points_lines"][2 * int(np.flatnonzero(ss)[exc.index])]),
-        ) from None
-    wc = None
-    if isw.any():
-        if f is None:
-            raise MissingFieldError("shearForce", "the wall contacts", "export shearForce in the interaction file")
-        wall_is_1 = w1[isw] >= 0
-        s = np.where(wall_is_1, -1.0, 1.0)[:, None]
-        xs = np.where(wall_is_1[:, None], p2[isw], p1[isw])
-        xw = np.where(wall_is_1[:, None], p1[isw], p2[isw])
-        bw = (xw - xs) if wall_branch == "wall_position" else None
-        wc = WallContacts(
-            particle=np.where(wall_is_1, i2[isw], i1[isw]),
-            wall=np.where(wall_is_1, w1[isw], w2[isw]),
-            normal=-s * n[isw],
-            force=s * f[isw],
-            branch=bw,
-        )
+    bw = None
+    wall_is_1 = w1[isw] >= 0
+    if isw.any() and wall_branch == "wall_position":
+        bw = np.where(wall_is_1[:, None], p1[isw], p2[isw]) - np.where(wall_is_1[:, None], p2[isw], p1[isw])
+    cs, wc = _contact_sets(
+        i1, i2, branch, n, f, fn, None, vol, ss, isw, wall_is_1, np.where(wall_is_1, w1[isw], w2[isw]), bw, path,
+        lambda i: v["points_lines"][2 * i],
+    )  # fmt: skip
     md = {
         "source": "YADE VTKExporter.exportInteractions",
         "path": path,
@@ -680,6 +654,43 @@ def read_vtk(
         "wall_branch": wall_branch,
     }
     return Frame(cs, particles=sp, cell=c, wall_contacts=wc, metadata=md)
+
+
+def _contact_sets(id1, id2, branch, n, f, fn, cp, vol, ss, isw, wall_is_1, wid, bw, path, line_of):
+    """The sphere-sphere ContactSet (rows ``ss``) and the WallContacts (rows ``isw``) of a VTK interaction file.
+
+    ``f`` is the total force on body 2 (None without ``shearForce``: then
+    only the normal forces ``fn``, and wall contacts are refused), ``n`` the
+    unit normals, ``wall_is_1`` which end of each wall row is the wall,
+    ``wid`` the wall ids, ``bw`` the wall contacts' branch vectors (or
+    None); ``line_of(i)`` is the file line of row ``i``, named by a refused
+    contact.
+    """
+    try:
+        cs = ContactSet(
+            id1[ss],
+            id2[ss],
+            branch[ss],
+            n[ss],
+            force=None if f is None else f[ss],
+            normal_force=None if f is not None else np.einsum("ij,ij->i", fn[ss], n[ss]),
+            contact_point=None if cp is None else cp[ss],
+            volume=vol,
+            dim=3,
+            normalize=True,
+        )
+    except ContactDataError as exc:
+        line = None if exc.index is None else int(line_of(int(np.flatnonzero(ss)[exc.index])))
+        raise FormatError(str(exc), path=path, line=line) from None
+    if not isw.any():
+        return cs, None
+    if f is None:
+        raise MissingFieldError("shearForce", "the wall contacts", "export shearForce in the interaction file")
+    s = np.where(wall_is_1, -1.0, 1.0)[:, None]
+    wc = WallContacts(
+        particle=np.where(wall_is_1, id2[isw], id1[isw]), wall=wid, normal=-s * n[isw], force=s * f[isw], branch=bw
+    )
+    return cs, wc
 
 
 #: Largest sine of the angle between the branch vector and the normal of a sphere-sphere interaction in
@@ -819,49 +830,20 @@ def _read_with_ids(v, path, p1, p2, fn, fs, spheres, cell, wall_positions, wall_
             )
     f = fn + fs if fs is not None else None
     cp = cpf.values if cpf is not None else None
-    try:
-        cs = ContactSet(
-            id1[ss],
-            id2[ss],
-            branch[ss],
-            n[ss],
-            force=None if f is None else f[ss],
-            normal_force=None if f is not None else np.einsum("ij,ij->i", fn[ss], n[ss]),
-            contact_point=None if cp is None else cp[ss],
-            volume=vol,
-            dim=3,
-            normalize=True,
-        )
-    except ContactDataError as exc:
-        raise FormatError(
-            str(exc), path=path, line=None if exc.index is None else int(rows[np.flatnonzero(ss)[exc.index]])
-        ) from None
+    branch_rule = wall_branch or ("contact_point" if cp is not None else None)
+    wall_is_1 = wall["id1"][isw]
+    wid = np.where(wall_is_1, id1[isw], id2[isw])
+    xs = np.where(wall_is_1[:, None], p2[isw], p1[isw])
+    bw = None
+    if branch_rule == "contact_point" and cp is not None:
+        bw = cp[isw] - xs
+    elif branch_rule == "wall_position":
+        bw = np.array([wall_pos[int(k)] for k in wid]).reshape(-1, 3) - xs
+    cs, wc = _contact_sets(id1, id2, branch, n, f, fn, cp, vol, ss, isw, wall_is_1, wid, bw, path, lambda i: rows[i])
     if sp is not None:
         missing = ~np.isin(np.concatenate([cs.id1, cs.id2]), sp.ids)
         if missing.any():  # cannot happen: non-sphere ids are walls; kept as a guard of the rule above
             raise FormatError("a contact names a body missing from spheres=", path=path)
-    wc = None
-    branch_rule = wall_branch or ("contact_point" if cp is not None else None)
-    if isw.any():
-        if f is None:
-            raise MissingFieldError("shearForce", "the wall contacts", "export shearForce in the interaction file")
-        wall_is_1 = wall["id1"][isw]
-        s = np.where(wall_is_1, -1.0, 1.0)[:, None]
-        xs = np.where(wall_is_1[:, None], p2[isw], p1[isw])
-        wid = np.where(wall_is_1, id1[isw], id2[isw])
-        if branch_rule == "contact_point":
-            bw = cp[isw] - xs
-        elif branch_rule == "wall_position":
-            bw = np.array([wall_pos[int(k)] for k in wid]).reshape(-1, 3) - xs
-        else:
-            bw = None
-        wc = WallContacts(
-            particle=np.where(wall_is_1, id2[isw], id1[isw]),
-            wall=wid,
-            normal=-s * n[isw],
-            force=s * f[isw],
-            branch=bw,
-        )
     md = {
         "source": "YADE VTKExporter.exportInteractions",
         "path": path,
