@@ -27,7 +27,7 @@ def test_readme_speed_paragraph_is_generated_from_the_benchmark():
 
 
 def test_readme_s1_s2_table_is_generated_from_the_runs():
-    files = [DATA / f"polygons_{s}_800.json" for s in ("pentagon", "disk")]
+    files = [DATA / f"polygons_{s}_2000.json" for s in ("pentagon", "disk")]
     if not all(f.exists() for f in files):
         pytest.skip("the S1/S2 runs are not committed")
     pent, disk = (json.loads(f.read_text()) for f in files)
