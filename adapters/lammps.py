@@ -85,10 +85,8 @@ import numpy as np
 from granfabric.contacts import Cell, ContactSet, Frame, Particles
 from granfabric.errors import ContactDataError, FormatError, OptionError
 
+from . import _dump, _lammps_input
 from ._dump import (
-    MAX_ID,
-    ROUNDING_TOLERANCE,
-    TOUCH_TOLERANCE,
     atom_particles,
     cell_of_dim,
     check_inside,
@@ -99,9 +97,27 @@ from ._dump import (
     integer_ids,
     sphere_contacts,
 )
-from ._lammps_input import GRANULAR_STYLES, column_map_from_script, local_dump_columns
+from ._lammps_input import column_map_from_script, local_dump_columns
 from ._table import Lines, TableReader, thread_count
 from ._text import open_binary, strict_float, strict_int, unpack_head
+
+# constants of the private modules, documented here (Sphinx reads a constant's doc comment where it is assigned)
+
+#: Integers above this (2**53) cannot all be represented in the float64 the parser reads: larger ids are refused.
+MAX_ID = _dump.MAX_ID
+
+#: The two atoms of a contact touch when ``|l| <= (r1 + r2) (1 + TOUCH_TOLERANCE) + ROUNDING_TOLERANCE B``,
+#: ``B`` the largest absolute coordinate of the box's corners (``compute pair/local ... cutoff radius`` lists only
+#: pairs with ``|l| < r1 + r2``); a contact between atoms farther apart is a FormatError.  LIGGGHTS too.
+TOUCH_TOLERANCE = _dump.TOUCH_TOLERANCE
+
+#: The round-off allowance of the touching rule (:data:`TOUCH_TOLERANCE`), a fraction of the box's largest
+#: coordinate: coordinates printed with 6 significant digits are off by at most 5e-6 of their magnitude.
+ROUNDING_TOLERANCE = _dump.ROUNDING_TOLERANCE
+
+#: Pair styles whose ``compute pair/local`` ``fx fy fz`` is the normal part of the force and ``p1 p2 p3`` the
+#: tangential part (accelerator suffixes such as ``/omp`` and ``/kk`` are stripped first).
+GRANULAR_STYLES = _lammps_input.GRANULAR_STYLES
 
 __all__ = [
     "BOUNDARY_FLAGS",

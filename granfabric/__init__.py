@@ -6,8 +6,7 @@ laws of F. Radjai, "Particle-scale origins of shear strength in granular
 media" (the seed paper of this project).
 """
 
-from . import analysis, fabric, laws, moments, networks, shapes, states, stress
-from ._version import __version__
+from . import _version, analysis, fabric, laws, moments, networks, shapes, states, stress
 from .ase import from_ase
 from .contacts import Cell, ContactSet, Frame, Particles, WallContacts, Walls
 from .errors import (
@@ -21,6 +20,9 @@ from .errors import (
     OptionError,
 )
 from .io import iter_frames, read
+
+#: The installed version of granfabric (PEP 440; ``granfabric --version`` prints it).
+__version__ = _version.__version__
 
 __all__ = [
     "Cell",

@@ -87,3 +87,42 @@ def test_every_page_is_in_the_index():
         f"pages not in docs/index.rst: {sorted(pages - listed)}; listed without a page: {sorted(listed - pages)}"
     )
     assert pages == {f"api/{_page(m).stem}" for m in PUBLIC}
+
+
+_AUTODATA = re.compile(r"^\.\. autodata::\s+([\w.]+)\s*$", re.M)
+
+
+def _assigned_with_doc(source: list[str], name: str) -> bool | None:
+    """None when ``name`` is not assigned at the top of the module; else whether the assignment has a doc comment.
+
+    Sphinx documents a module constant by the ``#:`` comment lines above its assignment (a tuple assignment
+    included) or a string literal on the line after it.
+    """
+    target = re.compile(rf"^(?:{name}|(?:\w+\s*,\s*)*{name}(?:\s*,\s*\w+)*)\s*(?::[^=]*)?=(?!=)")
+    at = [i for i, ln in enumerate(source) if target.match(ln)]
+    if not at:
+        return None
+    i = at[0]
+    above = i > 0 and source[i - 1].startswith("#:")
+    below = i + 1 < len(source) and source[i + 1].lstrip().startswith(('"""', 'r"""'))
+    return above or below
+
+
+@pytest.mark.parametrize("module", PUBLIC)
+def test_every_autodata_constant_is_documented_where_it_is_assigned(module):
+    """``autodata`` of a constant imported from another module shows its type's docstring (``int([x]) -> integer``).
+
+    Each constant on a page is named by the module that assigns it, and has a doc comment there.
+    """
+    page = _page(module)
+    for name in _AUTODATA.findall(page.read_text(encoding="utf-8")):
+        owner, _, short = name.rpartition(".")
+        owner = owner or module
+        mod = importlib.import_module(owner)
+        source = pathlib.Path(mod.__file__).read_text(encoding="utf-8").splitlines()
+        found = _assigned_with_doc(source, short)
+        assert found is not None, (
+            f"{page.name}: {short} is not assigned in {owner} (imported there): name the module that assigns it "
+            f"(.. autodata:: <module>.{short}), or assign it in {owner} with a '#:' comment"
+        )
+        assert found, f"{owner}.{short} has no '#:' comment above its assignment (nor a docstring after it)"

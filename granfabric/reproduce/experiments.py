@@ -1007,6 +1007,7 @@ def _no_evaluation(p: Mapping[str, Any], results: Results):
     return [], []
 
 
+#: The registry of ``granfabric reproduce``: every experiment by its id (runs, scales, claims, evaluation).
 EXPERIMENTS: dict[str, Experiment] = {
     e.id: e
     for e in (
