@@ -7,7 +7,7 @@ import json
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-REL = "reference_data/nscd/cohesion_grid_1000"
+REL = "reference_data/nscd/cohesion_grid_2000"
 
 _spec = importlib.util.spec_from_file_location("cohesion_study", ROOT / "benchmarks" / "cohesion_study.py")
 S = importlib.util.module_from_spec(_spec)
@@ -26,7 +26,7 @@ def test_the_readme_block_equals_the_committed_output():
     i = readme.index(S.README_BEGIN)
     j = readme.index(S.README_END) + len(S.README_END)
     assert readme[i:j] == S.readme_section(data, scaling, REL), (
-        "README.md's Adhesion block is stale: run python benchmarks/cohesion_study.py readme --name cohesion_grid_1000"
+        "README.md's Adhesion block is stale: run python benchmarks/cohesion_study.py readme --name cohesion_grid_2000"
     )
     for fig in ("mohr_coulomb", "eta"):
         assert (ROOT / f"{REL}_{fig}.png").stat().st_size > 1000
