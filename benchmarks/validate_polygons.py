@@ -54,38 +54,30 @@ COLUMNS = (
 
 
 def frame_row(fr) -> dict:
-    """The recorded quantities of one frame (see the module docstring)."""
+    """The recorded quantities of one frame (see the module docstring).
+
+    The anisotropies of both frames and the edge-edge shares are
+    :func:`granfabric.shapes.shape_statistics` (the same function as the
+    ``granfabric reproduce pentagons_vs_disks`` runs); NaN shares for a frame
+    without contact types.
+    """
     from granfabric import shapes
     from granfabric.stress import invariants, love_weber_stress
 
     c = fr.contacts
     m = fr.metadata
     s = invariants(love_weber_stress(c))
-    contacts = shapes.merge_groups(c) if c.contact_group is not None else c
-    bf = shapes.both_frames(contacts)
     row = {
         "axial_strain": m["axial_strain"],
         "q_over_p_walls": m["q_over_p_walls"],
         "q_over_p": float(s.q / s.p),
         "solid_fraction": m["solid_fraction"],
         "z": m["coordination_all"],
-        "a_c": bf.normal.a, "a_l": bf.normal.a_l, "a_n": bf.normal.a_n, "a_t": bf.normal.a_t,
-        "first_order_normal": bf.normal.first_order,
-        "a_b": bf.branch.a, "a_l_branch": bf.branch.a_l, "a_ln": bf.branch.a_n, "a_lt": bf.branch.a_t,
-        "first_order_branch": bf.branch.first_order,
         "double_fraction": float("nan"),
         "double_share_of_strong": float("nan"),
-    }  # fmt: skip
-    if c.contact_type is not None and c.contact_group is not None:
-        st = shapes.by_type(c, count="contacts")
-        codes = list(st.codes)
-        if 1 in codes:
-            k = codes.index(1)
-            row["double_fraction"] = float(st.fraction[k])
-            row["double_share_of_strong"] = float(st.share_of_strong[k])
-        else:
-            row["double_fraction"] = row["double_share_of_strong"] = 0.0
-    return row
+    }
+    row.update(shapes.shape_statistics(c))
+    return {k: row[k] for k in COLUMNS}
 
 
 def run(args) -> None:

@@ -94,7 +94,17 @@ from .laws import qp_exact_coaxial_length_2d, qp_exact_coaxial_length_3d
 from .moments import FRAMES, METHODS, anisotropies_from_sums, moment_sums, principal_directions
 from .networks.threshold import MEAN_OVER, contacts_of, mean_normal_force
 
-__all__ = ["COUNTS", "BothFrames", "FrameLaw", "TypeStatistics", "both_frames", "by_type", "merge_groups"]
+__all__ = [
+    "COUNTS",
+    "SHAPE_STATISTICS",
+    "BothFrames",
+    "FrameLaw",
+    "TypeStatistics",
+    "both_frames",
+    "by_type",
+    "merge_groups",
+    "shape_statistics",
+]
 
 #: How the points of one contact are counted: as they are, or merged into one contact per group.
 COUNTS = ("points", "contacts")
@@ -589,3 +599,76 @@ def both_frames(contacts, *, method: str = "exact") -> BothFrames:
         return FrameLaw(frame, *vals, k * sum(vals), float(law(*vals)), an)
 
     return BothFrames(c.dim, qp, one("normal"), one("branch"))
+
+
+#: The keys of :func:`shape_statistics`, in order (the last two only with contact types and groups).
+SHAPE_STATISTICS = (
+    "a_c", "a_l", "a_n", "a_t", "first_order_normal",
+    "a_b", "a_l_branch", "a_ln", "a_lt", "first_order_branch",
+    "double_fraction", "double_share_of_strong",
+)  # fmt: skip
+
+
+def shape_statistics(contacts, *, method: str = "exact") -> dict[str, float]:
+    r"""The per-frame figures of the seed's section 6 (pentagons against disks): both frames and edge-edge shares.
+
+    The contacts are counted as Azéma et al. count them: the points of each
+    group (the two ends of an edge-edge contact) are merged into one contact
+    at the centre of pressure first (:func:`merge_groups`; a set without
+    ``contact_group``, e.g. disks, is taken as it is).  Then
+
+    * normal frame (:func:`both_frames`): ``a_c`` (fabric of the contact
+      normals), ``a_l``, ``a_n``, ``a_t`` and ``first_order_normal`` =
+      :math:`\tfrac12(a_c + a_\ell + a_n + a_t)` (2D; 2/5 in 3D);
+    * branch frame: ``a_b`` (fabric of the branch directions),
+      ``a_l_branch``, ``a_ln``, ``a_lt`` and ``first_order_branch``;
+    * with ``contact_type`` and ``contact_group``: ``double_fraction``, the
+      share of the (merged) contacts that are double (edge-edge, code 1),
+      and ``double_share_of_strong``, their share of the strong network
+      (:math:`f_n \ge \langle f_n\rangle`, the mean over the merged
+      contacts), both from :func:`by_type` with ``count="contacts"``; 0
+      when no contact is double.  Without types these two keys are absent.
+
+    Anisotropies are signed along the direction of :func:`both_frames`.
+
+    Parameters
+    ----------
+    contacts : ContactSet or Frame
+        With force vectors.
+    method : {"exact", "linear"}
+        Inversion of the moment tensors.
+
+    Returns
+    -------
+    dict of str to float
+        The keys of :data:`SHAPE_STATISTICS` present for this set.
+
+    Raises
+    ------
+    MissingFieldError
+        Without force vectors.
+    InsufficientDataError
+        Empty set, non-positive mean normal force or mean stress.
+    OptionError
+        Unknown ``method``.
+    """
+    c = contacts_of(contacts, "shape_statistics")
+    merged = merge_groups(c) if c.contact_group is not None else c
+    bf = both_frames(merged, method=method)
+    out = {
+        "a_c": bf.normal.a, "a_l": bf.normal.a_l, "a_n": bf.normal.a_n, "a_t": bf.normal.a_t,
+        "first_order_normal": bf.normal.first_order,
+        "a_b": bf.branch.a, "a_l_branch": bf.branch.a_l, "a_ln": bf.branch.a_n, "a_lt": bf.branch.a_t,
+        "first_order_branch": bf.branch.first_order,
+    }  # fmt: skip
+    out = {k: float(v) for k, v in out.items()}
+    if c.contact_type is not None and c.contact_group is not None:
+        st = by_type(c, count="contacts", method=method)
+        codes = list(st.codes)
+        if 1 in codes:
+            k = codes.index(1)
+            out["double_fraction"] = float(st.fraction[k])
+            out["double_share_of_strong"] = float(st.share_of_strong[k])
+        else:
+            out["double_fraction"] = out["double_share_of_strong"] = 0.0
+    return out

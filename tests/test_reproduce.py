@@ -138,10 +138,27 @@ def _mini(strain):
     )
 
 
+def _waiting():
+    """An experiment that cannot run here (as pentagons_vs_disks was before the solver had polygons)."""
+    spec = ClaimSpec("waiting_claim", None, "6", "needs a feature", "qualitative")
+    return Experiment(
+        "waiting",
+        "needs a solver feature",
+        "6",
+        (spec,),
+        {s: {} for s in SCALES},
+        dict.fromkeys(SCALES, 0),
+        lambda p: [],
+        lambda p, r: ([], []),
+        lambda: "needs polygons in the solver, issue 13",
+    )
+
+
 def test_run_writes_report_and_resume_skips_done_runs(tmp_path, monkeypatch):
     monkeypatch.setitem(EXPERIMENTS, "mini", _mini(0.02))
+    monkeypatch.setitem(EXPERIMENTS, "waiting", _waiting())
     logs = []
-    rep = run(["mini", "pentagons_vs_disks"], scale="smoke", output=tmp_path, progress=False, log=logs.append)
+    rep = run(["mini", "waiting"], scale="smoke", output=tmp_path, progress=False, log=logs.append)
     data = json.loads((tmp_path / "report.json").read_text())
     assert data["scale"] == "smoke" and data["granfabric_version"] == rep["granfabric_version"]
     exp = {e["id"]: e for e in data["experiments"]}
@@ -150,7 +167,7 @@ def test_run_writes_report_and_resume_skips_done_runs(tmp_path, monkeypatch):
     (claim,) = mini["claims"]
     assert claim["id"] == "mini_law" and claim["status"] in ("reproduced", "off")
     assert claim["status"] == ("reproduced" if abs(claim["measured"]) <= 1.0 else "off")
-    assert all(c["status"] == "not_run" and "issue 13" in c["note"] for c in exp["pentagons_vs_disks"]["claims"])
+    assert all(c["status"] == "not_run" and "issue 13" in c["note"] for c in exp["waiting"]["claims"])
     run_dir = tmp_path / "runs" / "mini" / "tiny"
     assert (run_dir / "series.csv").exists() and list((run_dir / "frames").glob("frame_*.npz"))
     assert (tmp_path / "figures" / "mini.png").stat().st_size > 0
@@ -181,7 +198,8 @@ def test_run_refuses_unknown_names(tmp_path):
         run(["biaxial_2d"], output=tmp_path, jobs=0)
 
 
-def test_list_names_claims_sizes_and_times():
+def test_list_names_claims_sizes_and_times(monkeypatch):
+    monkeypatch.setitem(EXPERIMENTS, "waiting", _waiting())
     text = list_experiments()
     for e in EXPERIMENTS:
         assert e in text

@@ -14,10 +14,18 @@ solver's dependencies (numba) and matplotlib for the figures.
 """
 
 from .claims import CLAIM_KINDS, STATUSES, ClaimResult, ClaimSpec, claim_status, evaluate_claim, not_run
-from .experiments import DENSE_COMPACTION_MU, EXPERIMENTS, LOOSE_COMPACTION_MU, SCALES, Experiment, experiment
+from .experiments import (
+    DENSE_COMPACTION_MU,
+    EXPERIMENTS,
+    LOOSE_COMPACTION_MU,
+    SCALES,
+    WEAK_FABRIC_MARGIN,
+    Experiment,
+    experiment,
+)
 from .report import claims_table, format_measured, write_report
 from .runner import list_experiments, run
-from .runs import BULK_MARGIN, NEAR_GAP, SLIDING_TOL, RunSpec, execute_run, frame_extras, load_run
+from .runs import BULK_MARGIN, NEAR_GAP, SHAPE_COLUMNS, SLIDING_TOL, RunSpec, execute_run, frame_extras, load_run
 
 __all__ = [
     "BULK_MARGIN",
@@ -27,8 +35,10 @@ __all__ = [
     "LOOSE_COMPACTION_MU",
     "NEAR_GAP",
     "SCALES",
+    "SHAPE_COLUMNS",
     "SLIDING_TOL",
     "STATUSES",
+    "WEAK_FABRIC_MARGIN",
     "ClaimResult",
     "ClaimSpec",
     "Experiment",

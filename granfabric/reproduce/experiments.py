@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
@@ -41,6 +41,7 @@ __all__ = [
     "EXPERIMENTS",
     "LOOSE_COMPACTION_MU",
     "SCALES",
+    "WEAK_FABRIC_MARGIN",
     "Experiment",
     "experiment",
 ]
@@ -976,35 +977,174 @@ def _evaluate_adhesion(p: Mapping[str, Any], results: Results):
     return out, []
 
 
-# ------------------------------------------------------ waiting for the solver
-def _claims_waiting(ids_statements: Sequence[tuple[str, str | None, str]], section: str) -> tuple[ClaimSpec, ...]:
-    return tuple(ClaimSpec(i, eq, section, st, "qualitative") for i, eq, st in ids_statements)
+# --------------------------------------------------------- pentagons_vs_disks
+#: Margin of the weak-fabric test: the pentagons' a_c must lie this far below the disks'.
+WEAK_FABRIC_MARGIN = 0.05
 
-
-_SHAPE_CLAIMS = _claims_waiting(
-    (
-        ("pentagons_vs_disks_a", None, "The fabric anisotropy of pentagons is weak, the disks' reaches ~0.3"),
-        ("pentagons_vs_disks_force_anisotropy", None, "a_n and a_t of the pentagons are above the disks'"),
-        ("pentagons_vs_disks_qp", None, "q/p of the pentagons is higher than the disks'"),
-        ("edge_contacts_strong", None, "Edge-to-edge contacts carry most strong force chains"),
+_SHAPE_CLAIMS = (
+    ClaimSpec(
+        "pentagons_vs_disks_a",
+        None,
+        "6",
+        "The fabric anisotropy of pentagons is weak, while the disks' reaches ~0.3",
+        "qualitative",
+        measure="Fabric anisotropy of the contact normals a_c (normal frame, edge-edge pairs merged into one contact "
+        "at the centre of pressure as Azema et al. count them; granfabric.shapes.shape_statistics) over each run's "
+        "stationary window (the critical window of q/p, z* and a, or the last 30% of the frames), for a pentagon "
+        "sample (S1-like) and a disk sample (S2-like) of the seed's three sizes, mu = 0.4, frictionless walls; the "
+        "branch-frame a_b (fabric of the branch directions) in details.",
+        test=f"a_c(pentagons) <= a_c(disks) - {WEAK_FABRIC_MARGIN:g} (normal frame), and a_c(disks) within 0.3 +- 0.1",
     ),
-    "6",
+    ClaimSpec(
+        "pentagons_vs_disks_force_anisotropy",
+        None,
+        "6",
+        "a_n and a_t of the pentagons are above the disks'",
+        "qualitative",
+        measure="Normal- and tangential-force anisotropies a_n and a_t in the normal frame (forces along and across "
+        "the contact normals, pairs merged) over each run's stationary window; branch-frame a_ln, a_lt in details.",
+        test="a_n(pentagons) > a_n(disks) and a_t(pentagons) > a_t(disks), normal frame",
+    ),
+    ClaimSpec(
+        "pentagons_vs_disks_qp",
+        None,
+        "6",
+        "q/p of the pentagons is higher than the disks'",
+        "qualitative",
+        measure="q/p of the Love-Weber stress (frame-independent) over each run's stationary window.",
+        test="q/p(pentagons) > q/p(disks)",
+    ),
+    ClaimSpec(
+        "edge_contacts_strong",
+        None,
+        "6",
+        "Edge-to-edge contacts carry most strong force chains, vertex-to-edge contacts are mostly weak",
+        "qualitative",
+        measure="Share of the strong network (f_n >= <f_n>, contacts merged) that is edge-edge (double) contacts in "
+        "the pentagon run, over its stationary window; the enrichment (that share over the edge-edge share of all "
+        "contacts) in the note.",
+        test="edge-edge share of the strong network > 0.5",
+    ),
 )
 
 
-def _polygons_unavailable() -> str | None:
-    return (
-        "needs polygons (pentagons) in the bundled solver, issue 13: granfabric.nscd simulates disks and spheres "
-        "only so far"
+def _shape_runs(p: Mapping[str, Any]) -> list[RunSpec]:
+    return [
+        RunSpec(
+            "pentagons_vs_disks",
+            shape,
+            dim=2,
+            n=p[f"n_{shape}"],
+            route="loose",
+            mu_s=p["mu_s"],
+            distribution="seed3",
+            inertial=p["inertial"],
+            strain=p["strain"],
+            every=_every(p["strain"], p["inertial"], p["dt"], p["frames"]),
+            dt=p["dt"],
+            dt_compact=p["dt"],
+            shape=shape,
+        )
+        for shape in ("pentagon", "disk")
+    ]
+
+
+def _weak_fabric_test(m: Mapping[str, Any]) -> bool:
+    return bool(m["a_c_pentagons"] <= m["a_c_disks"] - WEAK_FABRIC_MARGIN and abs(m["a_c_disks"] - 0.3) <= 0.1)
+
+
+def _evaluate_shape(p: Mapping[str, Any], results: Results):
+    spec = {c.id: c for c in _SHAPE_CLAIMS}
+    pres, pser = results["pentagon"]
+    dres, dser = results["disk"]
+
+    def both(col: str) -> dict[str, float]:
+        return {f"{col}_pentagons": _crit(pres, col), f"{col}_disks": _crit(dres, col)}
+
+    w = {
+        k: ("critical window" if r["critical_window_found"] else "last 30% of the frames (no stationary window)")
+        + f" from axial strain {_window_strain(r, s):.3f}"
+        for k, r, s in (("pentagons", pres, pser), ("disks", dres, dser))
+    }
+    wnote = f"Windows: pentagons {w['pentagons']}, disks {w['disks']}; I = {p['inertial']:g}."
+    out: list[ClaimResult] = []
+    fab = {"a_c_pentagons": _crit(pres, "a_c_normal"), "a_c_disks": _crit(dres, "a_c_normal")}
+    out.append(
+        evaluate_claim(
+            spec["pentagons_vs_disks_a"],
+            fab,
+            test=_weak_fabric_test,
+            note=wnote,
+            details={**both("a_b_branch"), **both("a")},
+        )
     )
+    forces = {
+        "a_n_pentagons": _crit(pres, "a_n_normal"),
+        "a_n_disks": _crit(dres, "a_n_normal"),
+        "a_t_pentagons": _crit(pres, "a_t_normal"),
+        "a_t_disks": _crit(dres, "a_t_normal"),
+    }
+    out.append(
+        evaluate_claim(
+            spec["pentagons_vs_disks_force_anisotropy"],
+            forces,
+            test=lambda m: m["a_n_pentagons"] > m["a_n_disks"] and m["a_t_pentagons"] > m["a_t_disks"],
+            note=wnote,
+            details={**both("a_ln_branch"), **both("a_lt_branch"), **both("a_l_normal")},
+        )
+    )
+    qp = both("q_over_p")
+    out.append(
+        evaluate_claim(
+            spec["pentagons_vs_disks_qp"],
+            qp,
+            test=lambda m: m["q_over_p_pentagons"] > m["q_over_p_disks"],
+            note=wnote,
+            details={
+                **both("first_order_normal"),
+                **both("first_order_branch"),
+                **both("solid_fraction"),
+                "solid_fraction_0_pentagons": pres["solid_fraction_0"],
+                "solid_fraction_0_disks": dres["solid_fraction_0"],
+            },
+        )
+    )
+    strong, share = _crit(pres, "edge_edge_share_of_strong"), _crit(pres, "edge_edge_fraction")
+    enrich = strong / share if share > 0 else math.nan
+    out.append(
+        evaluate_claim(
+            spec["edge_contacts_strong"],
+            {"edge_edge_share_of_strong": strong, "edge_edge_fraction": share},
+            test=lambda m: m["edge_edge_share_of_strong"] > 0.5,
+            note=wnote
+            + f" Enrichment (share of strong / share of all contacts): {enrich:.2f}"
+            + (" (over-represented in the strong network)" if enrich > 1 else "")
+            + ".",
+            details={"enrichment": enrich},
+        )
+    )
+    return out, [("pentagons_vs_disks.png", lambda fig: _draw_shape(fig, pser, dser))]
 
 
-def _no_runs(p: Mapping[str, Any]) -> list[RunSpec]:
-    return []
+def _window_strain(res: dict[str, Any], series) -> float:
+    """Axial strain at the start of a run's averaging window."""
+    if "axial_strain" not in series:
+        return math.nan
+    return float(series["axial_strain"].iloc[int(res["window_start"])])
 
 
-def _no_evaluation(p: Mapping[str, Any], results: Results):
-    return [], []
+def _draw_shape(fig, pser, dser) -> None:
+    ax1, ax2 = fig.subplots(1, 2)
+    for s, shape, ls in ((pser, "pentagons", "-"), (dser, "disks", "--")):
+        e = s["axial_strain"].to_numpy(float)
+        ax1.plot(e, s["q_over_p"], ls, color="k", label=f"q/p {shape}")
+        for col, lab, color in (("a_c_normal", "a_c", "C0"), ("a_n_normal", "a_n", "C1"), ("a_t_normal", "a_t", "C2")):
+            ax2.plot(e, s[col], ls, color=color, label=f"{lab} {shape}")
+    ax1.plot(pser["axial_strain"], pser["edge_edge_share_of_strong"], "-", color="C3", label="edge-edge / strong")
+    for ax, title in ((ax1, "q/p; pentagons' edge-edge share"), (ax2, "anisotropies (normal frame)")):
+        ax.set_xlabel("axial strain")
+        ax.set_title(title, fontsize=8)
+        ax.legend(fontsize=6)
 
 
 EXPERIMENTS: dict[str, Experiment] = {
@@ -1094,14 +1234,41 @@ EXPERIMENTS: dict[str, Experiment] = {
         ),
         Experiment(
             "pentagons_vs_disks",
-            "Pentagons (S1) against disks (S2)",
+            "Pentagons (S1) against disks (S2): fabric, force anisotropies, q/p and edge-edge contacts",
             "6",
             _SHAPE_CLAIMS,
-            {s: {} for s in SCALES},
-            dict.fromkeys(SCALES, 0),
-            _no_runs,
-            _no_evaluation,
-            _polygons_unavailable,
+            {
+                "smoke": {
+                    "n_pentagon": 80,
+                    "n_disk": 80,
+                    "mu_s": 0.4,
+                    "strain": 0.04,
+                    "inertial": 1e-2,
+                    "dt": 0.02,
+                    "frames": 8,
+                },
+                "small": {
+                    "n_pentagon": 400,
+                    "n_disk": 400,
+                    "mu_s": 0.4,
+                    "strain": 0.2,
+                    "inertial": 4e-3,
+                    "dt": 0.02,
+                    "frames": 40,
+                },
+                "paper": {
+                    "n_pentagon": 14400,
+                    "n_disk": 10000,
+                    "mu_s": 0.4,
+                    "strain": 0.3,
+                    "inertial": 1e-3,
+                    "dt": 0.02,
+                    "frames": 100,
+                },
+            },
+            {"smoke": 0, "small": 0, "paper": 0},
+            _shape_runs,
+            _evaluate_shape,
         ),
         Experiment(
             "adhesion_2d",

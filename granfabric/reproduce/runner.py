@@ -29,7 +29,7 @@ def list_experiments(scale: str | None = None) -> str:
         reason = e.unavailable() if e.unavailable else None
         for s in SCALES if scale is None else (scale,):
             runs = e.runs(s)
-            size = ", ".join(sorted({f"{r.n} {'disks' if r.dim == 2 else 'spheres'}" for r in runs})) or "-"
+            size = ", ".join(sorted({f"{r.n} {_particles(r)}" for r in runs})) or "-"
             how = "estimated lower bound" if s == "paper" else "measured"
             lines.append(f"  {s:>5}: {len(runs)} run(s) of {size}; ~{_duration(e.seconds[s])} of simulation ({how})")
         if reason:
@@ -37,6 +37,13 @@ def list_experiments(scale: str | None = None) -> str:
         for c in e.claims:
             lines.append(f"    - {c.id}: {c.statement}")
     return "\n".join(lines)
+
+
+def _particles(r: RunSpec) -> str:
+    """What a run's particles are, in the plural (the registry listing)."""
+    if r.shape != "disk":
+        return f"{r.shape}s"
+    return "disks" if r.dim == 2 else "spheres"
 
 
 def _duration(seconds: float) -> str:

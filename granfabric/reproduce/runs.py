@@ -14,6 +14,14 @@ compacts a sample (:func:`granfabric.nscd.protocols.compact`), shears it
   averages and the timings, written last: a run whose ``result.json`` holds
   the same spec is done, and ``--resume`` skips it.
 
+A spec with ``shape="pentagon"`` compacts and shears regular pentagons
+(:class:`~granfabric.nscd.PolygonDynamics`); its frames carry contact types
+and groups, so :func:`frame_extras` adds the figures of
+:func:`granfabric.shapes.shape_statistics` (both frames, edge-edge shares).
+The runs of the seed's three-size distribution (``distribution="seed3"``,
+the section 6 samples) get those columns for disks too, so that pentagons
+and disks are compared on the same definitions.
+
 The critical state is the stationary window that
 :func:`granfabric.series.critical_state` finds on ``q/p``, ``z*`` and
 ``a``; when there is none the last 30% of the frames stand in, and the
@@ -35,7 +43,16 @@ import numpy as np
 from ..errors import GranfabricError, InsufficientDataError
 from .claims import _jsonable
 
-__all__ = ["BULK_MARGIN", "NEAR_GAP", "SLIDING_TOL", "RunSpec", "execute_run", "frame_extras", "load_run"]
+__all__ = [
+    "BULK_MARGIN",
+    "NEAR_GAP",
+    "SHAPE_COLUMNS",
+    "SLIDING_TOL",
+    "RunSpec",
+    "execute_run",
+    "frame_extras",
+    "load_run",
+]
 
 #: Bulk region of the coordination convention ``z_bulk``: particles whose centre lies at least this many mean
 #: diameters from every wall.
@@ -56,6 +73,24 @@ _METADATA = (
     "shear_strain_test",
     "n_tensile",
 )
+#: The shapes of a run (:func:`granfabric.nscd.protocols.compact` ``shape=``).
+RUN_SHAPES = ("disk", "pentagon")
+#: Columns of :func:`frame_extras` with ``shapes``, from the keys of :func:`granfabric.shapes.shape_statistics`
+#: (renamed so that they do not collide with the series' ``a, a_n, a_t, a_l``, which count contact points).
+SHAPE_COLUMNS = {
+    "a_c": "a_c_normal",
+    "a_l": "a_l_normal",
+    "a_n": "a_n_normal",
+    "a_t": "a_t_normal",
+    "first_order_normal": "first_order_normal",
+    "a_b": "a_b_branch",
+    "a_l_branch": "a_l_branch",
+    "a_ln": "a_ln_branch",
+    "a_lt": "a_lt_branch",
+    "first_order_branch": "first_order_branch",
+    "double_fraction": "edge_edge_fraction",
+    "double_share_of_strong": "edge_edge_share_of_strong",
+}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -91,11 +126,23 @@ class RunSpec:
     """Cohesion number ``eta = f_c / (sigma_3 <d>^(d-1))`` of the shear (walled tests)."""
     pressure: float = 1.0
     """Confining stress of the compaction (and of the shear)."""
+    shape: str = "disk"
+    """Particle shape, ``"disk"`` or ``"pentagon"`` (regular pentagons inscribed in the disks' sizes,
+    :func:`~granfabric.nscd.protocols.compact` ``shape=``; 2D walled tests only).  A spec written before this
+    field existed had the default, so its identity (``key``, equality, :func:`load_run`) is unchanged."""
 
     def __post_init__(self) -> None:
-        from ..errors import check_choice
+        from ..errors import OptionError, check_choice
 
         check_choice("test", self.test, ("walls", "simple_shear"))
+        check_choice("shape", self.shape, RUN_SHAPES)
+        if self.shape != "disk" and (self.dim != 2 or self.test != "walls"):
+            raise OptionError(
+                f"shape {self.shape!r} needs dim=2 and test='walls' (polygons are 2D, between walls), got "
+                f"dim={self.dim}, test={self.test!r}",
+                option="shape",
+                value=self.shape,
+            )
 
     @property
     def key(self) -> str:
@@ -113,7 +160,7 @@ def _direction_angle(u: np.ndarray, v: np.ndarray) -> float:
     return math.degrees(math.acos(min(1.0, c)))
 
 
-def frame_extras(frame, *, mu_s: float) -> dict[str, Any]:
+def frame_extras(frame, *, mu_s: float, shapes: bool | None = None) -> dict[str, Any]:
     """The network statistics of one frame that the series does not have.
 
     ``z_bulk`` (force-bearing contacts, wall contacts protecting from rattler
@@ -128,6 +175,20 @@ def frame_extras(frame, *, mu_s: float) -> dict[str, Any]:
     (``sliding_fabric_anisotropy``: difference of the two extreme
     eigenvalues of their fabric tensor, times 2), and the power-law exponent
     of the weak normal forces' pdf (``weak_exponent``, 0 for uniform).
+
+    With ``shapes`` (default: when the contacts have ``contact_group``, i.e.
+    polygon frames), also the figures of the seed's section 6 from
+    :func:`granfabric.shapes.shape_statistics`, edge-edge pairs merged into
+    one contact at the centre of pressure as Azéma et al. count them, under
+    the names of :data:`SHAPE_COLUMNS`: ``a_c_normal, a_l_normal,
+    a_n_normal, a_t_normal, first_order_normal`` (normal frame: fabric of the
+    contact normals, forces along and across the normals), ``a_b_branch,
+    a_l_branch, a_ln_branch, a_lt_branch, first_order_branch`` (branch frame:
+    fabric of the branch directions, forces along and across the branch
+    vectors), ``edge_edge_fraction`` and ``edge_edge_share_of_strong`` (the
+    double contacts' share of all contacts and of the strong network; NaN
+    with a note for a frame without contact types, such as disks).
+
     Values that the frame cannot support are NaN, with the reason in
     ``extras_notes``.
     """
@@ -178,6 +239,14 @@ def frame_extras(frame, *, mu_s: float) -> dict[str, Any]:
             out["tensile_angle_minor"] = _direction_angle(v[:, -1], minor)
     pdf = attempt("force pdf", lambda: force_pdf(c))
     out["weak_exponent"] = pdf.weak_exponent if pdf is not None and pdf.weak_exponent is not None else math.nan
+    if shapes or (shapes is None and c.contact_group is not None):
+        from ..shapes import shape_statistics
+
+        st = attempt("shape statistics", lambda: shape_statistics(c)) or {}
+        for key, col in SHAPE_COLUMNS.items():
+            out[col] = st.get(key, math.nan)
+        if st and "double_fraction" not in st:
+            notes.append("edge-edge shares: the contacts have no contact types")
     out["extras_notes"] = "; ".join(notes)
     return out
 
@@ -235,6 +304,9 @@ def execute_run(spec: RunSpec, run_dir: Path, *, progress: bool = False, log: Ca
         "max_steps": spec.max_compaction_steps,
         "on_nonconvergence": "ignore",
     }
+    if spec.shape != "disk":  # a disk spec calls compact exactly as before the field existed
+        prep_kw["shape"] = spec.shape
+    shape_stats = True if spec.distribution == "seed3" else None  # section 6: the disks get the same figures
     prep: Any  # CompactionResult or PeriodicCompaction
     if spec.test == "simple_shear":  # the periodic compaction keeps its own time step
         from ..nscd.protocols import compact_periodic
@@ -245,7 +317,7 @@ def execute_run(spec: RunSpec, run_dir: Path, *, progress: bool = False, log: Ca
     t_prep = time.perf_counter() - t0
     f0 = frame_from_state(prep.sim, box=getattr(prep, "box", None))
     z0 = {"z_nonrattler": coordination(f0).z_nonrattler}
-    z0.update({k: v for k, v in frame_extras(f0, mu_s=spec.mu_s).items() if k.startswith("z_")})
+    z0.update({k: v for k, v in frame_extras(f0, mu_s=spec.mu_s, shapes=False).items() if k.startswith("z_")})
     log(
         f"[{spec.key}] prepared: static={prep.static} steps={prep.steps} phi={prep.solid_fraction:.4f} "
         f"z0*={z0['z_nonrattler']:.3f} z0_bulk={z0['z_bulk']:.3f} ({t_prep:.0f} s)"
@@ -277,7 +349,7 @@ def execute_run(spec: RunSpec, run_dir: Path, *, progress: bool = False, log: Ca
     def frames():
         for fr in stream:
             write_frame(fr, run_dir / "frames" / f"frame_{fr.step:08d}.npz")
-            row = frame_extras(fr, mu_s=spec.mu_s)
+            row = frame_extras(fr, mu_s=spec.mu_s, shapes=shape_stats)
             row.update({k: fr.metadata.get(k, math.nan) for k in _METADATA})
             extras.append(row)
             if bar is not None:
