@@ -49,7 +49,15 @@ if TYPE_CHECKING:
 
     import pandas as pd
 
-__all__ = ["SERIES_COLUMNS", "CriticalState", "analyze_series", "critical_state", "frame_row"]
+__all__ = [
+    "SERIES_COLUMNS",
+    "TYPE_STATISTICS",
+    "CriticalState",
+    "analyze_series",
+    "critical_state",
+    "frame_row",
+    "type_columns",
+]
 
 #: Columns of :func:`analyze_series`, in order.
 SERIES_COLUMNS = (
@@ -81,6 +89,10 @@ SERIES_COLUMNS = (
     "sliding_fraction",
 )
 
+
+#: Statistics of :func:`granfabric.shapes.by_type` that :func:`analyze_series` gives per contact type, as columns
+#: ``type_<name>_<statistic>`` (:func:`type_columns`), when the frames carry contact types.
+TYPE_STATISTICS = ("n_contacts", "fraction", "share_of_strong", "p_share", "q_share")
 
 #: Frame metadata keys holding the test's own strain, from the prepared state (the bundled solver's biaxial and
 #: triaxial tests, and its simple shear), in order of preference.
@@ -154,7 +166,8 @@ def frame_row(
     tests, ``shear_strain_test`` of its simple shear; None otherwise).  The
     first frame of a solver run is written one output interval into the test,
     so its ``strain_test`` is not 0 while the series' own ``strain_q`` (from
-    the first frame on) is.
+    the first frame on) is.  A frame whose contacts carry ``contact_type``
+    (and forces) also gets the per-type columns of :func:`type_columns`.
 
     Parameters
     ----------
@@ -179,8 +192,10 @@ def frame_row(
     dict
         One value per column of :data:`SERIES_COLUMNS` (None where undefined
         or, for ``frame``, ``strain_q`` and ``strain_v``, not yet known),
-        ``"notes"``, and the private keys ``"_geometry"`` and ``"_volume"``
-        from which :func:`analyze_series` computes the strains.
+        ``"notes"``, the per-type columns (:func:`type_columns`) for a frame
+        with contact types, and the private keys ``"_geometry"`` and
+        ``"_volume"`` from which :func:`analyze_series` computes the strains
+        (and ``"_types"``, from which it fills the types a frame lacks).
 
     Raises
     ------
@@ -256,10 +271,88 @@ def frame_row(
         sl = attempt(lambda: sliding(f, mu_s=mu_s, xi=xi), "sliding")
         if sl is not None:
             row["sliding_fraction"] = sl.fraction
+    row["_types"] = None
+    if c.contact_type is not None and c.forces_known:
+        tc = attempt(lambda: type_columns(c), "statistics by contact type")
+        if tc is not None:
+            row.update(tc)
+            row["_types"] = any(k.endswith("_q_share") and v is not None for k, v in tc.items())
     row["_geometry"] = _geometry(frame)
     row["_volume"] = vol
     row["notes"] = "; ".join(notes)
     return row
+
+
+def type_columns(contacts: Any) -> dict[str, Any]:
+    r"""The per-contact-type columns of one frame: :data:`TYPE_STATISTICS` of each type present.
+
+    From :func:`granfabric.shapes.by_type`, with ``count="contacts"`` when the
+    contacts have ``contact_group`` (the points of an edge-edge contact merged
+    into one contact, as Azéma et al. count them) and ``count="points"``
+    otherwise; the strong network is :math:`f_n \ge \langle f_n\rangle` over
+    those contacts.  For each type present, under its name
+    (:data:`granfabric.contacts.CONTACT_TYPES`: ``simple`` for vertex-edge and
+    disk contacts, ``double`` for edge-edge; spaces replaced by ``_``):
+
+    * ``type_<name>_n_contacts``: its number of contacts;
+    * ``type_<name>_fraction``: its share of all contacts;
+    * ``type_<name>_share_of_strong``: its share of the strong network;
+    * ``type_<name>_p_share`` and ``type_<name>_q_share``: its shares of
+      ``p`` and ``q`` (partial Love-Weber stresses; each sums to 1 over the
+      types; ``q_share`` None when the total deviator is 0).
+
+    Parameters
+    ----------
+    contacts : ContactSet or Frame
+        With ``contact_type`` and forces.
+
+    Returns
+    -------
+    dict
+        Only the types present in this set: no column is made up for an
+        absent type (:func:`analyze_series` gives a type absent from one frame
+        but present in others 0 contacts and 0 shares there, which is what that
+        frame has).
+
+    Raises
+    ------
+    MissingFieldError
+        Without ``contact_type`` or forces.
+    InsufficientDataError
+        An empty set, a non-positive mean normal force or mean stress.
+    """
+    from .networks.threshold import contacts_of
+    from .shapes import by_type
+
+    c = contacts_of(contacts, "type_columns")
+    st = by_type(c, count="contacts" if c.contact_group is not None else "points")
+    out: dict[str, Any] = {}
+    for k, name in enumerate(st.names):
+        base = "type_" + name.replace(" ", "_")
+        for stat in TYPE_STATISTICS:
+            v = getattr(st, stat)
+            out[f"{base}_{stat}"] = None if v is None else (int(v[k]) if stat == "n_contacts" else float(v[k]))
+    return out
+
+
+def _type_fill(out: list[dict[str, Any]]) -> list[str]:
+    """The per-type columns of a series, in order of first appearance; absent types of a frame filled in place.
+
+    A frame whose type statistics were computed (``_types`` not None) and
+    that lacks a type seen in another frame has 0 contacts of it and 0
+    shares (``q_share`` 0 only where the frame's deviator is not 0).
+    """
+    cols: dict[str, None] = {}
+    for row in out:
+        cols.update((k, None) for k in row if k.startswith("type_"))
+    for row in out:
+        flag = row.pop("_types", None)
+        if flag is None:
+            continue
+        for k in cols:
+            if k not in row:
+                row[k] = None if (k.endswith("_q_share") and not flag) else 0
+    return list(cols)
 
 
 def _pack(frame: Frame) -> tuple[Any, ...]:
@@ -363,7 +456,13 @@ def analyze_series(
     ``z_nonrattler``, ``rattler_fraction``, ``a``, ``a_n``, ``a_t``, ``a_l``
     (signed along the major principal stress direction), ``q_t_over_q``,
     ``weak_fraction``, ``weak_p_share``, ``sliding_fraction``, and ``notes``
-    (reasons for missing values with ``errors="nan"``).  Missing values are
+    (reasons for missing values with ``errors="nan"``).  When the frames'
+    contacts carry ``contact_type`` (polygon frames of the bundled solver, or
+    a file with a type column), the columns of :func:`type_columns` follow
+    ``sliding_fraction``: ``type_<name>_n_contacts``, ``_fraction``,
+    ``_share_of_strong``, ``_p_share``, ``_q_share`` for every type present
+    in at least one frame (none for a type absent from every frame; 0
+    contacts and 0 shares in a frame without it).  Missing values are
     NaN in the table.  ``df.attrs['dim']`` holds the dimension, and
     ``df.attrs['strain_test']`` the metadata key of ``strain_test``
     (``"axial_strain"`` or ``"shear_strain_test"``) when every frame has the same one.
@@ -468,9 +567,10 @@ def analyze_series(
         raise InsufficientDataError("analyze_series: no frames")
     if len(dims) > 1:
         raise InsufficientDataError(f"analyze_series: frames of different dimensions {sorted(dims)}")
-    df = pd.DataFrame(out, columns=[*SERIES_COLUMNS, "notes"])
-    for col in SERIES_COLUMNS:
-        if col not in ("frame", "step", "time", "n_particles", "n_contacts"):
+    type_cols = _type_fill(out)
+    df = pd.DataFrame(out, columns=[*SERIES_COLUMNS, *type_cols, "notes"])
+    for col in (*SERIES_COLUMNS, *type_cols):
+        if col not in ("frame", "step", "time", "n_particles", "n_contacts") and not col.endswith("_n_contacts"):
             df[col] = pd.to_numeric(df[col], errors="coerce").astype(float)
     df.attrs["dim"] = dims.pop()
     if len(strain_keys) == 1 and None not in strain_keys:
