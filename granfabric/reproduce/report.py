@@ -111,6 +111,14 @@ def _markdown(report: Mapping[str, Any]) -> str:
         claims_table(report),
         "",
     ]
+    for mg in report.get("merged", []):  # entries merged in from other invocations (benchmarks/merge_reproduce_report)
+        mm = mg.get("machine") or {}
+        lines += [
+            f"Merged in from another invocation: {', '.join(mg['experiments'])} (granfabric {mg.get('granfabric_version')}, "
+            f"{mg.get('jobs')} job(s), {float(mg.get('seconds_total') or 0):.0f} s, load average "
+            f"{mm.get('load_average_start')} at its start and {mm.get('load_average_end')} at its end).",
+            "",
+        ]
     if report.get("failed_runs"):
         lines += ["**Failed runs:**", ""] + [f"- `{k}`: {v}" for k, v in report["failed_runs"].items()] + [""]
     for e in report["experiments"]:
