@@ -187,3 +187,27 @@ def test_each_claim_can_fail(claim, over):
     got = _statuses(_results(**over))
     assert got[claim].status == "off"
     assert all(c.status == "reproduced" for cid, c in got.items() if cid != claim)
+
+
+# ------------------------------------------------------- the chain, tiny
+def test_a_tiny_pentagons_vs_disks_runs_end_to_end(tmp_path, monkeypatch):
+    pytest.importorskip("numba")
+    import pandas as pd
+
+    from granfabric.reproduce import run
+
+    e = EXPERIMENTS["pentagons_vs_disks"]
+    tiny = {**e.parameters["smoke"], "n_pentagon": 24, "n_disk": 24, "strain": 0.01, "frames": 3}
+    monkeypatch.setitem(EXPERIMENTS, e.id, dataclasses.replace(e, parameters=dict.fromkeys(("smoke",), tiny)))
+    rep = run([e.id], scale="smoke", output=tmp_path, progress=False, log=lambda m: None)
+    (entry,) = rep["experiments"]
+    assert [c["id"] for c in entry["claims"]] == [c.id for c in e.claims]
+    assert all(c["status"] in ("reproduced", "off") for c in entry["claims"]), entry["claims"]
+    assert (tmp_path / "figures" / "pentagons_vs_disks.png").stat().st_size > 0
+    runs = tmp_path / "runs" / e.id
+    pent = json.loads((runs / "pentagon" / "result.json").read_text())
+    assert pent["spec"]["shape"] == "pentagon" and set(SHAPE_COLUMNS.values()) <= set(pent["critical"])
+    ps, ds = (pd.read_csv(runs / k / "series.csv") for k in ("pentagon", "disk"))
+    assert "type_simple_fraction" in ps and not any(c.startswith("type_") for c in ds)
+    assert ds["edge_edge_fraction"].isna().all() and np.allclose(ds["a_c_normal"], ds["a_b_branch"])
+    assert np.isfinite(ps["edge_edge_share_of_strong"]).all()
