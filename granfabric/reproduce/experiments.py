@@ -1266,10 +1266,10 @@ EXPERIMENTS: dict[str, Experiment] = {
                     "frames": 100,
                 },
             },
-            # smoke 104 s (67 + 37, --jobs 1, load 9: 10 s of CPU in all) and small 2,554 s (1,472 + 1,082, --jobs 2,
-            # load 7-10: 218 s of CPU) measured in session 7; paper extrapolated from small (x 36 pentagons and x 25
-            # disks, x 6 steps)
-            {"smoke": 104, "small": 2554, "paper": 480252},
+            # smoke 14 s (8.5 + 5.7, --jobs 2, load 2.5-3.2; 104 s with --jobs 1 at load 9, 10 s of CPU in all) and
+            # small 2,554 s (1,472 + 1,082, --jobs 2, load 7-10: 218 s of CPU) measured in session 7; paper
+            # extrapolated from small (x 36 pentagons and x 25 disks, x 6 steps)
+            {"smoke": 14, "small": 2554, "paper": 480252},
             _shape_runs,
             _evaluate_shape,
         ),
