@@ -211,3 +211,13 @@ def test_a_tiny_pentagons_vs_disks_runs_end_to_end(tmp_path, monkeypatch):
     assert "type_simple_fraction" in ps and not any(c.startswith("type_") for c in ds)
     assert ds["edge_edge_fraction"].isna().all() and np.allclose(ds["a_c_normal"], ds["a_b_branch"])
     assert np.isfinite(ps["edge_edge_share_of_strong"]).all()
+
+
+def test_the_runs_table_names_the_seeds_distribution():
+    from granfabric.reproduce.report import _runs_table
+
+    row = {"name": "pentagon", "n": 400, "route": "loose", "mu_s": 0.4, "size_ratio": 2.0, "inertial": 4e-3,
+           "static": True, "solid_fraction_0": 0.77, "z0_bulk": 3.8, "critical_window_found": False,
+           "q_over_p_c": 0.47, "z_bulk_c": 3.6, "solver_capped_share": 0.8, "seconds": 10.0}  # fmt: skip
+    assert "| 0.4 | seed3 | 0.004 |" in _runs_table([{**row, "distribution": "seed3", "shape": "pentagon"}])
+    assert "| 0.4 | 2 | 0.004 |" in _runs_table([row])  # entries written before the field: the span, as before

@@ -73,7 +73,8 @@ def _runs_table(runs: Sequence[Mapping[str, Any]]) -> str:
                     str(r["n"]),
                     r["route"],
                     format_measured(r["mu_s"]),
-                    format_measured(r["size_ratio"]),
+                    # a named distribution (the seed's three sizes) has no span parameter: its name instead
+                    r["distribution"] if r.get("distribution") == "seed3" else format_measured(r["size_ratio"]),
                     format_measured(r["inertial"]),
                     str(r["static"]),
                     format_measured(r["solid_fraction_0"]),

@@ -226,6 +226,8 @@ def _run_summary(spec: RunSpec, res: dict[str, Any]) -> dict[str, Any]:
         "mu_s": spec.mu_s,
         "compaction_mu": spec.compaction_mu,
         "size_ratio": spec.size_ratio,
+        "distribution": spec.distribution,
+        "shape": spec.shape,
         "inertial": spec.inertial,
         "strain": spec.strain,
         "static": res["static"],
