@@ -73,7 +73,8 @@ def _runs_table(runs: Sequence[Mapping[str, Any]]) -> str:
                     str(r["n"]),
                     r["route"],
                     format_measured(r["mu_s"]),
-                    format_measured(r["size_ratio"]),
+                    # a named distribution (the seed's three sizes) has no span parameter: its name instead
+                    r["distribution"] if r.get("distribution") == "seed3" else format_measured(r["size_ratio"]),
                     format_measured(r["inertial"]),
                     str(r["static"]),
                     format_measured(r["solid_fraction_0"]),
@@ -111,6 +112,14 @@ def _markdown(report: Mapping[str, Any]) -> str:
         claims_table(report),
         "",
     ]
+    for mg in report.get("merged", []):  # entries merged in from other invocations (benchmarks/merge_reproduce_report)
+        mm = mg.get("machine") or {}
+        lines += [
+            f"Merged in from another invocation: {', '.join(mg['experiments'])} (granfabric {mg.get('granfabric_version')}, "
+            f"{mg.get('jobs')} job(s), {float(mg.get('seconds_total') or 0):.0f} s, load average "
+            f"{mm.get('load_average_start')} at its start and {mm.get('load_average_end')} at its end).",
+            "",
+        ]
     if report.get("failed_runs"):
         lines += ["**Failed runs:**", ""] + [f"- `{k}`: {v}" for k, v in report["failed_runs"].items()] + [""]
     for e in report["experiments"]:
