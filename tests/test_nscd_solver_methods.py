@@ -149,7 +149,7 @@ def test_apgd_cap_is_reported(frictional):
 
 
 def test_unknown_solver_is_refused():
-    with pytest.raises(NSCDError, match=r"^solver must be 'nlgs' or 'apgd', got 'cg'$"):
+    with pytest.raises(NSCDError, match=r"^solver must be 'nlgs', 'apgd' or 'hybrid', got 'cg'$"):
         ContactDynamics([[0.0, 0.0, 0.0]], [1.0], dt=0.1, solver="cg")
 
 

@@ -126,7 +126,7 @@ __all__ = [
 ]
 
 _NORMS = ("Quad", "Maxm")
-_SOLVERS = ("nlgs", "apgd")
+_SOLVERS = ("nlgs", "apgd", "hybrid")
 _ON_NONCONVERGENCE = ("warn", "raise", "ignore")
 
 
@@ -143,12 +143,14 @@ class StepInfo:
         Force-carrying contacts (``P_N > 0``; ``P_N != 0`` under the
         cohesive law) at the last check.
     iterations : int
-        Gauss–Seidel sweeps performed (iterations with ``solver="apgd"``).
+        Gauss–Seidel sweeps performed (iterations with ``solver="apgd"``;
+        sweeps plus iterations with ``solver="hybrid"``).
     converged : bool
         False when the iteration cap was reached first.
     mean_dvor, quad_dv, quad_dvr, maxm_dv, maxm_dvr : float
         LMGC90 convergence measures at the last check (already divided by
-        ``tol``: converged means below 1); NaN with ``solver="apgd"``.
+        ``tol``: converged means below 1); NaN with ``solver="apgd"`` and
+        when ``solver="hybrid"`` kept APGD's impulses.
     max_overlap : float
         Largest interpenetration ``max(0, -g)`` at the end of the step.
     residual : float
@@ -159,6 +161,12 @@ class StepInfo:
         ``benchmarks/bench_nscd.py`` and Siconos): unlike the LMGC90
         measures, which compare two sweeps, it is zero only at a solution of
         Signorini-Coulomb.  NaN for records made without it.
+    finished_by : {"nlgs", "apgd"}
+        The method whose impulses the step kept (with ``solver="hybrid"``:
+        ``"apgd"`` after a handover, unless the gradient ended at a larger
+        residual than the sweeps had, :mod:`granfabric.nscd._hybrid`).
+    nlgs_sweeps, apgd_iterations : int
+        The work of each method in the step (``iterations`` is their sum).
     """
 
     step: int
@@ -173,12 +181,31 @@ class StepInfo:
     maxm_dvr: float
     max_overlap: float
     residual: float = float("nan")
+    finished_by: str = "nlgs"
+    nlgs_sweeps: int = 0
+    apgd_iterations: int = 0
 
     @classmethod
     def from_stats(
-        cls, stats: np.ndarray, *, step: int, n_candidates: int, max_overlap: float, residual: float
+        cls,
+        stats: np.ndarray,
+        *,
+        step: int,
+        n_candidates: int,
+        max_overlap: float,
+        residual: float,
+        solver: str = "nlgs",
+        record: tuple[str, int, int] | None = None,
     ) -> StepInfo:
-        """The record of a step from the kernel's convergence record ``stats`` (the ``STAT_*`` indices)."""
+        """The record of a step from the kernel's convergence record ``stats`` (the ``STAT_*`` indices).
+
+        ``record``: ``(finished_by, nlgs_sweeps, apgd_iterations)`` of a
+        ``solver="hybrid"`` step; otherwise the one ``solver`` did all of
+        ``stats``' iterations.
+        """
+        its = int(stats[K.STAT_ITER])
+        if record is None:
+            record = (solver, its, 0) if solver == "nlgs" else (solver, 0, its)
         return cls(
             step=step,
             n_candidates=n_candidates,
@@ -192,6 +219,9 @@ class StepInfo:
             maxm_dvr=float(stats[K.STAT_MAXM_DVR]),
             max_overlap=max_overlap,
             residual=residual,
+            finished_by=record[0],
+            nlgs_sweeps=int(record[1]),
+            apgd_iterations=int(record[2]),
         )
 
     @property
@@ -299,7 +329,20 @@ class ContactDynamics:
         ``max_iter`` iterations (``norm``, ``min_iter`` and ``relax`` are
         not used, and the LMGC90 measures of its :class:`StepInfo` are
         NaN).  It draws nothing from ``rng``.  Not available with a
-        ``cell`` (the periodic sweeps are Gauss–Seidel).
+        ``cell`` (the periodic sweeps are Gauss–Seidel).  ``"hybrid"``
+        (:mod:`granfabric.nscd._hybrid`): the ``"nlgs"`` solve, bit for bit
+        where its sweeps meet LMGC90's test, but when the natural-map
+        residual has not dropped by ``1/stall_drop`` over ``stall_sweeps``
+        sweeps the sweeps hand their impulses to ``"apgd"``, which stops on
+        the natural-map residual at ``tol``; ``max_iter`` bounds sweeps and
+        iterations together, and :class:`StepInfo` says which method
+        finished and the work of each.  Not available with a ``cell``
+        either.
+    stall_sweeps : int, default 500
+        ``solver="hybrid"``: the span, in sweeps, over which the residual
+        must drop by ``1/stall_drop`` for the sweeps to go on.
+    stall_drop : float, default 0.5
+        ``solver="hybrid"``: that factor, in (0, 1).
     cohesion : float, optional
         Adhesion between particles (the cohesive law of
         :mod:`granfabric.nscd.laws`, LMGC90's IQS_WET_DS_CLB): with
@@ -339,11 +382,12 @@ class ContactDynamics:
         For arrays of the wrong shape or not numeric, non-positive radii,
         masses, density, ``dt``, ``alert`` or ``tol``, a negative ``mu`` or
         ``damping``, ``theta``, ``relax``, ``max_iter`` or ``check_every``
-        out of range, an unknown ``norm``, ``signorini`` or ``solver``, walls
+        out of range, an unknown ``norm``, ``signorini`` or ``solver``,
+        ``stall_sweeps`` below 1 or ``stall_drop`` outside (0, 1), walls
         of another dimension, a ``cell`` that is not a
         :class:`~granfabric.nscd.cell.Cell` of the particles' dimension,
-        has a non-periodic axis or comes with walls, ``solver="apgd"``
-        with a ``cell``, a negative or non-finite ``cohesion``,
+        has a non-periodic axis or comes with walls, ``solver="apgd"`` or
+        ``"hybrid"`` with a ``cell``, a negative or non-finite ``cohesion``,
         ``wall_cohesion`` or ``cohesion_range``, a ``cohesion_range`` beyond
         the alert distance, or an unknown ``cohesion_rule``.
     InputTypeError
@@ -393,6 +437,8 @@ class ContactDynamics:
         signorini: str = "IQS",
         cell: Cell | None = None,
         solver: str = "nlgs",
+        stall_sweeps: int = 500,
+        stall_drop: float = 0.5,
         cohesion: float | None = None,
         cohesion_rule: str = "constant",
         wall_cohesion: float = 0.0,
@@ -420,7 +466,7 @@ class ContactDynamics:
         if not 0 < relax <= 1:
             raise NSCDError(f"relax must lie in (0, 1], got {relax!r}")
         if solver not in _SOLVERS:
-            raise NSCDError(f"solver must be 'nlgs' or 'apgd', got {solver!r}")
+            raise NSCDError(f"solver must be 'nlgs', 'apgd' or 'hybrid', got {solver!r}")
         if signorini not in SIGNORINI_LAWS:
             raise NSCDError(f"signorini must be 'IQS' or 'gap', got {signorini!r}")
         if not mu >= 0:
@@ -437,6 +483,7 @@ class ContactDynamics:
             raise NSCDError(f"max_iter and check_every must be >= 1, got {max_iter!r} and {check_every!r}")
         if not damping >= 0:
             raise NSCDError(f"damping must be >= 0, got {damping!r}")
+        self.stall_sweeps, self.stall_drop = _check_stall(stall_sweeps, stall_drop)
         self.signorini = signorini
         self.solver = solver
         self.x = x
@@ -512,8 +559,14 @@ class ContactDynamics:
         self._ptm = np.array([wl.point for wl in self.walls]).reshape(len(self.walls), d)
         self._free: FreeState | None = None
         self._pc: np.ndarray | None = None
+        self._record: tuple[str, int, int] | None = None  # the hybrid solver's (finished_by, sweeps, iterations)
         self.last: StepInfo | None = None
         self.cell = _check_cell(cell, self) if cell is not None else None
+        if self.cell is not None and solver == "hybrid":
+            raise NSCDError(
+                "solver='hybrid' is not available in a periodic cell: its APGD stage has no cell servo "
+                "or mean flow; use 'nlgs'"
+            )
         if self.cell is not None and solver != "nlgs":
             raise NSCDError(f"solver={solver!r} is not available in a periodic cell: its sweeps are Gauss-Seidel")
 
@@ -623,6 +676,7 @@ class ContactDynamics:
         xm = self.x + h * (1.0 - th) * self.v
         ptm = pt + h * (1.0 - th) * vw_old[:, None] * nm
         cand = self._candidates(xm, ptm, nm)
+        self._record = None
         P, stats, residual = self._solve(cand, v, w, vw, imw, nm)
         # q_{i+1} = q_m + h theta v_{i+1}
         self.x = xm + h * th * v
@@ -644,6 +698,8 @@ class ContactDynamics:
             n_candidates=cand.c1.shape[0],
             max_overlap=self.max_overlap(),
             residual=residual,
+            solver="apgd" if self.solver == "apgd" else "nlgs",
+            record=self._record,
         )
         self.last = info
         self.history.append(info)
@@ -705,6 +761,11 @@ class ContactDynamics:
         pc = self._cohesion_impulses(cand.keys, gap, c2, r1, r2)
         if self.solver == "apgd":
             return self._solve_apgd(cand, P, pc, v, w, vw, wnn, wtt, goff, mu, imw, nm)
+        if self.solver == "hybrid":
+            from ._hybrid import hybrid_solve
+
+            P, stats, residual, self._record = hybrid_solve(self, cand, P, pc, v, w, vw, wnn, wtt, goff, mu, imw, nm)
+            return P, stats, residual
         if nc:
             K.apply_all(d, c1, c2, nrm, r1, r2, v, w, vw, self.im, self.ii, imw, nm, P)
         order = self.rng.permutation(nc).astype(np.int64)
@@ -756,8 +817,14 @@ class ContactDynamics:
         mu: np.ndarray,
         imw: np.ndarray,
         nm: np.ndarray,
+        *,
+        max_iter: int | None = None,
+        check_every: int | None = None,
     ) -> tuple[np.ndarray, np.ndarray, float]:
         """``solver="apgd"``; the cohesive law through the shifted impulse.
+
+        ``max_iter`` and ``check_every`` default to the simulation's (the
+        hybrid solver passes its own).
 
         With cohesion impulses ``P_c`` the cohesive law is the plain one in
         ``Q = P + P_c n`` (:mod:`granfabric.nscd.laws`): the solver is given
@@ -784,7 +851,8 @@ class ContactDynamics:
                 tol *= q_free / q_shifted
         stats = _apgd.apgd(
             d, c1, c2, nrm, goff, r1, r2, wnn, wtt, mu, P, v, w, vw, self.im, self.ii, imw, nm,
-            tol, self.max_iter, self.check_every, _apgd.INNER,
+            tol, self.max_iter if max_iter is None else max_iter,
+            self.check_every if check_every is None else check_every, _apgd.INNER,
         )  # fmt: skip
         if shift is not None:
             P -= shift
@@ -899,6 +967,16 @@ def _periodic_step(sim: ContactDynamics) -> StepInfo:
     from ._periodic import periodic_step as step
 
     return step(sim)
+
+
+def _check_stall(stall_sweeps: object, stall_drop: object) -> tuple[int, float]:
+    """The hybrid solver's stall detector settings, checked (see :class:`ContactDynamics`)."""
+    if isinstance(stall_sweeps, bool) or not isinstance(stall_sweeps, (int, np.integer)) or stall_sweeps < 1:
+        raise NSCDError(f"stall_sweeps must be an integer >= 1, got {stall_sweeps!r}")
+    drop = as_float("stall_drop", stall_drop)
+    if not 0.0 < drop < 1.0:
+        raise NSCDError(f"stall_drop must lie in (0, 1), got {stall_drop!r}")
+    return int(stall_sweeps), drop
 
 
 def check_on_nonconvergence(mode: str) -> None:
