@@ -415,6 +415,35 @@ def apgd_solve(args, tol, max_iter, repeat=1):
     return P, stats, best
 
 
+def hybrid_solve(sim, args, tol, max_iter, repeat=1):
+    """``solver="hybrid"`` (:func:`granfabric.nscd._hybrid.hybrid_solve`) on ``sim``'s last step, from ``args``.
+
+    ``args``: the cold kernel arguments (:func:`cold_args`), whose sweep
+    order the NLGS stage uses (the order of :func:`our_solve`), with the
+    simulation's stall settings.  Returns (P, stats, residual, record, best
+    time of ``repeat`` identical solves).
+    """
+    from granfabric.nscd import _hybrid
+    from granfabric.nscd.solver import _Candidates
+
+    (_, order, c1, c2, nrm, goff, r1, r2, wnn, wtt, mu, P0, v0, w0, vw0, _, _, imw, nm, *_) = args
+    cand = _Candidates(c1, c2, sim._keys, nrm, sim.gap, r1, r2)
+    saved = sim.tol, sim.max_iter
+    sim.tol, sim.max_iter = float(tol), int(max_iter)
+    best = np.inf
+    try:
+        for _ in range(repeat):
+            P, v, w, vw = P0.copy(), v0.copy(), w0.copy(), vw0.copy()
+            t = time.perf_counter()
+            P, stats, res, rec = _hybrid.hybrid_solve(
+                sim, cand, P, None, v, w, vw, wnn, wtt, goff, mu, imw, nm, order=order
+            )
+            best = min(best, time.perf_counter() - t)
+    finally:
+        sim.tol, sim.max_iter = saved
+    return P, stats, res, rec, best
+
+
 def siconos_available():
     try:
         return subprocess.run([SYSTEM_PYTHON, "-c", "import siconos.numerics"], capture_output=True).returncode == 0
@@ -534,6 +563,40 @@ def compare(sim, cargs, out, args):
             break
     out["apgd"] = apgd_rows
 
+    # --- the hybrid (solver="hybrid"), cold: its tolerance = each target, tightened while its sweeps
+    # stop on LMGC90's test above it (its APGD stage stops on the natural residual itself)
+    hyb_rows = []
+    hybrid_solve(sim, cargs, 1e-2, 60)  # untimed: the first call loads the compiled kernels
+    for target in sorted(targets, reverse=True):
+        tol = target
+        for _ in range(4):
+            P, stats, res, rec, dt = hybrid_solve(sim, cargs, tol, args.max_sweeps, args.repeat)
+            r = np.einsum("kij,kj->ki", basis, P).ravel()
+            row = {
+                "tol": tol,
+                "time": dt,
+                "sweeps": int(stats[K.STAT_ITER]),
+                "nlgs_sweeps": rec.nlgs_sweeps,
+                "apgd_iterations": rec.apgd_iterations,
+                "finished_by": rec.finished_by,
+                "converged": bool(stats[K.STAT_CONVERGED]),
+                "residual": natural_residual(W, q, mu, r, dim),
+                "r": r,
+            }
+            hyb_rows.append(row)
+            print(
+                f"  hybrid  tol {tol:8.2e}: {rec.nlgs_sweeps:6d} sweeps + {rec.apgd_iterations:6d} apgd iters "
+                f"{dt:8.3f} s  residual {row['residual']:.2e} (finished by {rec.finished_by})"
+                + ("" if row["converged"] else "  (cap)"),
+                flush=True,
+            )
+            if row["residual"] <= target or not row["converged"]:
+                break
+            tol *= 0.9 * target / row["residual"]
+        if not row["converged"]:
+            break
+    out["hybrid"] = sorted(hyb_rows, key=lambda z: -z["tol"])
+
     # --- Siconos, cold, tolerance = target, tightened while the residual is above it
     if not siconos_available():
         print(SKIP_MESSAGE)
@@ -638,7 +701,62 @@ def table(out, W, q, mu, geo, dt):
         rb = f"{b['time'] / c['time']:12.2f}" if b else f"{'-':>12}"
         ds = f"{rel(moment_tensor(*geo, c['r'], dt), moment_tensor(*geo, a['r'], dt)):14.1e}" if a else f"{'-':>14}"
         lines.append(f"{target:7.0e} | {c['time']:8.3f} {c['sweeps']:6d} {c['residual']:7.1e} | {ra} | {rb} | {ds}")
+    # the hybrid against all three
+    hdr = (
+        f"{'target':>7} | {'hybrid s':>8} {'sweeps':>6} {'iters':>6} {'resid':>7} {'by':>4} | {'NLGS/hyb':>8} | "
+        f"{'apgd/hyb':>8} | {'Siconos/hyb':>11} | {'dSigma vs Siconos':>17}"
+    )
+    lines += ["", "solver='hybrid' (cold; NLGS, then APGD where the sweeps stall):", hdr, "-" * len(hdr)]
+    for target in sorted(out["targets"], reverse=True):
+        h = first_at_or_below(out.get("hybrid") or [], target)
+        if h is None:
+            lines.append(f"{target:7.0e} | {'not reached':>38} |")
+            continue
+        cells = []
+        for key in ("ours", "apgd", "siconos"):
+            o = first_at_or_below(out.get(key) or [], target)
+            cells.append(f"{o['time'] / h['time']:.2f}" if o else "-")
+        b = first_at_or_below(out["siconos"] or [], target)
+        ds = f"{rel(moment_tensor(*geo, h['r'], dt), moment_tensor(*geo, b['r'], dt)):17.1e}" if b else f"{'-':>17}"
+        lines.append(
+            f"{target:7.0e} | {h['time']:8.3f} {h['nlgs_sweeps']:6d} {h['apgd_iterations']:6d} {h['residual']:7.1e} "
+            f"{h['finished_by']:>4} | {cells[0]:>8} | {cells[1]:>8} | {cells[2]:>11} | {ds}"
+        )
     return "\n".join(lines)
+
+
+def summary(out):
+    """The JSON record of one problem: per target, each solver's time, work and residual (None: not reached)."""
+    rows = {}
+    for target in sorted(out["targets"], reverse=True):
+        cell = {}
+        for key, work in (("ours", "sweeps"), ("apgd", "sweeps"), ("hybrid", "sweeps"), ("siconos", "iterations")):
+            o = first_at_or_below(out.get(key) or [], target)
+            cell["nlgs" if key == "ours" else key] = (
+                None
+                if o is None
+                else {
+                    "time": o["time"],
+                    "work": int(o[work]),
+                    "residual": o["residual"],
+                    **({k: o[k] for k in ("nlgs_sweeps", "apgd_iterations", "finished_by")} if key == "hybrid" else {}),
+                }
+            )
+        # where a solver never reached the target: its lowest residual and the work it took (the cap)
+        for key in ("ours", "apgd", "hybrid", "siconos"):
+            name = "nlgs" if key == "ours" else key
+            rows_k = out.get(key) or []
+            if cell[name] is None and rows_k:
+                low = min(rows_k, key=lambda z: z["residual"])
+                cell[name + "_lowest"] = low["residual"]
+        rows[f"{target:.0e}"] = cell
+    return {
+        "dim": out["dim"],
+        "particles": out["particles"],
+        "contacts": out["contacts"],
+        "label": out.get("label", "settled under gravity"),
+        "targets": rows,
+    }
 
 
 # ------------------------------------------------------------ convergence study
@@ -788,6 +906,89 @@ def study(args):
         print(f"  {'apgd':18s} | " + " | ".join(cells), flush=True)
 
 
+# ------------------------------------------------------------ triaxial comparison
+def parse_solver(spec):
+    """``"nlgs"``, ``"apgd"``, ``"hybrid"`` or ``"hybrid:SWEEPS:DROP"`` -> (label, solver, stall settings)."""
+    name, *rest = spec.split(":")
+    if name not in ("nlgs", "apgd", "hybrid") or (rest and (name != "hybrid" or len(rest) != 2)):
+        raise SystemExit(f"--triaxial-solvers: expected nlgs, apgd, hybrid or hybrid:SWEEPS:DROP, got {spec!r}")
+    stall = {"stall_sweeps": int(rest[0]), "stall_drop": float(rest[1])} if rest else {}
+    return spec, name, stall
+
+
+def triaxial_compare(args):
+    """The first ``--triaxial-steps`` shear steps of one dense triaxial sample with each ``--triaxial-solvers``.
+
+    The sample of :func:`build_shear` (the same compaction, I = 2e-3,
+    dt = 0.04, the ``--triaxial-cap`` budget, LMGC90's tolerance 1.666e-4 for
+    every solver), compacted once and copied for each solver.  Per solver:
+    the share of capped steps, the mean sweeps + iterations per step, the
+    share handed over to APGD and finished by it, the median and largest
+    natural-map residual, the CPU time per step, and q/p and the
+    anisotropies of the frames (every ``--triaxial-every`` steps).
+    """
+    import copy
+
+    from granfabric.nscd.protocols import compact, triaxial
+    from granfabric.series import analyze_series
+
+    t0 = time.process_time()
+    prep = compact(
+        args.triaxial_compare, 3, route="dense", mu_s=0.5, rng=np.random.default_rng(0), dt=0.05,
+        max_steps=3000, max_iter=500, on_nonconvergence="ignore",
+    )  # fmt: skip
+    prep.sim.dt, prep.sim.max_iter = 0.04, args.triaxial_cap
+    print(
+        f"\n=== triaxial: {args.triaxial_compare} spheres compacted in {time.process_time() - t0:.0f} s CPU", flush=True
+    )
+    result = {"particles": args.triaxial_compare, "steps": args.triaxial_steps, "cap": args.triaxial_cap, "runs": {}}
+    cols = ("strain_test", "q_over_p", "q_over_p_axisymmetric", "q_over_p_predicted", "a", "a_n", "a_t")
+    for spec in args.triaxial_solvers:
+        label, solver, stall = parse_solver(spec)
+        pr = copy.deepcopy(prep)
+        pr.sim.solver = solver
+        for k, v in stall.items():
+            setattr(pr.sim, k, v)
+        start = len(pr.sim.history)
+        t1 = time.process_time()
+        frames = list(
+            triaxial(
+                pr, inertial=2e-3, max_strain=0.3, every=args.triaxial_every, max_steps=args.triaxial_steps,
+                on_nonconvergence="ignore",
+            )
+        )  # fmt: skip
+        cpu = time.process_time() - t1
+        df = analyze_series(frames, mu_s=0.5, errors="nan", progress=False)
+        hist = pr.sim.history[start:]
+        res = np.array([h.residual for h in hist])
+        run = {
+            "solver": solver,
+            **stall,
+            "steps": len(hist),
+            "capped_share": float(np.mean([h.capped for h in hist])),
+            "mean_work": float(np.mean([h.iterations for h in hist])),
+            "mean_sweeps": float(np.mean([h.nlgs_sweeps for h in hist])),
+            "mean_apgd_iterations": float(np.mean([h.apgd_iterations for h in hist])),
+            "handed_over_share": float(np.mean([h.apgd_iterations > 0 for h in hist])),
+            "finished_by_apgd_share": float(np.mean([h.finished_by == "apgd" for h in hist])),
+            "median_residual": float(np.median(res)),
+            "max_residual": float(res.max()),
+            "cpu_per_step": cpu / len(hist),
+            "frames": {c: [float(x) for x in df[c]] for c in cols if c in df},
+        }
+        result["runs"][label] = run
+        print(
+            f"  {label:16s}: capped {run['capped_share']:.1%}, sweeps+iterations/step {run['mean_work']:.0f} "
+            f"(sweeps {run['mean_sweeps']:.0f}, apgd {run['mean_apgd_iterations']:.0f}), handed over "
+            f"{run['handed_over_share']:.1%}, residual median {run['median_residual']:.2e} max "
+            f"{run['max_residual']:.2e}, {run['cpu_per_step']:.3f} s CPU/step",
+            flush=True,
+        )
+        for i in range(len(df)):
+            print("    " + "  ".join(f"{c} {run['frames'][c][i]:.4f}" for c in run["frames"]), flush=True)
+    return result
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--dims", type=int, nargs="+", default=[2, 3], choices=[2, 3])
@@ -806,22 +1007,39 @@ def main(argv=None):
     ap.add_argument(
         "--shear-compare",
         type=int,
-        default=0,
-        help="also compare the solvers on a warm-started triaxial shear step of this many spheres (0: none)",
+        nargs="*",
+        help="also compare the solvers on a warm-started triaxial shear step of each of these many spheres",
     )
+    ap.add_argument("--triaxial-compare", type=int, default=0, help="spheres of a triaxial run per solver (0: none)")
+    ap.add_argument("--triaxial-steps", type=int, default=400)
+    ap.add_argument("--triaxial-every", type=int, default=50)
+    ap.add_argument("--triaxial-cap", type=int, default=2000)
+    ap.add_argument("--triaxial-solvers", nargs="+", default=["nlgs", "hybrid"])
+    ap.add_argument("--json", help="write the results (triaxial comparison, solver tables) to this JSON file")
     args = ap.parse_args(argv)
+    if args.triaxial_compare:
+        result = triaxial_compare(args)
+        if args.json:
+            with open(args.json, "w") as fh:
+                json.dump(result, fh, indent=1)
+        return
     if args.study:
         study(args)
         return
-    tables = []
+    tables, records = [], []
     for dim in args.dims:
         out, W, q, mu, geo, dt = run_problem(dim, args.particles2 if dim == 2 else args.particles3, args)
         out["targets"] = args.targets
         tables.append(table(out, W, q, mu, geo, dt))
-    if args.shear_compare:
-        out, W, q, mu, geo, dt = run_shear(args.shear_compare, args)
+        records.append(summary(out))
+    for n in args.shear_compare or []:
+        out, W, q, mu, geo, dt = run_shear(n, args)
         out["targets"] = args.targets
         tables.append(table(out, W, q, mu, geo, dt))
+        records.append(summary(out))
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump({"argv": sys.argv[1:] if argv is None else list(argv), "problems": records}, fh, indent=1)
     print("\n" + "\n\n".join(tables))
     print(
         "\nratio = Siconos time / our time to reach the target (cold starts); resid: natural-map residual / |q| of "

@@ -97,6 +97,7 @@ def hybrid_solve(
     mu: np.ndarray,
     imw: np.ndarray,
     nm: np.ndarray,
+    order: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, float, HybridRecord]:
     """Solve one step's contact problem by NLGS, then APGD if the sweeps stall (see the module docstring).
 
@@ -105,14 +106,17 @@ def hybrid_solve(
     velocities).  Returns the impulses, the convergence record (the
     ``STAT_*`` indices of :mod:`~granfabric.nscd._kernels`; the LMGC90
     measures NaN when APGD's impulses are kept), the natural-map residual
-    and the :class:`HybridRecord`.
+    and the :class:`HybridRecord`.  ``order``: the sweep order (drawn from
+    ``sim.rng`` as ``solver="nlgs"`` does when None; the benchmark passes
+    a captured one).
     """
     d = sim.dim
     c1, c2, _, nrm, _, r1, r2 = cand
     nc = c1.shape[0]
     if nc:
         K.apply_all(d, c1, c2, nrm, r1, r2, v, w, vw, sim.im, sim.ii, imw, nm, P)
-    order = sim.rng.permutation(nc).astype(np.int64)
+    if order is None:
+        order = sim.rng.permutation(nc).astype(np.int64)
     stats = np.zeros(K.N_STATS)
     if nc == 0:
         stats[K.STAT_CONVERGED] = 1.0
