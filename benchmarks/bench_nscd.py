@@ -46,7 +46,10 @@ Siconos: its tolerance is set to the target and, while the natural residual
 is above it, tightened by the ratio of its own error to the natural
 residual, times 0.95).  Updates/s: sweeps (our kernel) or
 iterations (Siconos) x contacts / solve time, the time being the best of
-``--repeat`` identical solves.  Siconos runs in the *system*
+``--repeat`` identical solves.  Solve times are CPU times of the solving
+process (``time.process_time``, ours and Siconos' alike; the runs recorded
+before the hybrid took wall times), so that the ratios of one run depend
+less on the other jobs of a shared machine.  Siconos runs in the *system*
 python (Debian ``python3-siconos``, 4.4) in a subprocess; only the solver
 call is timed (not the problem's conversion to sparse-block storage):
 ``fc2d_driver`` -> ``fc2d_nsgs_sbm`` (2x2 sparse blocks) and ``fc3d_nsgs``
@@ -222,9 +225,9 @@ opts.dparam[sn.SICONOS_DPARAM_TOL] = tol
 dt = np.inf
 for _ in range(int(sys.argv[5])):  # best of repeats, each from r = 0
     r = np.zeros(d * n); u = np.zeros(d * n)
-    t = time.perf_counter()
+    t = time.process_time()
     info = solve(prob, r, u, opts)
-    dt = min(dt, time.perf_counter() - t)
+    dt = min(dt, time.process_time() - t)
 np.save(sys.argv[4], r)
 print(json.dumps(dict(time=dt, info=info if isinstance(info, int) else None,
                       iterations=int(opts.iparam[sn.SICONOS_IPARAM_ITER_DONE]),
@@ -389,9 +392,9 @@ def our_solve(args, tol, max_iter, repeat=1):
         for i in (11, 12, 13, 14):  # P, v, w, vw are updated in place
             a[i] = a[i].copy()
         a[20], a[22] = float(tol), int(max_iter)  # tol, max_iter
-        t = time.perf_counter()
+        t = time.process_time()
         stats = K.gauss_seidel(*a)
-        best = min(best, time.perf_counter() - t)
+        best = min(best, time.process_time() - t)
     return a[11], stats, best
 
 
@@ -406,12 +409,12 @@ def apgd_solve(args, tol, max_iter, repeat=1):
     best = np.inf
     for _ in range(repeat):
         P, v, w, vw = P0.copy(), v0.copy(), w0.copy(), vw0.copy()
-        t = time.perf_counter()
+        t = time.process_time()
         stats = _apgd.apgd(
             d, c1, c2, nrm, goff, r1, r2, wnn, wtt, mu, P, v, w, vw, im, ii, imw, nm,
             float(tol), int(max_iter), 10, _apgd.INNER,
         )  # fmt: skip
-        best = min(best, time.perf_counter() - t)
+        best = min(best, time.process_time() - t)
     return P, stats, best
 
 
@@ -434,11 +437,11 @@ def hybrid_solve(sim, args, tol, max_iter, repeat=1):
     try:
         for _ in range(repeat):
             P, v, w, vw = P0.copy(), v0.copy(), w0.copy(), vw0.copy()
-            t = time.perf_counter()
+            t = time.process_time()
             P, stats, res, rec = _hybrid.hybrid_solve(
                 sim, cand, P, None, v, w, vw, wnn, wtt, goff, mu, imw, nm, order=order
             )
-            best = min(best, time.perf_counter() - t)
+            best = min(best, time.process_time() - t)
     finally:
         sim.tol, sim.max_iter = saved
     return P, stats, res, rec, best
