@@ -127,6 +127,15 @@ sweeps' time), at 3-5x Siconos' speed; where NLGS converges it is
 1e-2 between apgd and NLGS at 1e-4 (shear step): distinct frictional
 solutions, as between NLGS and Siconos.
 
+Recorded run with ``solver="hybrid"`` (NLGS handing over to apgd when it
+stalls, :mod:`granfabric.nscd._hybrid`), ``python benchmarks/bench_nscd.py
+--dims 3 --shear-compare 500 --repeat 1 --max-sweeps 30000 --json
+reference_data/nscd/bench_3d_hybrid.json``: the same problems, CPU seconds;
+whole output in ``reference_data/nscd/bench_3d_hybrid.txt``, the README's
+solver-speed table generated from the JSON by ``readme_tables.py``.
+``--triaxial-compare 500`` (see :func:`triaxial_compare`):
+``reference_data/nscd/triaxial_hybrid_500.txt``.
+
 Earlier recorded run (the rebounding g/(h theta) law, so other settled
 packings), ``python benchmarks/bench_nscd.py`` (defaults; 3.5 min), on a
 2-core machine that was loaded (another process ran long simulations the
@@ -994,7 +1003,9 @@ def triaxial_compare(args):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--dims", type=int, nargs="+", default=[2, 3], choices=[2, 3])
+    ap.add_argument(
+        "--dims", type=int, nargs="*", default=[2, 3], choices=[2, 3], help="settled problems (none: --dims alone)"
+    )
     ap.add_argument("--particles2", type=int, default=6000)
     ap.add_argument("--particles3", type=int, default=1000)
     ap.add_argument("--steps", type=int, default=5)

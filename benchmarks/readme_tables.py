@@ -17,6 +17,7 @@ import json
 import sys
 from collections.abc import Callable
 from pathlib import Path
+from statistics import mean, pstdev
 
 ROOT = Path(__file__).resolve().parent.parent
 NSCD = ROOT / "reference_data" / "nscd"
@@ -124,9 +125,103 @@ def validation() -> str:
     return "\n".join(out)
 
 
+def _e(x: float) -> str:
+    """``1.9×10⁻⁴`` for 1.9e-4."""
+    m, e = f"{x:.1e}".split("e")
+    sup = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
+    return f"{m}×10{str(int(e)).translate(sup)}"
+
+
+def _solver_cell(cell: dict, key: str, unit: str) -> str:
+    c = cell.get(key)
+    if c is None:
+        low = cell.get(f"{key}_lowest")
+        return "not reached" + (f" (lowest {_e(low)})" if low is not None else "")
+    if key == "hybrid":
+        work = f"{c['nlgs_sweeps']:,} sweeps" + (
+            f" + {c['apgd_iterations']:,} iterations" if c["apgd_iterations"] else ""
+        )
+        return f"{c['time']:.3g} s ({work}; {c['finished_by']})"
+    return f"{c['time']:.3g} s ({c['work']:,} {unit})"
+
+
+def _problem(pr: dict) -> str:
+    return "settled" if pr["label"] == "settled under gravity" else "shear step"
+
+
+#: the runs of bench_nscd.py in the solver-speed table (reference_data/nscd/NAME.json), in order
+SPEED_RUNS = ("bench_3d_hybrid",)
+
+
+def solver_speed_3d() -> str:
+    """NLGS, apgd, the hybrid and Siconos on the captured 3D problems (bench_nscd.py, bench_3d_hybrid.json)."""
+    run = {
+        "problems": [pr for name in SPEED_RUNS for pr in json.loads((NSCD / f"{name}.json").read_text())["problems"]]
+    }
+    out = [
+        "| problem | residual | NLGS | apgd | hybrid | Siconos `fc3d_nsgs` | Siconos / hybrid |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for pr in run["problems"]:
+        name = f"{_problem(pr)}, {pr['particles']:,} spheres, {pr['contacts']:,} contacts"
+        for i, (target, cell) in enumerate(pr["targets"].items()):
+            h, s = cell.get("hybrid"), cell.get("siconos")
+            ratio = f"{s['time'] / h['time']:.1f}×" if h and s else "–"
+            out.append(
+                f"| {name if i == 0 else ''} | {_e(float(target)).replace('1.0×', '')} | "
+                f"{_solver_cell(cell, 'nlgs', 'sweeps')} | {_solver_cell(cell, 'apgd', 'iterations')} | "
+                f"{_solver_cell(cell, 'hybrid', '')} | {_solver_cell(cell, 'siconos', 'iterations')} | {ratio} |"
+            )
+    # the issue's goal 1, read off the same cells
+    verdicts = []
+    for pr in run["problems"]:
+        t4, t5 = pr["targets"].get("1e-04", {}), pr["targets"].get("1e-05", {})
+        h4, s4 = t4.get("hybrid"), t4.get("siconos")
+        r4 = f"{s4['time'] / h4['time']:.1f}× Siconos at 10⁻⁴" if h4 and s4 else "no ratio at 10⁻⁴"
+        if t5.get("siconos") is None:
+            r5 = "Siconos does not reach 10⁻⁵" + (", the hybrid does" if t5.get("hybrid") else " (nor the hybrid)")
+        else:
+            r5 = "10⁻⁵ reached by both" if t5.get("hybrid") else "Siconos reaches 10⁻⁵, the hybrid does not"
+        verdicts.append(f"{_problem(pr)} ({pr['particles']:,} spheres): {r4}; {r5}")
+    out += ["", "Goal (≥ 4× Siconos at 10⁻⁴, 10⁻⁵ wherever Siconos reaches it): " + "; ".join(verdicts) + "."]
+    return "\n".join(out)
+
+
+def triaxial_hybrid() -> str:
+    """The first shear steps of a dense 500-sphere triaxial test per solver (bench_nscd.py --triaxial-compare)."""
+    run = json.loads((NSCD / "triaxial_hybrid_500.json").read_text())
+    out = [
+        f"| solver ({run['steps']} steps, {run['cap']:,} cap) | capped steps | sweeps + iterations per step | "
+        "handed over to APGD | natural residual, median / largest | CPU s per step | "
+        "q/p (± frame scatter); a, a_n, a_t: means over the frames |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in run["runs"].values():
+        fr = r["frames"]
+        qp = fr["q_over_p"]
+        last = f"{mean(qp):.3f} ± {pstdev(qp):.3f}; " + ", ".join(f"{mean(fr[k]):.3f}" for k in ("a", "a_n", "a_t"))
+        name = f"`{r['solver']}`" + (
+            f" (stall_sweeps {r['stall_sweeps']}, stall_drop {r['stall_drop']})" if "stall_sweeps" in r else ""
+        )
+        out.append(
+            f"| {name} | {_pct(r['capped_share'])} | {r['mean_work']:,.0f} ({r['mean_sweeps']:,.0f} + "
+            f"{r['mean_apgd_iterations']:,.0f}) | {_pct(r['handed_over_share'])} | {_e(r['median_residual'])} / "
+            f"{_e(r['max_residual'])} | {r['cpu_per_step']:.3f} | {last} |"
+        )
+    fr = next(iter(run["runs"].values()))["frames"]
+    out += [
+        "",
+        f"Frames every {run['steps'] // len(fr['q_over_p'])} steps, axial strain {fr['strain_test'][0]:.3f} to "
+        f"{fr['strain_test'][-1]:.3f}.",
+    ]
+    return "\n".join(out)
+
+
 #: the generated blocks: README marker name -> (generator, the files it reads, for the marker line)
 BLOCKS: dict[str, tuple[Callable[[], str], str]] = {
     "validation": (validation, "reference_data/nscd/validation_{2000,5000,3d_2000}.json"),
+    "solver-speed-3d": (solver_speed_3d, "reference_data/nscd/bench_3d_hybrid.json"),
+    "triaxial-hybrid": (triaxial_hybrid, "reference_data/nscd/triaxial_hybrid_500.json"),
 }
 
 
