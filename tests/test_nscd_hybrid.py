@@ -71,7 +71,7 @@ def hybrid_step(settled):
     return _one_step(settled, "hybrid")
 
 
-@pytest.mark.parametrize("check_every, min_iter", [(1, 1), (3, 7), (64, 1)])
+@pytest.mark.parametrize("check_every, min_iter", [(1, 1), (3, 7), (64, 1), (1, 120)])
 def test_hybrid_is_nlgs_bit_for_bit_where_the_sweeps_converge(check_every, min_iter):
     runs = {}
     for solver in ("nlgs", "hybrid"):
