@@ -578,7 +578,15 @@ def compare(sim, cargs, out, args):
     # --- the hybrid (solver="hybrid"), cold: its tolerance = each target, tightened while its sweeps
     # stop on LMGC90's test above it (its APGD stage stops on the natural residual itself)
     hyb_rows = []
-    hybrid_solve(sim, cargs, 1e-2, 60)  # untimed: the first call loads the compiled kernels
+    # untimed: the first call loads the compiled kernels (a handover forced, so APGD's too; the runs
+    # recorded in reference_data/nscd/bench_3d_hybrid*.txt warmed up the sweeps only, so their first
+    # hybrid row, at 1e-3, includes loading APGD's compiled code)
+    stall = sim.stall_sweeps, sim.stall_drop
+    sim.stall_sweeps, sim.stall_drop = 50, 1e-3
+    try:
+        hybrid_solve(sim, cargs, 1e-12, 200)
+    finally:
+        sim.stall_sweeps, sim.stall_drop = stall
     for target in sorted(targets, reverse=True):
         tol = target
         for _ in range(4):
