@@ -150,7 +150,7 @@ def _problem(pr: dict) -> str:
 
 
 #: the runs of bench_nscd.py in the solver-speed table (reference_data/nscd/NAME.json), in order
-SPEED_RUNS = ("bench_3d_hybrid",)
+SPEED_RUNS = ("bench_3d_hybrid", "bench_3d_hybrid_2000")
 
 
 def solver_speed_3d() -> str:
@@ -220,7 +220,7 @@ def triaxial_hybrid() -> str:
 #: the generated blocks: README marker name -> (generator, the files it reads, for the marker line)
 BLOCKS: dict[str, tuple[Callable[[], str], str]] = {
     "validation": (validation, "reference_data/nscd/validation_{2000,5000,3d_2000}.json"),
-    "solver-speed-3d": (solver_speed_3d, "reference_data/nscd/bench_3d_hybrid.json"),
+    "solver-speed-3d": (solver_speed_3d, "reference_data/nscd/bench_3d_hybrid{,_2000}.json"),
     "triaxial-hybrid": (triaxial_hybrid, "reference_data/nscd/triaxial_hybrid_500.json"),
 }
 
