@@ -3,6 +3,7 @@
 Run:  python benchmarks/validate_nscd.py [--n 2000] [--strain 0.35] [--inertial 2e-3]
                                           [--routes dense,loose] [-o reference_data/nscd]
       python benchmarks/validate_nscd.py --dim 3 --n 2000 ...   (triaxial, spheres)
+      python benchmarks/validate_nscd.py ... --solver hybrid      (the shear with ContactDynamics(solver="hybrid"))
 
 For each preparation route (``dense``: compacted without friction,
 ``loose``: compacted with friction ``mu_s``), a 2D sample of ``n``
@@ -141,6 +142,7 @@ def run_route(route, args):
     )
     prep.sim.dt = args.dt
     prep.sim.max_iter = args.max_iter
+    prep.sim.solver = args.solver  # the shear's solver (the compaction's is the default)
     frames = []
     t1 = time.perf_counter()
     last = [t1]
@@ -231,7 +233,8 @@ SEED_3D = [
 
 
 def _tag(args):
-    return "" if args.dim == 2 else "3d_"
+    tag = "" if args.dim == 2 else "3d_"
+    return tag if args.solver == "nlgs" else f"{tag}{args.solver}_"
 
 
 def main(argv=None):
@@ -252,6 +255,13 @@ def main(argv=None):
         "1%% reach 3000, at +40%% time)",
     )
     ap.add_argument("--every", type=int, default=40)
+    ap.add_argument(
+        "--solver",
+        choices=("nlgs", "hybrid", "apgd"),
+        default="nlgs",
+        help="the shear's contact solver (ContactDynamics.solver; the compaction keeps the default); a solver "
+        "other than nlgs writes files tagged with its name",
+    )
     ap.add_argument("--cs-tol", type=float, default=0.05)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--size-ratio", type=float, default=2.0, help="largest/smallest radius (uniform in between)")
