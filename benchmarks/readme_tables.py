@@ -101,26 +101,49 @@ def validation() -> str:
         f"(`reference_data/nscd/validation_{r5['n']}.csv`).",
     ]
     r3 = _results("validation_3d_2000")["dense"]
+    cols = [("NLGS", r3)]
+    if (NSCD / "validation_3d_hybrid_2000.json").exists():
+        cols.append(('`solver="hybrid"`', _results("validation_3d_hybrid_2000")["dense"]))
+
+    def row(label: str, cell: Callable[[dict], str]) -> str:
+        return f"| {label} | " + " | ".join(cell(r) for _, r in cols) + " |"
+
     out += [
         "",
         f"In 3D (`--dim 3 --n {r3['n']} --routes dense --max-iter {r3['max_iter']}`, triaxial, σ_3 constant, "
-        f"I = {_sci(r3['inertial'])}; `reference_data/nscd/validation_3d_{r3['n']}.csv`), over {_window(r3)}:",
+        f"I = {_sci(r3['inertial'])}; `reference_data/nscd/validation_3d_{r3['n']}.csv`"
+        + (", and with `--solver hybrid`: `validation_3d_hybrid_2000.csv`" if len(cols) > 1 else "")
+        + "), over "
+        + "; ".join(f"{_window(r)}{' (' + name + ')' if len(cols) > 1 else ''}" for name, r in cols)
+        + ":",
         "",
-        f"| {r3['n']:,} spheres, dense | measured |",
-        "|---|---|",
-        f"| q/p, the seed's q = (σ_1 − σ_3)/3 | {r3['q_over_p_c']:.3f} |",
-        f"| q/p with σ_3 → (σ_2 + σ_3)/2 (`q_over_p_axisymmetric`) | {r3['q_over_p_axisymmetric_c']:.4f} |",
-        f"| 2/5 (a + a_n + a_t) (eq. qcp3D) | {r3['q_over_p_predicted_c']:.3f}: "
-        f"−{_pct(r3['rel_err_half_sum'])} of the first, −{_pct(r3['rel_err_axisymmetric'])} of the second |",
-        f"| exact coaxial law (granfabric.symbolic) | {r3['q_over_p_exact_c']:.3f} |",
-        f"| a_c, a_nc, a_tc | {r3['a_c']:.3f}, {r3['a_nc']:.3f}, {r3['a_tc']:.3f} |",
-        f"| z_0, z_c (non-rattler) | {r3['z0_nonrattler']:.2f}, {r3['z_c']:.2f} |",
-        f"| weak contacts, their share of p | {_pct(r3['weak_fraction'], 0)}, {_pct(r3['weak_p_share'], 0)} |",
-        f"| sliding contacts, in the weak network | {_pct(r3['sliding_fraction'], 0)}, "
-        f"{_pct(r3['sliding_weak_share'], 0)} |",
-        f"| q_t/q | {_pct(r3['q_t_over_q'], 0)} |",
-        f"| shear steps stopped at the {r3['max_iter']:,}-sweep cap | {r3['unconverged_steps']:,} |",
-        f"| shear time | {_minutes(r3['seconds_shear'])} |",
+        f"| {r3['n']:,} spheres, dense | " + " | ".join(name for name, _ in cols) + " |",
+        "|---|" + "---|" * len(cols),
+        row("q/p, the seed's q = (σ_1 − σ_3)/3", lambda r: f"{r['q_over_p_c']:.3f}"),
+        row("q/p with σ_3 → (σ_2 + σ_3)/2 (`q_over_p_axisymmetric`)", lambda r: f"{r['q_over_p_axisymmetric_c']:.4f}"),
+        row(
+            "2/5 (a + a_n + a_t) (eq. qcp3D)",
+            lambda r: (
+                f"{r['q_over_p_predicted_c']:.3f}: −{_pct(r['rel_err_half_sum'])} of the first, "
+                f"−{_pct(r['rel_err_axisymmetric'])} of the second"
+            ),
+        ),
+        row("exact coaxial law (granfabric.symbolic)", lambda r: f"{r['q_over_p_exact_c']:.3f}"),
+        row("a_c, a_nc, a_tc", lambda r: f"{r['a_c']:.3f}, {r['a_nc']:.3f}, {r['a_tc']:.3f}"),
+        row("z_0, z_c (non-rattler)", lambda r: f"{r['z0_nonrattler']:.2f}, {r['z_c']:.2f}"),
+        row(
+            "weak contacts, their share of p", lambda r: f"{_pct(r['weak_fraction'], 0)}, {_pct(r['weak_p_share'], 0)}"
+        ),
+        row(
+            "sliding contacts, in the weak network",
+            lambda r: f"{_pct(r['sliding_fraction'], 0)}, {_pct(r['sliding_weak_share'], 0)}",
+        ),
+        row("q_t/q", lambda r: f"{_pct(r['q_t_over_q'], 0)}"),
+        row(
+            f"shear steps stopped at the {r3['max_iter']:,}-sweep cap",
+            lambda r: f"{r['unconverged_steps']:,}",
+        ),
+        row("shear time", lambda r: _minutes(r["seconds_shear"])),
     ]
     return "\n".join(out)
 
@@ -219,7 +242,7 @@ def triaxial_hybrid() -> str:
 
 #: the generated blocks: README marker name -> (generator, the files it reads, for the marker line)
 BLOCKS: dict[str, tuple[Callable[[], str], str]] = {
-    "validation": (validation, "reference_data/nscd/validation_{2000,5000,3d_2000}.json"),
+    "validation": (validation, "reference_data/nscd/validation_{2000,5000,3d_2000,3d_hybrid_2000}.json"),
     "solver-speed-3d": (solver_speed_3d, "reference_data/nscd/bench_3d_hybrid{,_2000}.json"),
     "triaxial-hybrid": (triaxial_hybrid, "reference_data/nscd/triaxial_hybrid_500.json"),
 }
