@@ -175,3 +175,39 @@ def test_hybrid_is_refused_in_a_periodic_cell():
         r"flow; use 'nlgs'$",
     ):
         ContactDynamics([[1.0, 1, 1]], [0.5], dt=0.01, cell=cell, solver="hybrid")
+
+
+def test_solver_and_stall_settings_are_checked_when_set():
+    """Setting them after construction is checked as in the constructor.
+
+    It was not: a periodic simulation set to 'hybrid' ran NLGS without a word, and any string was taken.
+    """
+    import pickle
+
+    sim = ContactDynamics([[0.0, 0, 0]], [0.5], dt=0.01)
+    sim.solver = "hybrid"
+    sim.stall_sweeps, sim.stall_drop = 200, 0.25
+    assert (sim.solver, sim.stall_sweeps, sim.stall_drop) == ("hybrid", 200, 0.25)
+    with pytest.raises(NSCDError, match=r"^solver must be 'nlgs', 'apgd' or 'hybrid', got 'cg'$"):
+        sim.solver = "cg"
+    with pytest.raises(NSCDError, match=r"^stall_sweeps must be an integer >= 1, got 0$"):
+        sim.stall_sweeps = 0
+    with pytest.raises(NSCDError, match=r"^stall_drop must lie in \(0, 1\), got 1\.0$"):
+        sim.stall_drop = 1.0
+    assert (sim.solver, sim.stall_sweeps, sim.stall_drop) == ("hybrid", 200, 0.25)
+    back = pickle.loads(pickle.dumps(sim))
+    assert (back.solver, back.stall_sweeps, back.stall_drop) == ("hybrid", 200, 0.25)
+    # a simulation pickled before these were properties (plain attributes; no stall settings yet)
+    state = dict(sim.__dict__)
+    for name in ("_solver", "_stall_sweeps", "_stall_drop"):
+        state.pop(name)
+    state["solver"] = "apgd"
+    old = ContactDynamics.__new__(ContactDynamics)
+    old.__setstate__(state)
+    assert (old.solver, old.stall_sweeps, old.stall_drop) == ("apgd", 500, 0.5)
+    periodic = ContactDynamics([[1.0, 1, 1]], [0.5], dt=0.01, cell=Cell(np.eye(3) * 4.0))
+    with pytest.raises(NSCDError, match=r"^solver='hybrid' is not available in a periodic cell"):
+        periodic.solver = "hybrid"
+    with pytest.raises(NSCDError, match=r"^solver='apgd' is not available in a periodic cell"):
+        periodic.solver = "apgd"
+    assert periodic.solver == "nlgs"

@@ -483,9 +483,9 @@ class ContactDynamics:
             raise NSCDError(f"max_iter and check_every must be >= 1, got {max_iter!r} and {check_every!r}")
         if not damping >= 0:
             raise NSCDError(f"damping must be >= 0, got {damping!r}")
-        self.stall_sweeps, self.stall_drop = _check_stall(stall_sweeps, stall_drop)
+        self._stall_sweeps, self._stall_drop = _check_stall(stall_sweeps, stall_drop)
         self.signorini = signorini
-        self.solver = solver
+        self._solver = solver
         self.x = x
         self.r = r
         if mass is None:
@@ -562,13 +562,46 @@ class ContactDynamics:
         self._record: tuple[str, int, int] | None = None  # the hybrid solver's (finished_by, sweeps, iterations)
         self.last: StepInfo | None = None
         self.cell = _check_cell(cell, self) if cell is not None else None
-        if self.cell is not None and solver == "hybrid":
-            raise NSCDError(
-                "solver='hybrid' is not available in a periodic cell: its APGD stage has no cell servo "
-                "or mean flow; use 'nlgs'"
-            )
-        if self.cell is not None and solver != "nlgs":
-            raise NSCDError(f"solver={solver!r} is not available in a periodic cell: its sweeps are Gauss-Seidel")
+        _check_solver_in_cell(solver, self.cell)
+
+    @property
+    def solver(self) -> str:
+        """The contact solver, ``"nlgs"``, ``"apgd"`` or ``"hybrid"``; set it to switch (checked as in the constructor)."""
+        return self._solver
+
+    @solver.setter
+    def solver(self, value: str) -> None:
+        if value not in _SOLVERS:
+            raise NSCDError(f"solver must be 'nlgs', 'apgd' or 'hybrid', got {value!r}")
+        _check_solver_in_cell(value, self.cell)
+        self._solver = value
+
+    @property
+    def stall_sweeps(self) -> int:
+        """The hybrid solver's stall window in sweeps (checked when set)."""
+        return self._stall_sweeps
+
+    @stall_sweeps.setter
+    def stall_sweeps(self, value: int) -> None:
+        self._stall_sweeps, _ = _check_stall(value, self._stall_drop)
+
+    @property
+    def stall_drop(self) -> float:
+        """The factor the hybrid's residual must drop by over ``stall_sweeps`` (checked when set)."""
+        return self._stall_drop
+
+    @stall_drop.setter
+    def stall_drop(self, value: float) -> None:
+        _, self._stall_drop = _check_stall(self._stall_sweeps, value)
+
+    def __setstate__(self, state: dict) -> None:
+        # simulations pickled before solver and the stall settings became checked properties
+        for name in ("solver", "stall_sweeps", "stall_drop"):
+            if name in state:
+                state[f"_{name}"] = state.pop(name)
+        state.setdefault("_stall_sweeps", 500)
+        state.setdefault("_stall_drop", 0.5)
+        self.__dict__.update(state)
 
     def set_cohesion(
         self,
@@ -967,6 +1000,17 @@ def _periodic_step(sim: ContactDynamics) -> StepInfo:
     from ._periodic import periodic_step as step
 
     return step(sim)
+
+
+def _check_solver_in_cell(solver: str, cell: object) -> None:
+    """Refuse a solver that the periodic cell's step does not run (its sweeps are NLGS with the cell servo)."""
+    if cell is not None and solver == "hybrid":
+        raise NSCDError(
+            "solver='hybrid' is not available in a periodic cell: its APGD stage has no cell servo "
+            "or mean flow; use 'nlgs'"
+        )
+    if cell is not None and solver != "nlgs":
+        raise NSCDError(f"solver={solver!r} is not available in a periodic cell: its sweeps are Gauss-Seidel")
 
 
 def _check_stall(stall_sweeps: object, stall_drop: object) -> tuple[int, float]:
