@@ -280,3 +280,20 @@ def test_runspec_test_kind_is_checked_and_old_specs_still_match(tmp_path):
     (tmp_path / "series.csv").write_text("frame\n0\n")
     assert load_run(tmp_path, spec) is not None  # written before those fields existed: their defaults
     assert load_run(tmp_path, RunSpec("x", "y", cohesion=0.3)) is None
+
+
+def test_run_spec_solver():
+    from granfabric.errors import OptionError
+    from granfabric.reproduce import EXPERIMENTS, RunSpec
+
+    assert RunSpec("e", "r").solver == "nlgs"
+    with pytest.raises(OptionError, match="solver"):
+        RunSpec("e", "r", solver="cg")
+    with pytest.raises(OptionError, match=r"solver 'hybrid' is for the walled tests of disks and spheres"):
+        RunSpec("e", "r", solver="hybrid", test="simple_shear")
+    with pytest.raises(OptionError, match=r"solver 'hybrid' is for the walled tests of disks and spheres"):
+        RunSpec("e", "r", solver="hybrid", shape="pentagon")
+    # issue 15: the 3D experiment shears with the hybrid solver, every other experiment with NLGS
+    for exp in EXPERIMENTS.values():
+        for spec in exp.make_runs(exp.parameters["smoke"]):
+            assert spec.solver == ("hybrid" if exp.id == "triaxial_3d" else "nlgs"), spec.key

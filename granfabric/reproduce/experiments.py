@@ -538,6 +538,7 @@ def _triaxial_runs(p: Mapping[str, Any]) -> list[RunSpec]:
             every=_every(p["strain"], p["inertial"], 0.04, p["frames"]),
             max_iter=p.get("max_iter", 1000),
             max_compaction_steps=p.get("max_compaction_steps", 20000),
+            solver="hybrid",  # issue 15: fewer shear steps at the cap than NLGS (42% -> 25% on 500 spheres)
         )
     ]
 
@@ -1167,7 +1168,7 @@ EXPERIMENTS: dict[str, Experiment] = {
         ),
         Experiment(
             "triaxial_3d",
-            "Triaxial test of a dense sphere packing",
+            'Triaxial test of a dense sphere packing (solver="hybrid")',
             "3",
             _TRIAXIAL_CLAIMS,
             {

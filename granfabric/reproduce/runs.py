@@ -130,12 +130,23 @@ class RunSpec:
     """Particle shape, ``"disk"`` or ``"pentagon"`` (regular pentagons inscribed in the disks' sizes,
     :func:`~granfabric.nscd.protocols.compact` ``shape=``; 2D walled tests only).  A spec written before this
     field existed had the default, so its identity (``key``, equality, :func:`load_run`) is unchanged."""
+    solver: str = "nlgs"
+    """Contact solver of the shear (:class:`~granfabric.nscd.ContactDynamics` ``solver``: ``"nlgs"``,
+    ``"hybrid"`` or ``"apgd"``; the compaction keeps NLGS); specs written before this field existed had NLGS."""
 
     def __post_init__(self) -> None:
         from ..errors import OptionError, check_choice
 
         check_choice("test", self.test, ("walls", "simple_shear"))
         check_choice("shape", self.shape, RUN_SHAPES)
+        check_choice("solver", self.solver, ("nlgs", "hybrid", "apgd"))
+        if self.solver != "nlgs" and (self.test != "walls" or self.shape != "disk"):
+            raise OptionError(
+                f"solver {self.solver!r} is for the walled tests of disks and spheres (the periodic cell and the "
+                "polygons run NLGS)",
+                option="solver",
+                value=self.solver,
+            )
         if self.shape != "disk" and (self.dim != 2 or self.test != "walls"):
             raise OptionError(
                 f"shape {self.shape!r} needs dim=2 and test='walls' (polygons are 2D, between walls), got "
@@ -324,6 +335,8 @@ def execute_run(spec: RunSpec, run_dir: Path, *, progress: bool = False, log: Ca
     )
     prep.sim.dt = spec.dt
     prep.sim.max_iter = spec.max_iter
+    if spec.solver != "nlgs":
+        prep.sim.solver = spec.solver
     extras: list[dict[str, Any]] = []
     bar = None
     if progress:
