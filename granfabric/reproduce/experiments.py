@@ -1176,7 +1176,7 @@ EXPERIMENTS: dict[str, Experiment] = {
                 "small": {"n": 300, "mu_s": 0.5, "strain": 0.2, "inertial": 2e-3, "frames": 50},
                 "paper": {"n": 10000, "mu_s": 0.5, "strain": 0.3, "inertial": 2.5e-4, "frames": 100},
             },
-            {"smoke": 11, "small": 697, "paper": 279000},
+            {"smoke": 4, "small": 207, "paper": 82859},  # hybrid solver, measured at load 1.5-2.6 (session 7)
             _triaxial_runs,
             _evaluate_triaxial,
         ),
