@@ -55,6 +55,38 @@ def frame_walls(sim) -> Walls | None:
     )
 
 
+def solver_metadata(sim) -> dict:
+    """What every solver frame's metadata records: the source, the settings and the last step's statistics.
+
+    ``sim`` is a :class:`~granfabric.nscd.ContactDynamics` or a
+    :class:`~granfabric.nscd.polygon_solver.PolygonDynamics`; the
+    ``solver_*`` keys (and ``max_overlap``) come from ``sim.last`` and are
+    absent before the first step.
+    """
+    meta = {
+        "source": "granfabric.nscd",
+        "dt": sim.dt,
+        "theta": sim.theta,
+        "signorini": sim.signorini,
+        "mu_s": sim.mu,
+        "tol": sim.tol,
+        "norm": sim.norm,
+    }
+    info = sim.last
+    if info is not None:
+        meta.update(
+            solver_iterations=info.iterations,
+            solver_converged=info.converged,
+            solver_capped=info.capped,
+            solver_residual=info.residual,
+            solver_quad_dv=info.quad_dv,
+            solver_quad_dvr=info.quad_dvr,
+            solver_mean_dvor=info.mean_dvor,
+            max_overlap=info.max_overlap,
+        )
+    return meta
+
+
 def frame_from_state(sim, *, box=None, metadata: Mapping | None = None) -> Frame:
     """Build a :class:`~granfabric.Frame` from the last step of a simulation.
 
@@ -153,28 +185,8 @@ def frame_from_state(sim, *, box=None, metadata: Mapping | None = None) -> Frame
             force=P[pw] / h,
             branch=sim._r1[pw, None] * nrm[pw],
         )
-    info = sim.last
-    meta = {
-        "source": "granfabric.nscd",
-        "dt": h,
-        "theta": sim.theta,
-        "signorini": sim.signorini,
-        "mu_s": sim.mu,
-        "tol": sim.tol,
-        "norm": sim.norm,
-        "contacts": "force-carrying (f.n > 0), geometry at q_m",
-    }
-    if info is not None:
-        meta.update(
-            solver_iterations=info.iterations,
-            solver_converged=info.converged,
-            solver_capped=info.capped,
-            solver_residual=info.residual,
-            solver_quad_dv=info.quad_dv,
-            solver_quad_dvr=info.quad_dvr,
-            solver_mean_dvor=info.mean_dvor,
-            max_overlap=info.max_overlap,
-        )
+    meta = solver_metadata(sim)
+    meta["contacts"] = "force-carrying (f.n > 0), geometry at q_m"
     if pcell is not None:
         meta.update(
             periodic=True,

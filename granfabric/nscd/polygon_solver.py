@@ -455,7 +455,7 @@ def polygon_frame(sim: PolygonDynamics, *, box=None, metadata=None):
         angular_velocity=sim.w[:, 0],
         mass=sim.m,
     )
-    from .frames import frame_walls
+    from .frames import frame_walls, solver_metadata
 
     walls = frame_walls(sim)
     wcs = None
@@ -469,33 +469,15 @@ def polygon_frame(sim: PolygonDynamics, *, box=None, metadata=None):
             branch=sim.point[pw] - xm[c1[pw]],
         )
     nv = sim.shapes.n_vertices
-    meta = {
-        "source": "granfabric.nscd",
-        "shape": "polygon",
-        "n_vertices": int(nv[0]) if np.all(nv == nv[0]) else -1,
-        "bounding_radius_min": float(sim.r.min()),
-        "bounding_radius_max": float(sim.r.max()),
-        "dt": h,
-        "theta": sim.theta,
-        "signorini": sim.signorini,
-        "mu_s": sim.mu,
-        "tol": sim.tol,
-        "norm": sim.norm,
-        "contacts": "force-carrying points (f.n > 0), geometry at q_m; edge-edge pairs are two points of one group",
-        "radius": "of the disk of equal area",
-    }
-    info = sim.last
-    if info is not None:
-        meta.update(
-            solver_iterations=info.iterations,
-            solver_converged=info.converged,
-            solver_capped=info.capped,
-            solver_residual=info.residual,
-            solver_quad_dv=info.quad_dv,
-            solver_quad_dvr=info.quad_dvr,
-            solver_mean_dvor=info.mean_dvor,
-            max_overlap=info.max_overlap,
-        )
+    meta = solver_metadata(sim)
+    meta.update(
+        shape="polygon",
+        n_vertices=int(nv[0]) if np.all(nv == nv[0]) else -1,
+        bounding_radius_min=float(sim.r.min()),
+        bounding_radius_max=float(sim.r.max()),
+        contacts="force-carrying points (f.n > 0), geometry at q_m; edge-edge pairs are two points of one group",
+        radius="of the disk of equal area",
+    )
     if metadata:
         meta.update(metadata)
     return Frame(
