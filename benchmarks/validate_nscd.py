@@ -4,6 +4,7 @@ Run:  python benchmarks/validate_nscd.py [--n 2000] [--strain 0.35] [--inertial 
                                           [--routes dense,loose] [-o reference_data/nscd]
       python benchmarks/validate_nscd.py --dim 3 --n 2000 ...   (triaxial, spheres)
       python benchmarks/validate_nscd.py ... --solver hybrid      (the shear with ContactDynamics(solver="hybrid"))
+      python benchmarks/validate_nscd.py ... --max-iter 10000 --tag cap10k   (files named ..._cap10k_...)
 
 For each preparation route (``dense``: compacted without friction,
 ``loose``: compacted with friction ``mu_s``), a 2D sample of ``n``
@@ -145,6 +146,7 @@ def run_route(route, args):
     prep.sim.solver = args.solver  # the shear's solver (the compaction's is the default)
     frames = []
     t1 = time.perf_counter()
+    c1 = time.process_time()
     last = [t1]
 
     def gen():
@@ -165,6 +167,7 @@ def run_route(route, args):
 
     df = analyze_series(gen(), mu_s=args.mu_s, errors="nan", progress=False)
     t_shear = time.perf_counter() - t1
+    cpu_shear = time.process_time() - c1
     cs, _sel, mean, common = window_statistics(df, frames, route, args.mu_s, args.cs_tol)
     qp = mean("q_over_p")
     pred = (0.5 if args.dim == 2 else 0.4) * (mean("a") + mean("a_n") + mean("a_t"))
@@ -197,6 +200,7 @@ def run_route(route, args):
         "max_overlap_shear_over_d": max(f.metadata["max_overlap"] for f in frames) / float(2 * prep.sim.r.mean()),
         "seconds_compaction": t_prep,
         "seconds_shear": t_shear,
+        "cpu_seconds_shear": cpu_shear,
     }
     print(f"[{route}] done: {json.dumps(out)}", flush=True)
     return out, df
@@ -234,7 +238,8 @@ SEED_3D = [
 
 def _tag(args):
     tag = "" if args.dim == 2 else "3d_"
-    return tag if args.solver == "nlgs" else f"{tag}{args.solver}_"
+    tag = tag if args.solver == "nlgs" else f"{tag}{args.solver}_"
+    return f"{tag}{args.tag}_" if args.tag else tag
 
 
 def main(argv=None):
@@ -261,6 +266,10 @@ def main(argv=None):
         default="nlgs",
         help="the shear's contact solver (ContactDynamics.solver; the compaction keeps the default); a solver "
         "other than nlgs writes files tagged with its name",
+    )
+    ap.add_argument(
+        "--tag", default="", help="a name added to the output files (after the solver's), so that runs differing "
+        "in other settings (e.g. --max-iter) do not overwrite each other"
     )
     ap.add_argument("--cs-tol", type=float, default=0.05)
     ap.add_argument("--seed", type=int, default=0)
