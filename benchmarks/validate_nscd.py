@@ -143,6 +143,7 @@ def run_route(route, args):
     )
     prep.sim.dt = args.dt
     prep.sim.max_iter = args.max_iter
+    prep.sim.check_every = args.check_every
     prep.sim.solver = args.solver  # the shear's solver (the compaction's is the default)
     frames = []
     t1 = time.perf_counter()
@@ -197,6 +198,7 @@ def run_route(route, args):
         "dt": args.dt,
         "size_ratio": args.size_ratio,
         "max_iter": args.max_iter,
+        "check_every": args.check_every,
         "max_overlap_shear_over_d": max(f.metadata["max_overlap"] for f in frames) / float(2 * prep.sim.r.mean()),
         "seconds_compaction": t_prep,
         "seconds_shear": t_shear,
@@ -258,6 +260,13 @@ def main(argv=None):
         default=1000,
         help="Gauss-Seidel sweep cap while shearing (600 disks: 66%% of the steps reach 1000 sweeps, "
         "1%% reach 3000, at +40%% time)",
+    )
+    ap.add_argument(
+        "--check-every",
+        type=int,
+        default=1,
+        help="the shear's convergence test every this many sweeps (ContactDynamics.check_every; LMGC90 tests "
+        "every gs_it1 sweeps): the sums of the test cost about 40%% of a 3D sweep",
     )
     ap.add_argument("--every", type=int, default=40)
     ap.add_argument(
