@@ -13,6 +13,7 @@ script writes.  (The reproduction section has its own generator,
 
 from __future__ import annotations
 
+import csv
 import json
 import sys
 from collections.abc import Callable
@@ -66,6 +67,25 @@ def _sci(x: float) -> str:
     return f"{m}e{int(e)}"
 
 
+#: the 3D runs of the validation table (column name, file under reference_data/nscd), where they exist
+_RUNS_3D = (
+    ("NLGS", "validation_3d_2000"),
+    ('`solver="hybrid"`', "validation_3d_hybrid_2000"),
+    ("NLGS", "validation_3d_cap10k_2000"),
+    ('`solver="hybrid"`', "validation_3d_hybrid_cap5k_2000"),
+)
+
+
+def _shear_steps(r: dict) -> int:
+    """The shear's steps of a validate_nscd.py route: recorded, or the series' last step less the compaction's."""
+    if "shear_steps" in r:
+        return int(r["shear_steps"])
+    series = NSCD / (r["file"].replace("validation_", "series_").replace(f"_{r['n']}", f"_{r['route']}_{r['n']}"))
+    with open(series.with_suffix(".csv"), newline="") as fh:
+        last = list(csv.DictReader(fh))[-1]
+    return int(last["step"]) - int(r["compaction_steps"])
+
+
 def validation() -> str:
     """The walled biaxial (2,000 and 5,000 disks) and triaxial (2,000 spheres) runs of validate_nscd.py."""
     r2 = _results("validation_2000")
@@ -101,24 +121,33 @@ def validation() -> str:
         f"(`reference_data/nscd/validation_{r5['n']}.csv`).",
     ]
     r3 = _results("validation_3d_2000")["dense"]
-    cols = [("NLGS", r3)]
-    if (NSCD / "validation_3d_hybrid_2000.json").exists():
-        cols.append(('`solver="hybrid"`', _results("validation_3d_hybrid_2000")["dense"]))
+    cols = [
+        (f"{name}, {_results(f)['dense']['max_iter']:,} cap", f, {**_results(f)["dense"], "file": f})
+        for name, f in _RUNS_3D
+        if (NSCD / f"{f}.json").exists()
+    ]
 
     def row(label: str, cell: Callable[[dict], str]) -> str:
-        return f"| {label} | " + " | ".join(cell(r) for _, r in cols) + " |"
+        return f"| {label} | " + " | ".join(cell(r) for _, _, r in cols) + " |"
+
+    def capped(r: dict) -> str:
+        steps = _shear_steps(r)
+        return f"{r['unconverged_steps']:,} of {steps:,} ({_pct(r['unconverged_steps'] / steps)})"
+
+    def shear_time(r: dict) -> str:
+        cpu = r.get("cpu_seconds_shear")
+        return _minutes(r["seconds_shear"]) + (f"; CPU {_minutes(cpu)}" if cpu is not None else "")
 
     out += [
         "",
         f"In 3D (`--dim 3 --n {r3['n']} --routes dense --max-iter {r3['max_iter']}`, triaxial, σ_3 constant, "
-        f"I = {_sci(r3['inertial'])}; `reference_data/nscd/validation_3d_{r3['n']}.csv`"
-        + (", and with `--solver hybrid`: `validation_3d_hybrid_2000.csv`" if len(cols) > 1 else "")
-        + "), over "
-        + "; ".join(f"{_window(r)}{' (' + name + ')' if len(cols) > 1 else ''}" for name, r in cols)
-        + ":",
+        f"I = {_sci(r3['inertial'])}; the other columns add `--solver`, `--max-iter`, `--check-every` and `--tag`; "
+        + ", ".join(f"`reference_data/nscd/{f}.csv`" for _, f, _ in cols)
+        + "):",
         "",
-        f"| {r3['n']:,} spheres, dense | " + " | ".join(name for name, _ in cols) + " |",
+        f"| {r3['n']:,} spheres, dense | " + " | ".join(name for name, _, _ in cols) + " |",
         "|---|" + "---|" * len(cols),
+        row("window", lambda r: _window(r).replace("the ", "", 1)),
         row("q/p, the seed's q = (σ_1 − σ_3)/3", lambda r: f"{r['q_over_p_c']:.3f}"),
         row("q/p with σ_3 → (σ_2 + σ_3)/2 (`q_over_p_axisymmetric`)", lambda r: f"{r['q_over_p_axisymmetric_c']:.4f}"),
         row(
@@ -139,11 +168,9 @@ def validation() -> str:
             lambda r: f"{_pct(r['sliding_fraction'], 0)}, {_pct(r['sliding_weak_share'], 0)}",
         ),
         row("q_t/q", lambda r: f"{_pct(r['q_t_over_q'], 0)}"),
-        row(
-            f"shear steps stopped at the {r3['max_iter']:,}-sweep cap",
-            lambda r: f"{r['unconverged_steps']:,}",
-        ),
-        row("shear time", lambda r: _minutes(r["seconds_shear"])),
+        row("convergence test every … sweeps", lambda r: f"{r.get('check_every', 1)}"),
+        row("shear steps stopped at the cap", capped),
+        row("shear time (wall; CPU)", shear_time),
     ]
     return "\n".join(out)
 
@@ -242,7 +269,10 @@ def triaxial_hybrid() -> str:
 
 #: the generated blocks: README marker name -> (generator, the files it reads, for the marker line)
 BLOCKS: dict[str, tuple[Callable[[], str], str]] = {
-    "validation": (validation, "reference_data/nscd/validation_{2000,5000,3d_2000,3d_hybrid_2000}.json"),
+    "validation": (
+        validation,
+        "reference_data/nscd/validation_{2000,5000,3d_2000,3d_hybrid_2000,3d_cap10k_2000,3d_hybrid_cap5k_2000}.json",
+    ),
     "solver-speed-3d": (solver_speed_3d, "reference_data/nscd/bench_3d_hybrid{,_2000}.json"),
     "triaxial-hybrid": (triaxial_hybrid, "reference_data/nscd/triaxial_hybrid_500.json"),
 }
@@ -270,6 +300,11 @@ def update(text: str) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     args = sys.argv[1:] if argv is None else argv
+    unknown = [a for a in args if a != "--check"]
+    if unknown:
+        print(f"usage: python benchmarks/readme_tables.py [--check]  (unknown: {' '.join(unknown)})", file=sys.stderr)
+        print("Regenerates the README blocks of BLOCKS; --check only says whether they are stale.", file=sys.stderr)
+        return 0 if unknown in (["--help"], ["-h"]) else 2
     path = ROOT / "README.md"
     text = path.read_text(encoding="utf-8")
     new = update(text)

@@ -99,6 +99,7 @@ def window_statistics(df, frames, route, mu_s, cs_tol):
         "q_t_over_q": mean("q_t_over_q"),
         "mean_gs_iterations": float(np.mean([f.metadata["solver_mean_iterations"] for f in frames])),
         "unconverged_steps": int(sum(f.metadata["solver_unconverged_steps"] for f in frames)),
+        "shear_steps": int(sum(f.metadata["solver_steps_in_window"] for f in frames)),
     }
     return cs, sel, mean, entries
 
@@ -277,8 +278,10 @@ def main(argv=None):
         "other than nlgs writes files tagged with its name",
     )
     ap.add_argument(
-        "--tag", default="", help="a name added to the output files (after the solver's), so that runs differing "
-        "in other settings (e.g. --max-iter) do not overwrite each other"
+        "--tag",
+        default="",
+        help="a name added to the output files (after the solver's), so that runs differing "
+        "in other settings (e.g. --max-iter) do not overwrite each other",
     )
     ap.add_argument("--cs-tol", type=float, default=0.05)
     ap.add_argument("--seed", type=int, default=0)

@@ -22,22 +22,6 @@ SYN = ROOT / "reference_data" / "synthetic"
 LAM = ROOT / "reference_data" / "lammps"
 
 
-@pytest.fixture
-def cli(capsys):
-    """``granfabric.cli.main`` in this process: returncode, stdout, stderr."""
-    from granfabric.cli import main
-
-    def run(*args):
-        try:
-            code = main([str(a) for a in args])
-        except SystemExit as exc:  # argparse errors and --help
-            code = exc.code
-        out, err = capsys.readouterr()
-        return types.SimpleNamespace(returncode=code, stdout=out, stderr=err)
-
-    return run
-
-
 # ------------------------------------------------------------- item 5: undefined values
 @pytest.mark.parametrize("grid, bad", [("-1,0,1", "-1, 0"), ("0", "0"), ("1,nan", "nan")])
 def test_xi_grid_refuses_non_positive_thresholds(cli, grid, bad):

@@ -9,7 +9,6 @@ import json
 import pathlib
 import subprocess
 import sys
-import types
 
 import numpy as np
 import pytest
@@ -47,22 +46,6 @@ def run_cli(*args):
         text=True,
         cwd=pathlib.Path(__file__).parent,
     )
-
-
-@pytest.fixture
-def cli(capsys):
-    """``granfabric.cli.main`` in this process; returns the same result object as :func:`run_cli`."""
-    from granfabric.cli import main
-
-    def run(*args):
-        try:
-            code = main([str(a) for a in args])
-        except SystemExit as exc:  # argparse errors and --help
-            code = exc.code
-        out, err = capsys.readouterr()
-        return types.SimpleNamespace(returncode=code, stdout=out, stderr=err)
-
-    return run
 
 
 def test_csv_round_trip_is_exact(tmp_path):

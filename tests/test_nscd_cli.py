@@ -10,7 +10,6 @@ import os
 import pathlib
 import subprocess
 import sys
-import types
 
 import numpy as np
 import pandas as pd
@@ -27,22 +26,6 @@ def run_cli(*args):
     return subprocess.run(
         [sys.executable, "-m", "granfabric.cli", *map(str, args)], capture_output=True, text=True, env=env, cwd=HERE
     )
-
-
-@pytest.fixture
-def cli(capsys):
-    """``granfabric.cli.main`` in this process; returns the same result object as :func:`run_cli`."""
-    from granfabric.cli import main
-
-    def run(*args):
-        try:
-            code = main([str(a) for a in args])
-        except SystemExit as exc:  # argparse errors
-            code = exc.code
-        out, err = capsys.readouterr()
-        return types.SimpleNamespace(returncode=code, stdout=out, stderr=err)
-
-    return run
 
 
 def test_simulate_biaxial_writes_nscd_frames(tmp_path, cli):

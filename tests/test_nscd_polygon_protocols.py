@@ -1,7 +1,5 @@
 """Pentagons through the protocols and the CLI: compaction, biaxial test, frames on disk (issue 13)."""
 
-import types
-
 import numpy as np
 import pytest
 
@@ -56,21 +54,6 @@ def test_polygon_shapes_are_2d_and_known():
 def test_no_cohesion_for_polygons(prep):
     with pytest.raises(NSCDError, match="cohesion is not available for polygons"):
         biaxial(prep, cohesion=0.5)
-
-
-@pytest.fixture
-def cli(capsys):
-    from granfabric.cli import main
-
-    def run(*args):
-        try:
-            code = main([str(a) for a in args])
-        except SystemExit as exc:
-            code = exc.code
-        out, err = capsys.readouterr()
-        return types.SimpleNamespace(returncode=code, stdout=out, stderr=err)
-
-    return run
 
 
 def test_simulate_biaxial_shape_pentagon(tmp_path, cli):

@@ -16,6 +16,7 @@ module inside their ``run``.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from collections.abc import Callable, Iterator
 from typing import Any
@@ -23,8 +24,10 @@ from typing import Any
 import numpy as np
 
 from ..contacts import Frame
+from ..errors import InputTypeError
 from ..nscd.frames import write_frames
 from ..nscd.protocols import (
+    SolverOverrides,
     biaxial,
     compact,
     compact_periodic,
@@ -176,6 +179,7 @@ def _simulate(
     cohesion: float = 0.0,
     shape: str = "disk",
     compaction_cohesion: float = 0.0,
+    solver_settings: SolverOverrides | None = None,
 ) -> Iterator[Frame]:
     rng = np.random.default_rng(seed)
     prep = compact(
@@ -202,6 +206,7 @@ def _simulate(
         on_nonconvergence=on_nonconvergence,
         max_steps=max_steps,
         cohesion=cohesion,
+        **_solver_fields(solver_settings),
     )
     if output is not None:
         frames = write_frames(frames, output)
@@ -209,6 +214,18 @@ def _simulate(
         if progress is not None:
             progress(fr)
         yield fr
+
+
+def _solver_fields(solver_settings: SolverOverrides | None) -> dict:
+    """The fields of ``solver_settings`` as keywords of a shear test (none when None)."""
+    if solver_settings is None:
+        return {}
+    if not isinstance(solver_settings, SolverOverrides):
+        raise InputTypeError(
+            f"solver_settings must be a SolverOverrides, got {type(solver_settings).__name__}",
+            option="solver_settings",
+        )
+    return {f.name: getattr(solver_settings, f.name) for f in dataclasses.fields(SolverOverrides)}
 
 
 def simulate_biaxial(
@@ -231,6 +248,7 @@ def simulate_biaxial(
     cohesion: float = 0.0,
     shape: str = "disk",
     compaction_cohesion: float = 0.0,
+    solver_settings: SolverOverrides | None = None,
 ) -> Iterator[Frame]:
     """2D biaxial test of ``n`` polydisperse disks (or polygons): compaction, then shear at constant lateral stress.
 
@@ -280,6 +298,10 @@ def simulate_biaxial(
         Particle shape (:class:`~granfabric.nscd.protocols.CompactionSettings`):
         a polygon is inscribed in the disk of the size distribution, so the
         sizes are circumscribed diameters.
+    solver_settings : SolverOverrides, optional
+        The shear's contact solver (``solver``, ``tol``, ``max_iter``,
+        ``sweep_check_every``; :class:`~granfabric.nscd.protocols.SolverOverrides`);
+        None: the compaction's (NLGS, ``tol`` 1.666e-4, ``max_iter`` 1000).
 
     Yields
     ------
@@ -308,6 +330,7 @@ def simulate_biaxial(
         cohesion=cohesion,
         shape=shape,
         compaction_cohesion=compaction_cohesion,
+        solver_settings=solver_settings,
     )
 
 
@@ -330,6 +353,7 @@ def simulate_triaxial(
     on_nonconvergence: str = "warn",
     cohesion: float = 0.0,
     compaction_cohesion: float = 0.0,
+    solver_settings: SolverOverrides | None = None,
 ) -> Iterator[Frame]:
     """3D triaxial test of ``n`` polydisperse spheres: compaction, then shear at constant lateral stress.
 
@@ -355,6 +379,7 @@ def simulate_triaxial(
         on_nonconvergence=on_nonconvergence,
         cohesion=cohesion,
         compaction_cohesion=compaction_cohesion,
+        solver_settings=solver_settings,
     )
 
 
@@ -378,6 +403,7 @@ def simulate_shear(
     test: str = "shear",
     distribution: str = "uniform",
     cohesion: float = 0.0,
+    solver_settings: SolverOverrides | None = None,
 ) -> Iterator[Frame]:
     """Simple shear of ``n`` disks (``dim=2``) or spheres (``dim=3``) in a periodic cell at constant normal stress.
 
@@ -394,8 +420,10 @@ def simulate_shear(
     the metadata of the walled tests (``axial_strain``, ``q_over_p_walls``, ...).
     ``cohesion`` is the cohesion number ``eta = f_c / (p <d>^(d-1))`` of the
     test (the cohesive law switched on at its start, across the periodic
-    faces too); 0: no adhesion.
+    faces too); 0: no adhesion.  ``solver_settings``: as for
+    :func:`simulate_biaxial` (NLGS only in a periodic cell).
     """
+    fields = _solver_fields(solver_settings)
     rng = np.random.default_rng(seed)
     prep = compact_periodic(
         n,
@@ -421,6 +449,7 @@ def simulate_shear(
             on_nonconvergence=on_nonconvergence,
             max_steps=max_steps,
             cohesion=cohesion,
+            **fields,
         )
     else:
         frames = simple_shear(
@@ -432,6 +461,7 @@ def simulate_shear(
             on_nonconvergence=on_nonconvergence,
             max_steps=max_steps,
             cohesion=cohesion,
+            **fields,
         )
     if output is not None:
         frames = write_frames(frames, output)

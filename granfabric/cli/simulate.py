@@ -31,6 +31,8 @@ EPILOG = """examples:
   granfabric simulate biaxial --periodic --n 500 -o run6     # no walls: sigma_xx by the cell servo
   granfabric simulate biaxial --cohesion 0.5 -o run7        # adhesion f_c = 0.5 p <d>^(d-1) while shearing
   granfabric simulate shear --cohesion 0.5 --n 300 --strain 0.2 -o run8   # adhesion in a periodic cell
+  granfabric simulate triaxial --n 2000 --inertial 2e-3 --dt 0.04 --max-iter 10000 --sweep-check-every 10 -o run9
+                                                            # a converged 3D run (README: 3D validation)
   granfabric analyze run1 --series --critical-state       # the frames are format "nscd"
 """
 
@@ -104,6 +106,27 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="walled tests of disks and spheres: a cohesive preparation, the particles adhering with this cohesion "
         "number while compacting (and in the shear, unless --cohesion sets another; default 0: none)",
     )
+    p.add_argument(
+        "--solver",
+        choices=("nlgs", "hybrid", "apgd"),
+        help="the shear's contact solver (default: nlgs, the compaction's); hybrid: NLGS sweeps that hand over "
+        "to APGD when they stall (walled tests of disks and spheres)",
+    )
+    p.add_argument(
+        "--tol", type=float, help="the shear's solver tolerance (default 1.666e-4, LMGC90's quadratic criterion)"
+    )
+    p.add_argument(
+        "--max-iter",
+        type=int,
+        help="cap on the sweeps of one step's solve in the shear (default 1000; a converged 2,000-sphere "
+        "triaxial needs about 3,700 on average, see the README)",
+    )
+    p.add_argument(
+        "--sweep-check-every",
+        type=int,
+        metavar="K",
+        help="test the shear's convergence every K sweeps (default 1; the test costs about 40%% of a 3D sweep)",
+    )
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
 
 
@@ -130,11 +153,12 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"--shape {args.shape} is for the walled biaxial test only (2D polygons between walls)")
     if args.shape != "disk" and (args.cohesion or args.compaction_cohesion):
         raise UsageError("--cohesion and --compaction-cohesion are for disks and spheres only (not for polygons yet)")
+    solver_settings = _solver_settings(args)
     _prepare_output(args.output, args.overwrite)  # after every argument check: nothing is deleted for a bad call
     from ._simulation import simulate_biaxial, simulate_shear, simulate_triaxial, tqdm_stages
 
     progress = None if args.quiet else tqdm_stages(args.strain, args.test, file=sys.stderr)
-    extra: dict = {"cohesion": args.cohesion}
+    extra: dict = {"cohesion": args.cohesion, "solver_settings": solver_settings}
     if args.test == "shear":
         sim = simulate_shear
         extra["dim"] = args.dim
@@ -185,6 +209,33 @@ def run(args: argparse.Namespace) -> int:
         f"preparation static: {m['preparation_static']}"
     )
     return 0
+
+
+def _solver_settings(args: argparse.Namespace):
+    """The shear's solver options as a SolverOverrides (None when none is given); checked before the run.
+
+    Raises
+    ------
+    UsageError
+        A value out of range, or a solver other than nlgs where the sample
+        cannot run it (a periodic cell, polygons).
+    """
+    if args.tol is not None and not (args.tol > 0 and args.tol < float("inf")):
+        raise UsageError(f"--tol must be a finite number > 0, got {args.tol}")
+    for flag, value in (("--max-iter", args.max_iter), ("--sweep-check-every", args.sweep_check_every)):
+        if value is not None and value < 1:
+            raise UsageError(f"{flag} must be >= 1, got {value}")
+    if args.solver not in (None, "nlgs") and (args.test == "shear" or args.periodic):
+        raise UsageError(f"--solver {args.solver} is not available in a periodic cell (its sweeps are NLGS)")
+    if args.solver not in (None, "nlgs") and args.shape != "disk":
+        raise UsageError(f"--solver {args.solver} is not available for polygons (their solver is NLGS)")
+    fields = {"solver": args.solver, "tol": args.tol, "max_iter": args.max_iter}
+    fields["sweep_check_every"] = args.sweep_check_every
+    if all(v is None for v in fields.values()):
+        return None
+    from ..nscd.protocols import SolverOverrides
+
+    return SolverOverrides(**fields)
 
 
 def _prepare_output(output: str, overwrite: bool) -> None:

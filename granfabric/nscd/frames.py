@@ -59,9 +59,11 @@ def solver_metadata(sim) -> dict:
     """What every solver frame's metadata records: the source, the settings and the last step's statistics.
 
     ``sim`` is a :class:`~granfabric.nscd.ContactDynamics` or a
-    :class:`~granfabric.nscd.polygon_solver.PolygonDynamics`; the
-    ``solver_*`` keys (and ``max_overlap``) come from ``sim.last`` and are
-    absent before the first step.
+    :class:`~granfabric.nscd.polygon_solver.PolygonDynamics` (whose
+    ``solver`` is ``"nlgs"``); ``solver``, ``max_iter`` and ``check_every``
+    are the settings of the step that made the frame; the ``solver_*`` keys
+    (and ``max_overlap``) come from ``sim.last`` and are absent before the
+    first step.
     """
     meta = {
         "source": "granfabric.nscd",
@@ -71,6 +73,9 @@ def solver_metadata(sim) -> dict:
         "mu_s": sim.mu,
         "tol": sim.tol,
         "norm": sim.norm,
+        "solver": getattr(sim, "solver", "nlgs"),
+        "max_iter": sim.max_iter,
+        "check_every": sim.check_every,
     }
     info = sim.last
     if info is not None:
@@ -82,6 +87,7 @@ def solver_metadata(sim) -> dict:
             solver_quad_dv=info.quad_dv,
             solver_quad_dvr=info.quad_dvr,
             solver_mean_dvor=info.mean_dvor,
+            solver_finished_by=info.finished_by,
             max_overlap=info.max_overlap,
         )
     return meta

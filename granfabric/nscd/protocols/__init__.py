@@ -43,7 +43,7 @@ from .periodic import (
     periodic_triaxial,
     simple_shear,
 )
-from .shear import ShearSettings, biaxial, inertial_number, triaxial
+from .shear import ShearSettings, SolverOverrides, biaxial, inertial_number, triaxial
 
 __all__ = [
     "Box",
@@ -54,6 +54,7 @@ __all__ = [
     "PeriodicCompactionSettings",
     "ShearSettings",
     "SimpleShearSettings",
+    "SolverOverrides",
     "biaxial",
     "box_walls",
     "compact",

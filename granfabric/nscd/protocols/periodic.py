@@ -38,7 +38,7 @@ from ..frames import frame_from_state
 from ..solver import ContactDynamics, StepInfo, capped_share, check_on_nonconvergence, report_nonconvergence
 from ._state import mean_coordination, quench, rms_velocity
 from .packing import _check_size_distribution, random_packing
-from .shear import ShearSettings, switch_on_cohesion
+from .shear import ShearSettings, SolverOverrides, switch_on_cohesion
 
 __all__ = [
     "PeriodicCompaction",
@@ -305,8 +305,13 @@ def compact_periodic(
 
 
 @dataclasses.dataclass(frozen=True)
-class SimpleShearSettings:
+class SimpleShearSettings(SolverOverrides):
     """Settings of :func:`simple_shear`; every field is also a keyword of that function.
+
+    The contact solver's fields (``solver``, ``tol``, ``max_iter``,
+    ``sweep_check_every``, keyword-only) are those of
+    :class:`~granfabric.nscd.protocols.SolverOverrides`; the periodic cell
+    runs NLGS only.
 
     Raises
     ------
@@ -314,7 +319,8 @@ class SimpleShearSettings:
         On construction, for a non-positive ``sigma_n``, ``inertial``,
         ``servo_inertial``, ``d_mean`` or ``density``, a negative
         ``max_strain`` or ``cell_damping``, ``every < 1``, a negative
-        ``max_steps`` or an unknown ``on_nonconvergence``.
+        ``max_steps`` or an unknown ``on_nonconvergence``, and as
+        :class:`~granfabric.nscd.protocols.SolverOverrides`.
     """
 
     sigma_n: float | None = None
@@ -345,6 +351,7 @@ class SimpleShearSettings:
     """Cohesion range (largest cohesive gap); ``1e-3 <d>`` when None."""
 
     def __post_init__(self) -> None:
+        self._check_solver_overrides()
         if not (np.isfinite(self.cohesion) and self.cohesion >= 0):
             raise NSCDError(f"cohesion must be a finite number >= 0, got {self.cohesion!r}")
         if self.cohesion_range is not None and not self.cohesion_range >= 0:
@@ -416,6 +423,7 @@ def simple_shear(
             f"simple_shear: prep must be a PeriodicCompaction (from compact_periodic), got {type(prep).__name__}",
             option="prep",
         )
+    cfg.check_solver(prep.sim)
     return _simple_shear(prep, cfg)
 
 
@@ -431,6 +439,7 @@ def _simple_shear(prep: PeriodicCompaction, cfg: SimpleShearSettings) -> Iterato
     rate = cfg.inertial / t_p
     i_c = cfg.inertial if cfg.servo_inertial is None else cfg.servo_inertial
     f_c = switch_on_cohesion(sim, cfg.cohesion, sigma_n, d_mean, cfg.cohesion_range)
+    cfg.apply_solver(sim)
     L = np.zeros((d, d))
     L[0, 1] = rate
     cell.velocity_gradient = L
@@ -518,6 +527,7 @@ def _axial(prep: PeriodicCompaction, cfg: ShearSettings, caller: str) -> Iterato
     t_p = d_mean * np.sqrt(density / sigma3)
     rate = cfg.inertial / t_p
     f_c = switch_on_cohesion(sim, cfg.cohesion, sigma3, d_mean, cfg.cohesion_range)
+    cfg.apply_solver(sim)
     L = np.full(d, rate / (d - 1))  # the lateral servo starts from the isochoric rate (it need not accelerate to it)
     L[ax] = -rate
     cell.velocity_gradient = np.diag(L)
@@ -598,6 +608,7 @@ def _start_axial(prep: object, dim: int, caller: str, settings: ShearSettings | 
     if prep.sim.dim != dim:
         other = "use periodic_triaxial for spheres" if dim == 2 else "use periodic_biaxial for disks"
         raise NSCDError(f"{caller} needs a {dim}D sample; {other}")
+    cfg.check_solver(prep.sim)
     return _axial(prep, cfg, caller)
 
 

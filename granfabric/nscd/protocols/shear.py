@@ -17,12 +17,19 @@ from ...contacts import Frame
 from ...errors import InputTypeError, NSCDError
 from .._checks import as_count, settings_from
 from ..frames import frame_from_state
-from ..solver import StepInfo, capped_share, check_on_nonconvergence, report_nonconvergence
+from ..solver import (
+    _SOLVERS,
+    StepInfo,
+    _check_solver_in_cell,
+    capped_share,
+    check_on_nonconvergence,
+    report_nonconvergence,
+)
 from ..walls import set_wall_stress, solid_fraction, wall_stress
 from ._state import mean_coordination
 from .compaction import CompactionResult
 
-__all__ = ["ShearSettings", "biaxial", "inertial_number", "triaxial"]
+__all__ = ["ShearSettings", "SolverOverrides", "biaxial", "inertial_number", "triaxial"]
 
 
 def inertial_number(strain_rate: float, d_mean: float, pressure: float, density: float) -> float:
@@ -30,16 +37,84 @@ def inertial_number(strain_rate: float, d_mean: float, pressure: float, density:
     return float(strain_rate * d_mean * np.sqrt(density / pressure))
 
 
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class SolverOverrides:
+    """The contact solver of a shear test, fields of :class:`ShearSettings` and :class:`SimpleShearSettings`.
+
+    Keyword-only.  Each field that is not None replaces the prepared
+    sample's setting (what the compaction left: NLGS, its ``tol`` and
+    ``max_iter``) from the first step of the shear on; None keeps it.  A
+    converged 3D run needs a larger cap than the compaction's: see the
+    README's 3D validation, where 2,000 spheres need about 3,700 sweeps per
+    step on average at LMGC90's tolerance.
+
+    Raises
+    ------
+    NSCDError
+        On construction, for an unknown ``solver``, a ``tol`` that is not a
+        positive number or a count below 1; when the test starts, for a
+        solver the sample cannot run (``"hybrid"`` or ``"apgd"`` in a
+        periodic cell or for polygons).
+    """
+
+    solver: str | None = None
+    """``"nlgs"``, ``"hybrid"`` or ``"apgd"`` (:attr:`granfabric.nscd.ContactDynamics.solver`)."""
+    tol: float | None = None
+    """Tolerance of the solver's convergence test (LMGC90's for the sweeps, the natural-map residual for APGD)."""
+    max_iter: int | None = None
+    """Cap on the sweeps (and APGD iterations) of one step's solve."""
+    sweep_check_every: int | None = None
+    """Sweeps between two convergence tests (:class:`~granfabric.nscd.ContactDynamics` ``check_every``; not the
+    steps per window of :class:`~granfabric.nscd.protocols.CompactionSettings`): the test's sums cost about 40% of a
+    3D sweep, and LMGC90 tests every ``gs_it1`` sweeps."""
+
+    def __post_init__(self) -> None:
+        self._check_solver_overrides()
+
+    def _check_solver_overrides(self) -> None:
+        if self.solver is not None and self.solver not in _SOLVERS:
+            raise NSCDError(f"solver must be 'nlgs', 'hybrid' or 'apgd', got {self.solver!r}")
+        if self.tol is not None and not (isinstance(self.tol, (int, float)) and np.isfinite(self.tol) and self.tol > 0):
+            raise NSCDError(f"tol must be a positive number, got {self.tol!r}")
+        for name in ("max_iter", "sweep_check_every"):
+            if getattr(self, name) is not None:
+                as_count(name, getattr(self, name), 1)
+
+    def check_solver(self, sim: Any) -> None:
+        """Refuse a ``solver`` that ``sim`` cannot run (called when a test starts, before its first step)."""
+        if self.solver is None or self.solver == "nlgs":
+            return
+        if not hasattr(type(sim), "solver"):
+            raise NSCDError(f"solver={self.solver!r} is not available for polygons: their solver is NLGS")
+        _check_solver_in_cell(self.solver, getattr(sim, "cell", None))
+
+    def apply_solver(self, sim: Any) -> None:
+        """Set the fields that are not None on ``sim`` (a ContactDynamics or a PolygonDynamics)."""
+        self.check_solver(sim)
+        if self.solver is not None and hasattr(type(sim), "solver"):
+            sim.solver = self.solver
+        if self.tol is not None:
+            sim.tol = float(self.tol)
+        if self.max_iter is not None:
+            sim.max_iter = int(self.max_iter)
+        if self.sweep_check_every is not None:
+            sim.check_every = int(self.sweep_check_every)
+
+
 @dataclasses.dataclass(frozen=True)
-class ShearSettings:
+class ShearSettings(SolverOverrides):
     """Settings of :func:`biaxial` and :func:`triaxial`; every field is also a keyword of those functions.
+
+    The contact solver's fields (``solver``, ``tol``, ``max_iter``,
+    ``sweep_check_every``, keyword-only) are those of
+    :class:`SolverOverrides`.
 
     Raises
     ------
     NSCDError
         On construction, for a non-positive ``sigma3``, ``inertial``,
         ``d_mean`` or ``density``, ``every < 1``, a negative ``max_steps`` or
-        an unknown ``on_nonconvergence``.
+        an unknown ``on_nonconvergence``, and as :class:`SolverOverrides`.
     """
 
     sigma3: float | None = None
@@ -68,6 +143,7 @@ class ShearSettings:
     inexact solve leaves do not break bonds."""
 
     def __post_init__(self) -> None:
+        self._check_solver_overrides()
         if not (np.isfinite(self.cohesion) and self.cohesion >= 0):
             raise NSCDError(f"cohesion must be a finite number >= 0, got {self.cohesion!r}")
         if self.cohesion_range is not None and not self.cohesion_range >= 0:
@@ -105,6 +181,7 @@ def _shear(prep: CompactionResult, cfg: ShearSettings) -> Iterator[Frame]:
     inertial, density, every = cfg.inertial, cfg.density, cfg.every
     rate = inertial / (d_mean * np.sqrt(density / sigma3))
     f_c = switch_on_cohesion(sim, cfg.cohesion, sigma3, d_mean, cfg.cohesion_range)
+    cfg.apply_solver(sim)
     L0 = box.lengths(sim).copy()
     V0 = float(np.prod(L0))
     top = sim.walls[box.pairs[ax][1]]
@@ -153,6 +230,7 @@ def _shear(prep: CompactionResult, cfg: ShearSettings) -> Iterator[Frame]:
             "solver_max_iterations": int(max(its)) if its else 0,
             "solver_unconverged_steps": int(sum(not i.converged for i in window)),
             "solver_capped_share": capped_share(window),
+            "solver_apgd_share": float(np.mean([i.finished_by == "apgd" for i in window])) if window else 0.0,
             "solver_max_residual": float(max(res)) if res else float("nan"),
             "solver_steps_in_window": len(window),
             "density": density,
@@ -197,6 +275,7 @@ def _start(prep: object, dim: int, caller: str, settings: ShearSettings | None, 
         raise NSCDError(f"{caller}: cohesion is not available for polygons yet (only for disks and spheres)")
     if cfg.sigma3 is None and not prep.stress.mean() > 0:
         raise NSCDError(f"{caller}: the prepared sample carries no wall stress; give sigma3")
+    cfg.check_solver(prep.sim)
     return _shear(prep, cfg)
 
 
