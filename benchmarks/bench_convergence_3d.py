@@ -94,23 +94,14 @@ def uncapped(prep, solver: str, steps: int) -> dict:
 
 def capture(prep):
     """The Gauss–Seidel arguments of the next step from ``prep`` (a copy), warm start applied."""
-    from granfabric.nscd import _kernels as K
+    from bench_nscd import capturing_gauss_seidel
+
     from granfabric.nscd.protocols import triaxial
 
     prep = copy.deepcopy(prep)
-    got = {}
-    orig = K.gauss_seidel
-
-    def grab(*a):
-        got["args"] = tuple(x.copy() if isinstance(x, np.ndarray) else x for x in a)
-        return orig(*a)
-
-    K.gauss_seidel = grab
-    try:
+    with capturing_gauss_seidel() as got:
         for _ in triaxial(prep, inertial=2e-3, max_strain=0.3, every=10**9, max_steps=1, on_nonconvergence="ignore"):
             pass
-    finally:
-        K.gauss_seidel = orig
     return got["args"], prep.sim.x.copy()
 
 

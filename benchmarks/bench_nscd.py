@@ -182,6 +182,7 @@ Siconos tolerances 7.5e-4 and 7.4e-6).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import subprocess
@@ -803,6 +804,17 @@ def build_shear(particles, steps, rng):
         on_nonconvergence="ignore",
     )
     prep.sim.dt, prep.sim.max_iter = 0.04, 2000
+    with capturing_gauss_seidel() as captured:
+        for _ in triaxial(
+            prep, inertial=2e-3, max_strain=0.3, every=10**9, max_steps=steps, on_nonconvergence="ignore"
+        ):
+            pass
+    return prep.sim, captured["args"]
+
+
+@contextlib.contextmanager
+def capturing_gauss_seidel():
+    """While active, every Gauss–Seidel call copies its arguments into the yielded dict's ``"args"`` (the last)."""
     captured = {}
     orig = K.gauss_seidel
 
@@ -812,13 +824,9 @@ def build_shear(particles, steps, rng):
 
     K.gauss_seidel = capture
     try:
-        for _ in triaxial(
-            prep, inertial=2e-3, max_strain=0.3, every=10**9, max_steps=steps, on_nonconvergence="ignore"
-        ):
-            pass
+        yield captured
     finally:
         K.gauss_seidel = orig
-    return prep.sim, captured["args"]
 
 
 def sweep_trace(args, W, q, mu, basis, order_mode, total, every, seed=1):
