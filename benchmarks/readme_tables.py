@@ -72,7 +72,7 @@ _RUNS_3D = (
     ("NLGS", "validation_3d_2000"),
     ('`solver="hybrid"`', "validation_3d_hybrid_2000"),
     ("NLGS", "validation_3d_cap10k_2000"),
-    ('`solver="hybrid"`', "validation_3d_hybrid_cap5k_2000"),
+    ("NLGS, another sample (`--seed 1`)", "validation_3d_cap10k_seed1_2000"),
 )
 
 
@@ -271,7 +271,7 @@ def triaxial_hybrid() -> str:
 BLOCKS: dict[str, tuple[Callable[[], str], str]] = {
     "validation": (
         validation,
-        "reference_data/nscd/validation_{2000,5000,3d_2000,3d_hybrid_2000,3d_cap10k_2000,3d_hybrid_cap5k_2000}.json",
+        "reference_data/nscd/validation_{2000,5000,3d_2000,3d_hybrid_2000,3d_cap10k_2000,3d_cap10k_seed1_2000}.json",
     ),
     "solver-speed-3d": (solver_speed_3d, "reference_data/nscd/bench_3d_hybrid{,_2000}.json"),
     "triaxial-hybrid": (triaxial_hybrid, "reference_data/nscd/triaxial_hybrid_500.json"),
