@@ -267,6 +267,35 @@ def triaxial_hybrid() -> str:
     return "\n".join(out)
 
 
+def convergence_3d() -> str:
+    """Sweeps per converged 3D triaxial step and the price of a sweep (bench_convergence_3d.py)."""
+    res = json.loads((NSCD / "convergence_3d_2000.json").read_text())
+    out = [
+        f"| {res['n']:,} spheres, {res['steps']} steps from step {res['warm_steps']}, 30,000 cap | mean | median | "
+        "90th pct. | 95th pct. | largest | CPU s per step | a 30% run (CPU) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for u in res["uncapped"]:
+        out.append(
+            f"| `{u['solver']}` | {u['sweeps_mean']:,.0f} | {u['sweeps_median']:,.0f} | {u['sweeps_p90']:,.0f} | "
+            f"{u['sweeps_p95']:,.0f} | {u['sweeps_max']:,} | {u['cpu_per_step']:.2f} | "
+            f"{u['cpu_30pct_run_s'] / 60:,.0f} min |"
+        )
+    rnd = [o["sweeps"] for o in res["orders"] if "random" in o["order"]]
+    named = [o for o in res["orders"] if "random" not in o["order"]]
+    price = res["sweep_price"]
+    out += [
+        "",
+        f"One captured step ({res['contacts']:,} contacts) to LMGC90's tolerance: {min(rnd):,} to {max(rnd):,} "
+        f"sweeps over {len(rnd)} random orders ({max(rnd) / min(rnd):.1f}×); "
+        + "; ".join(f"{o['order']} {o['sweeps']:,}" for o in named)
+        + f". A sweep costs {price['every sweep']:.0f} ns per contact with LMGC90's test every sweep, "
+        f"{price['every 10 sweeps']:.0f} ns with it every 10 sweeps and {price['never']:.0f} ns without it "
+        f"(load {res['load_start']:.1f} at the start, {res['load_end']:.1f} at the end).",
+    ]
+    return "\n".join(out)
+
+
 #: the generated blocks: README marker name -> (generator, the files it reads, for the marker line)
 BLOCKS: dict[str, tuple[Callable[[], str], str]] = {
     "validation": (
@@ -275,6 +304,7 @@ BLOCKS: dict[str, tuple[Callable[[], str], str]] = {
     ),
     "solver-speed-3d": (solver_speed_3d, "reference_data/nscd/bench_3d_hybrid{,_2000}.json"),
     "triaxial-hybrid": (triaxial_hybrid, "reference_data/nscd/triaxial_hybrid_500.json"),
+    "convergence-3d": (convergence_3d, "reference_data/nscd/convergence_3d_2000.json"),
 }
 
 
