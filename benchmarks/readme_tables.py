@@ -304,6 +304,7 @@ BLOCKS: dict[str, tuple[Callable[[], str], str]] = {
     ),
     "solver-speed-3d": (solver_speed_3d, "reference_data/nscd/bench_3d_hybrid{,_2000}.json"),
     "triaxial-hybrid": (triaxial_hybrid, "reference_data/nscd/triaxial_hybrid_500.json"),
+    "convergence-3d": (convergence_3d, "reference_data/nscd/convergence_3d_2000.json"),
 }
 
 
