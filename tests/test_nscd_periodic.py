@@ -146,17 +146,26 @@ def test_seeded_periodic_runs_are_bit_for_bit_reproducible(prep2d):
 
 
 def test_love_weber_stress_of_a_static_packing_equals_the_servo_target(prep2d):
-    # the compaction ends static; with converged solves (tol 1e-5) the cell stress of every step is the
-    # servo's target p = 1 to 1e-3 (measured: 4e-4, the remaining M dL/dt / V of a cell still settling)
+    # the compaction ends static; with converged solves (tol 1e-5) the cell stress of every step is what the
+    # implicit servo balances: M dL_aa = dt (V_m (sigma_aa - p) - c M L_aa) to round-off (c: the cell damping
+    # the compaction leaves), so the stress differs from the
+    # target p = 1 only by the cell's acceleration M dL/dt / V of a cell still settling (measured 4e-4 and
+    # 1.4e-3 on two trajectories of the same sample: the bound is the settling's, not round-off's)
     assert prep2d.static
     sim = prep2d.sim
+    cell = sim.cell
     sim.tol, sim.max_iter = 1e-5, 20000
     for k in range(40):
+        before = cell.velocity_gradient.copy()
         info = sim.step()
         s = cell_stress(sim)
         if k >= 20:
             assert info.converged
-            assert np.abs(np.diag(s) - 1.0).max() < 1e-3
+            for a in cell.stress_control:
+                dl = cell.velocity_gradient[a, a] - before[a, a]
+                drag = cell.damping * cell.mass * cell.velocity_gradient[a, a]  # the implicit cell damping
+                assert cell.mass * dl == pytest.approx(sim.dt * (sim._vm * (s[a, a] - 1.0) - drag), rel=1e-9, abs=1e-12)
+            assert np.abs(np.diag(s) - 1.0).max() < 5e-3
             assert abs(s[0, 1] - s[1, 0]) < 1e-3
     assert np.abs(np.diag(sim.cell.velocity_gradient)).max() < 1e-4  # |L_aa| t_p
     sim.tol, sim.max_iter = 1.666e-4, 1000

@@ -171,6 +171,8 @@ def _gs2(
 ):  # fmt: skip
     """Gauss-Seidel sweeps in 2D (the local solve written out for speed; see :func:`gauss_seidel`)."""
     nc = c1.shape[0]
+    iwnn = 1.0 / wnn  # the local solve multiplies by the reciprocals of the diagonal blocks
+    iwtt = 1.0 / wtt
     acc = np.zeros(8)
     # the cell's velocity gradient, held in scalars during the sweeps (servo on the diagonal only)
     l00 = L[0, 0]
@@ -218,14 +220,13 @@ def _gs2(
             py = P[k, 1]
             pn_old = px * nx + py * ny
             pt_old = py * nx - px * ny
-            bn = ux * nx + uy * ny + goff[k] - wnn[k] * pn_old
-            bt = uy * nx - ux * ny + ut_rot - wtt[k] * pt_old
+            # P_N = -b_N / W_NN and P_T = -b_T / W_TT with b = U - W_kk P_k (+ goff n), by the reciprocals
             pck = pc[k]
-            pn = -bn / wnn[k]
+            pn = pn_old - (ux * nx + uy * ny + goff[k]) * iwnn[k]
             lo = 0.0 - pck
             if pn < lo:
                 pn = lo
-            pt = -bt / wtt[k]
+            pt = pt_old - (uy * nx - ux * ny + ut_rot) * iwtt[k]
             lim = mu[k] * (pn + pck)
             if pt > lim:
                 pt = lim
@@ -275,6 +276,8 @@ def _gs3(
 ):  # fmt: skip
     """Gauss-Seidel sweeps in 3D (the local solve written out for speed; see :func:`gauss_seidel`)."""
     nc = c1.shape[0]
+    iwnn = 1.0 / wnn  # the local solve multiplies by the reciprocals of the diagonal blocks
+    iwtt = 1.0 / wtt
     acc = np.zeros(8)
     l00, l01, l02 = L[0, 0], L[0, 1], L[0, 2]
     l10, l11, l12 = L[1, 0], L[1, 1], L[1, 2]
@@ -335,13 +338,13 @@ def _gs3(
             pty = py - pn_old * ny
             ptz = pz - pn_old * nz
             un = ux * nx + uy * ny + uz * nz
-            bn = un + goff[k] - wnn[k] * pn_old
-            W = wtt[k]
-            tx = -((ux - un * nx) - W * ptx) / W
-            ty = -((uy - un * ny) - W * pty) / W
-            tz = -((uz - un * nz) - W * ptz) / W
+            # P_T = -b_T / W_TT and P_N = -b_N / W_NN with b = U - W_kk P_k (+ goff n), by the reciprocals
+            iw = iwtt[k]
+            tx = ptx - (ux - un * nx) * iw
+            ty = pty - (uy - un * ny) * iw
+            tz = ptz - (uz - un * nz) * iw
             pck = pc[k]
-            pn = -bn / wnn[k]
+            pn = pn_old - (un + goff[k]) * iwnn[k]
             lo = 0.0 - pck
             if pn < lo:
                 pn = lo
