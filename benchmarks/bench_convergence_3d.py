@@ -105,15 +105,19 @@ def capture(prep):
     return got["args"], prep.sim.x.copy()
 
 
+#: positions in the arguments of granfabric.nscd._kernels.gauss_seidel
+ARG_ORDER, ARG_TOL, ARG_MAX_ITER, ARG_CHECK_EVERY = 1, 20, 22, 23
+
+
 def _solve(args, order=None, check_every=10, max_iter=CAP, tol=None):
     from granfabric.nscd import _kernels as K
 
     a = [x.copy() if isinstance(x, np.ndarray) else x for x in args]
     if order is not None:
-        a[1] = np.ascontiguousarray(order, dtype=np.int64)
+        a[ARG_ORDER] = np.ascontiguousarray(order, dtype=np.int64)
     if tol is not None:
-        a[20] = tol
-    a[22], a[23] = max_iter, check_every
+        a[ARG_TOL] = tol
+    a[ARG_MAX_ITER], a[ARG_CHECK_EVERY] = max_iter, check_every
     t = time.process_time()
     st = K.gauss_seidel(*a)
     return int(st[0]), bool(st[1]), time.process_time() - t
@@ -155,7 +159,8 @@ def sweep_price(args) -> dict:
 def report(res: dict) -> str:
     lines = [
         f"# python benchmarks/bench_convergence_3d.py --n {res['n']} --warm-steps {res['warm_steps']} "
-        f"--steps {res['steps']} (CPU seconds; load {res['load_start']:.1f} at the start, "
+        f"--steps {res['steps']} --orders {res.get('orders_random', 6)} --seed {res.get('seed', 1)} "
+        f"(CPU seconds; load {res['load_start']:.1f} at the start, "
         f"{res['load_end']:.1f} at the end)",
         f"sample: {res['n']} spheres, dense, {res['warm_steps']} shear steps into the triaxial test; "
         f"{res['contacts']} candidate contacts in the captured step",
@@ -190,7 +195,14 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     import os
 
-    res = {"n": args.n, "warm_steps": args.warm_steps, "steps": args.steps, "load_start": os.getloadavg()[0]}
+    res = {
+        "n": args.n,
+        "warm_steps": args.warm_steps,
+        "steps": args.steps,
+        "orders_random": args.orders,
+        "seed": args.seed,
+        "load_start": os.getloadavg()[0],
+    }
     prep = prepare(args.n, args.warm_steps, args.seed)
     res["uncapped"] = [uncapped(prep, s, args.steps) for s in ("nlgs", "hybrid")]
     kargs, x = capture(prep)

@@ -267,7 +267,7 @@ def main(argv=None):
         type=int,
         default=1,
         help="the shear's convergence test every this many sweeps (ContactDynamics.check_every; LMGC90 tests "
-        "every gs_it1 sweeps): the sums of the test cost about 40%% of a 3D sweep",
+        "every gs_it1 sweeps): the sums of the test cost about a quarter of a 3D sweep",
     )
     ap.add_argument("--every", type=int, default=40)
     ap.add_argument(
@@ -289,6 +289,8 @@ def main(argv=None):
     ap.add_argument("--routes", default="dense,loose")
     ap.add_argument("-o", "--output", default="reference_data/nscd")
     args = ap.parse_args(argv)
+    if args.check_every < 1 or args.max_iter < 1:
+        ap.error("--check-every and --max-iter must be >= 1")
     outdir = Path(args.output)
     outdir.mkdir(parents=True, exist_ok=True)
     results = {}

@@ -45,6 +45,7 @@ def prep_periodic():
         ({"tol": 0.0}, "tol must be a positive number, got 0.0"),
         ({"tol": float("nan")}, "tol must be a positive number, got nan"),
         ({"tol": "1e-4"}, "tol must be a positive number, got '1e-4'"),
+        ({"tol": True}, "tol must be a positive number, got True"),
         ({"max_iter": 0}, "max_iter"),
         ({"sweep_check_every": 0}, "sweep_check_every"),
         ({"max_iter": 2.5}, "max_iter"),
@@ -65,7 +66,6 @@ def test_solver_fields_are_keyword_only_and_keep_the_positional_order():
 
 def test_triaxial_applies_the_overrides_and_the_frames_record_them(prep3):
     prep = copy.deepcopy(prep3)
-    before = prep.sim.tol, prep.sim.max_iter, prep.sim.check_every
     frames = list(
         triaxial(
             prep, solver="hybrid", tol=5e-4, max_iter=300, sweep_check_every=5, max_steps=4, every=2,
@@ -74,12 +74,23 @@ def test_triaxial_applies_the_overrides_and_the_frames_record_them(prep3):
     )  # fmt: skip
     sim = prep.sim
     assert (sim.solver, sim.tol, sim.max_iter, sim.check_every) == ("hybrid", 5e-4, 300, 5)
-    assert before != (5e-4, 300, 5)
     m = frames[-1].metadata
     assert (m["solver"], m["tol"], m["max_iter"], m["check_every"]) == ("hybrid", 5e-4, 300, 5)
     assert m["solver_finished_by"] in ("nlgs", "apgd")
     assert 0.0 <= m["solver_apgd_share"] <= 1.0
     assert all(i.iterations <= 300 for i in sim.history[-4:])
+
+
+def test_apgd_steps_are_counted_in_the_frames(prep3):
+    prep = copy.deepcopy(prep3)
+    frames = list(triaxial(prep, solver="apgd", max_iter=200, max_steps=3, every=3, inertial=1e-2,
+                           on_nonconvergence="ignore"))  # fmt: skip
+    m = frames[-1].metadata
+    assert m["solver"] == "apgd" and m["solver_apgd_share"] == 1.0 and m["solver_finished_by"] == "apgd"
+
+
+def test_a_numpy_tolerance_is_a_number():
+    assert ShearSettings(tol=np.float32(1e-3)).tol == np.float32(1e-3)
 
 
 def test_without_overrides_the_prepared_settings_stay(prep3):
@@ -122,6 +133,13 @@ def test_a_solver_the_sample_cannot_run_is_refused_on_the_call(prep_periodic):
     assert pent.sim.max_iter == 77 and frames[-1].metadata["solver"] == "nlgs"
 
 
+def test_periodic_biaxial_applies_the_nlgs_settings(prep_periodic):
+    prep = copy.deepcopy(prep_periodic)
+    frames = list(periodic_biaxial(prep, max_iter=321, sweep_check_every=4, tol=3e-4, max_steps=2, every=1))
+    assert (prep.sim.max_iter, prep.sim.check_every, prep.sim.tol) == (321, 4, 3e-4)
+    assert frames[-1].metadata["max_iter"] == 321 and frames[-1].metadata["check_every"] == 4
+
+
 def test_simple_shear_applies_the_nlgs_settings(prep_periodic):
     prep = copy.deepcopy(prep_periodic)
     frames = list(simple_shear(prep, max_iter=123, sweep_check_every=3, tol=2e-4, max_steps=2, every=1))
@@ -146,6 +164,14 @@ def test_cli_solver_options_are_checked_before_the_run(tmp_path, cli, args, matc
     assert r.returncode == 2, r.stderr
     assert r.stderr.count("\n") == 1 and match in r.stderr
     assert not (tmp_path / "x").exists()
+
+
+def test_simulate_helpers_take_only_a_solver_overrides():
+    from granfabric.cli._simulation import simulate_triaxial
+    from granfabric.errors import InputTypeError
+
+    with pytest.raises(InputTypeError, match="solver_settings must be a SolverOverrides, got ShearSettings"):
+        next(simulate_triaxial(8, solver_settings=ShearSettings(sigma3=2.0)))
 
 
 def test_cli_runs_the_shear_with_the_solver_asked(tmp_path, cli):

@@ -220,7 +220,7 @@ def _solver_fields(solver_settings: SolverOverrides | None) -> dict:
     """The fields of ``solver_settings`` as keywords of a shear test (none when None)."""
     if solver_settings is None:
         return {}
-    if not isinstance(solver_settings, SolverOverrides):
+    if type(solver_settings) is not SolverOverrides:  # a ShearSettings would lose its other fields here
         raise InputTypeError(
             f"solver_settings must be a SolverOverrides, got {type(solver_settings).__name__}",
             option="solver_settings",

@@ -119,13 +119,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--max-iter",
         type=int,
         help="cap on the sweeps of one step's solve in the shear (default 1000; a converged 2,000-sphere "
-        "triaxial needs about 3,700 on average, see the README)",
+        "triaxial needs about 3,100-3,300 on average, see the README)",
     )
     p.add_argument(
         "--sweep-check-every",
         type=int,
         metavar="K",
-        help="test the shear's convergence every K sweeps (default 1; the test costs about 40%% of a 3D sweep)",
+        help="test the shear's convergence every K sweeps (default 1; the test costs about a quarter of a 3D sweep)",
     )
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
 

@@ -8,6 +8,7 @@ Both are generators of :class:`~granfabric.Frame` objects.
 from __future__ import annotations
 
 import dataclasses
+import numbers
 from collections.abc import Iterator
 from typing import Any
 
@@ -45,8 +46,8 @@ class SolverOverrides:
     sample's setting (what the compaction left: NLGS, its ``tol`` and
     ``max_iter``) from the first step of the shear on; None keeps it.  A
     converged 3D run needs a larger cap than the compaction's: see the
-    README's 3D validation, where 2,000 spheres need about 3,700 sweeps per
-    step on average at LMGC90's tolerance.
+    README's 3D validation, where 2,000 spheres need about 3,100-3,300 sweeps
+    per step on average at LMGC90's tolerance.
 
     Raises
     ------
@@ -65,8 +66,8 @@ class SolverOverrides:
     """Cap on the sweeps (and APGD iterations) of one step's solve."""
     sweep_check_every: int | None = None
     """Sweeps between two convergence tests (:class:`~granfabric.nscd.ContactDynamics` ``check_every``; not the
-    steps per window of :class:`~granfabric.nscd.protocols.CompactionSettings`): the test's sums cost about 40% of a
-    3D sweep, and LMGC90 tests every ``gs_it1`` sweeps."""
+    steps per window of :class:`~granfabric.nscd.protocols.CompactionSettings`): the test's sums cost about a
+    quarter of a 3D sweep, and LMGC90 tests every ``gs_it1`` sweeps."""
 
     def __post_init__(self) -> None:
         self._check_solver_overrides()
@@ -74,7 +75,8 @@ class SolverOverrides:
     def _check_solver_overrides(self) -> None:
         if self.solver is not None and self.solver not in _SOLVERS:
             raise NSCDError(f"solver must be 'nlgs', 'hybrid' or 'apgd', got {self.solver!r}")
-        if self.tol is not None and not (isinstance(self.tol, (int, float)) and np.isfinite(self.tol) and self.tol > 0):
+        real = isinstance(self.tol, numbers.Real) and not isinstance(self.tol, bool)
+        if self.tol is not None and not (real and np.isfinite(self.tol) and self.tol > 0):
             raise NSCDError(f"tol must be a positive number, got {self.tol!r}")
         for name in ("max_iter", "sweep_check_every"):
             if getattr(self, name) is not None:
@@ -306,7 +308,9 @@ def biaxial(prep: CompactionResult, *, settings: ShearSettings | None = None, **
         Fields of :class:`ShearSettings` (``sigma3``, ``inertial``,
         ``max_strain``, ``every``, ``d_mean``, ``density``,
         ``on_nonconvergence``, ``max_steps``, ``cohesion``,
-        ``cohesion_range``) replacing those of ``settings``.  With
+        ``cohesion_range``, and the solver's ``solver``, ``tol``,
+        ``max_iter``, ``sweep_check_every``: :class:`SolverOverrides`)
+        replacing those of ``settings``.  With
         ``cohesion = eta > 0`` the particles adhere with
         ``f_c = eta sigma3 <d>^(d-1)`` from the first step of the shear on
         (frames then keep tensile contacts; metadata ``cohesion_number``,
