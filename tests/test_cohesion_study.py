@@ -31,5 +31,8 @@ def test_simulate_then_analyse(tmp_path, capsys):
     assert set(data["runs"]) == set(log["runs"])
     assert data["runs"]["eta0_s1"]["tensile_fraction"] == 0.0
     (fit,) = data["mohr_coulomb"]
-    assert fit["sigma3"] == [1.0, 2.0] and fit["c_stderr"] == float("inf")
+    assert fit["sigma3"] == [1.0, 2.0] and fit["n_states"] == sum(fit["blocks_per_state"]) >= 2
+    # two states fix the line exactly (no error estimate); more (a run with a second block in its window: the
+    # frame count of these 24-particle runs depends on the sample's prepared stress) give a finite one
+    assert (fit["c_stderr"] == float("inf")) == (fit["n_states"] == 2)
     assert (out / "cohesion_study.md").read_text() in printed
