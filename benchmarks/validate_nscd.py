@@ -107,7 +107,7 @@ def window_statistics(df, frames, route, mu_s, cs_tol):
 def run_route(route, args):
     from granfabric.networks import coordination
     from granfabric.nscd.frames import frame_from_state
-    from granfabric.nscd.protocols import biaxial, compact, triaxial
+    from granfabric.nscd.protocols import SolverOverrides, biaxial, compact, triaxial
     from granfabric.series import analyze_series
 
     rng = np.random.default_rng(args.seed)
@@ -143,9 +143,10 @@ def run_route(route, args):
         flush=True,
     )
     prep.sim.dt = args.dt
-    prep.sim.max_iter = args.max_iter
-    prep.sim.check_every = args.check_every
-    prep.sim.solver = args.solver  # the shear's solver (the compaction's is the default)
+    # the shear's solver (the compaction's is the default), set and checked as the shear tests set it
+    SolverOverrides(solver=args.solver, max_iter=args.max_iter, sweep_check_every=args.check_every).apply_solver(
+        prep.sim
+    )
     frames = []
     t1 = time.perf_counter()
     c1 = time.process_time()
@@ -289,7 +290,7 @@ def main(argv=None):
     ap.add_argument("--routes", default="dense,loose")
     ap.add_argument("-o", "--output", default="reference_data/nscd")
     args = ap.parse_args(argv)
-    if args.check_every < 1 or args.max_iter < 1:
+    if args.check_every < 1 or args.max_iter < 1:  # before the compaction, not after it
         ap.error("--check-every and --max-iter must be >= 1")
     outdir = Path(args.output)
     outdir.mkdir(parents=True, exist_ok=True)
